@@ -1,0 +1,28 @@
+"""Feed-forward torques from the model quantities the loop hands over.
+
+Static balance of the floating-base dynamics M q̈ + C q̇ + G = S τ + Σ Jᵢᵀ Fᵢ with q̈ = 0 gives the
+joint torques that hold the legs against gravity and Coriolis and make the stance feet carry the
+robot's weight:
+
+    τ_ff = b_j - Σ_(i in stance) J_(i,j)ᵀ F_i,    F_i = m g / n_stance · ẑ
+
+where b_j are the joint rows of the bias C q̇ + G and J_(i,j) the joint columns of foot i's
+contact-point Jacobian.
+"""
+
+import numpy as np
+
+GRAVITY = 9.81  # [m/s²]
+
+
+def gravity_feedforward(bias, foot_jac_w, stance, total_mass, joint_dofs) -> np.ndarray:
+    """bias: (nv,) C q̇ + G [N, N·m]; foot_jac_w: (4, 3, nv) world contact Jacobians;
+    stance: (4,) bool support legs; total_mass [kg]; joint_dofs: (12,) dof indices of the joints.
+    Returns (12,) feed-forward joint torques [N·m]."""
+    n_stance = int(np.count_nonzero(stance))
+    torque = bias[joint_dofs].copy()
+    if n_stance == 0:
+        return torque
+    support = total_mass * GRAVITY / n_stance
+    vertical_rows = foot_jac_w[stance, 2, :][:, joint_dofs]  # (n_stance, 12)
+    return torque - support * vertical_rows.sum(axis=0)

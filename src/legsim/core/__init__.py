@@ -1,0 +1,1 @@
+"""Numpy-only foundations: leg layout, typed configuration, rotations, errors."""

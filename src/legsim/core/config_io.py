@@ -1,0 +1,167 @@
+"""Building a :class:`Config` from TOML text and ``dotted.key=value`` overrides, turning
+validation errors into one clear line, and printing a resolved config back as commented TOML."""
+
+import difflib
+import json
+import tomllib
+from typing import Any
+
+from pydantic import BaseModel, ValidationError
+
+from legsim.core.config import Config
+from legsim.core.errors import LegsimInputError
+
+
+def parse_toml(text: str, source: str) -> dict:
+    """Parse TOML text; ``source`` names the file in the error message."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise LegsimInputError(f"{source}: malformed TOML: {err}") from None
+
+
+def parse_override(assignment: str) -> tuple[str, Any]:
+    """Split ``"a.b.c=value"``; the value is read as a TOML value, or kept as a bare string."""
+    key, sep, raw = assignment.partition("=")
+    key = key.strip()
+    if not sep or not key or any(not part for part in key.split(".")):
+        raise LegsimInputError(f"--set {assignment!r}: expected dotted.key=value, e.g. contact.mu_static=1.0")
+    raw = raw.strip()
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    return key, value
+
+
+def apply_override(raw: dict, key: str, value: Any) -> None:
+    """Set ``raw[a][b][c] = value`` for key ``"a.b.c"``, creating tables as needed."""
+    *parents, leaf = key.split(".")
+    table = raw
+    for i, part in enumerate(parents):
+        table = table.setdefault(part, {})
+        if not isinstance(table, dict):
+            raise LegsimInputError(f"--set {key}: {'.'.join(parents[: i + 1])} is a value, not a table")
+    table[leaf] = value
+
+
+def build_config(raw: dict) -> Config:
+    """Validate a nested dict into a frozen Config or raise LegsimInputError with one line."""
+    try:
+        return Config.model_validate(raw)
+    except ValidationError as err:
+        raise LegsimInputError(describe_validation_error(err)) from None
+
+
+def describe_validation_error(err: ValidationError) -> str:
+    """One line for the first error: the dotted key, what was wrong and what is allowed."""
+    first = err.errors(include_url=False)[0]
+    kind, ctx, got, loc = first["type"], first.get("ctx", {}), first.get("input"), first["loc"]
+    if kind == "extra_forbidden":
+        model, path = _walk(Config, loc[:-1])
+        return _unknown_key(model, path, str(loc[-1]))
+    if kind == "value_error":
+        return f"config error: {ctx.get('error', first['msg'])}"
+    model, path = _walk(Config, loc)
+    if kind == "missing" and len(loc) > len(path):  # a list too short for its tuple field
+        got = "a shorter list"
+        kind = "too_short"
+    unit = _unit_of(model, path[-1]) if path else ""
+    default = _default_of(model, path[-1]) if path else ""
+    return f"config error: {'.'.join(path) or 'config'} = {_show(got)}: {_allowed(kind, ctx, unit)}{default}"
+
+
+def _walk(model: type[BaseModel], loc: tuple) -> tuple[type[BaseModel], list[str]]:
+    """Follow an error location through nested sections: the innermost section holding the last
+    field, and the field path (union branch tags and tuple indices that follow are dropped)."""
+    path: list[str] = []
+    for part in loc:
+        if not isinstance(part, str) or part not in model.model_fields:
+            break
+        path.append(part)
+        annotation = model.model_fields[part].annotation
+        if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+            model = annotation
+        else:
+            break
+    return model, path
+
+
+def _unknown_key(model: type[BaseModel], path: list[str], bad: str) -> str:
+    fields = list(model.model_fields)
+    close = difflib.get_close_matches(bad, fields, n=1, cutoff=0.5)
+    hint = f"did you mean {'.'.join(path + close[:1])}?" if close else f"allowed: {', '.join(fields)}"
+    return f"config error: unknown key {'.'.join(path + [bad])}: {hint}"
+
+
+def _unit_of(model: type[BaseModel], name: str) -> str:
+    info = model.model_fields.get(name)
+    extra = info.json_schema_extra if info is not None else None
+    unit = extra.get("unit", "") if isinstance(extra, dict) else ""
+    return "" if unit in ("", "-") else f" [{unit}]"
+
+
+def _default_of(model: type[BaseModel], name: str) -> str:
+    info = model.model_fields.get(name)
+    if info is None or isinstance(info.default, BaseModel):
+        return ""
+    return f" (default {_toml_value(info.default)})"
+
+
+_BOUND_WORDS = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}
+
+
+def _allowed(kind: str, ctx: dict, unit: str) -> str:
+    if kind in _BOUND_WORDS:
+        bound = next(iter(ctx.values()))
+        return f"must be {_BOUND_WORDS[kind]} {bound:g}{unit}"
+    if kind in ("float_type", "float_parsing", "int_type", "int_from_float"):
+        return f"expected a {'whole ' if kind.startswith('int') else ''}number{unit}"
+    if kind == "literal_error":
+        return f"allowed values are {ctx.get('expected')}"
+    if kind in ("tuple_type", "too_short", "too_long"):
+        return f"expected a list of numbers{unit} of the default's length"
+    if kind in ("model_type", "dict_type"):
+        return "expected a table of keys"
+    if kind == "bool_type":
+        return "expected true or false"
+    if kind == "string_type":
+        return "expected a quoted string"
+    return kind.replace("_", " ")
+
+
+def _show(value: Any) -> str:
+    return json.dumps(value) if isinstance(value, (str, list, tuple)) else repr(value)
+
+
+def to_toml(config: BaseModel) -> str:
+    """Render a (resolved) config as TOML with every key and a ``# [unit] description`` comment."""
+    lines: list[str] = []
+    _emit_table(config, [], lines)
+    return "\n".join(lines).strip() + "\n"
+
+
+def _emit_table(section: BaseModel, path: list[str], lines: list[str]) -> None:
+    fields = type(section).model_fields
+    subsections = [name for name in fields if isinstance(getattr(section, name), BaseModel)]
+    if path:
+        lines += ["", f"[{'.'.join(path)}]"]
+    for name, info in fields.items():
+        if name in subsections:
+            continue
+        extra = info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
+        unit = extra.get("unit", "-")
+        comment = f"[{unit}] {info.description}" if unit != "-" else info.description
+        lines.append(f"{name} = {_toml_value(getattr(section, name))}  # {comment}")
+    for name in subsections:
+        _emit_table(getattr(section, name), path + [name], lines)
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value)
+    return "[" + ", ".join(_toml_value(v) for v in value) + "]"

@@ -1,0 +1,47 @@
+"""Terrain behind one interface: height and outward normal at (x, y), signed distance of points,
+and the MuJoCo geometry that stands for it (for trunk/leg collisions and for display).
+
+A plane through the origin inclined by ``slope_deg`` about the y axis rises along +x:
+height(x, y) = x·tan(θ), normal n = (-sin θ, 0, cos θ).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from legsim.core.rotations import quat_from_axis_angle
+
+
+@dataclass(frozen=True)
+class PlaneTerrain:
+    """Inclined plane through the world origin; ``slope_rad`` about +y (ground rises along +x)."""
+
+    slope_rad: float = 0.0
+
+    @property
+    def normal_w(self) -> np.ndarray:
+        """(3,) outward unit normal, world."""
+        return np.array([-np.sin(self.slope_rad), 0.0, np.cos(self.slope_rad)])
+
+    def height(self, xy: np.ndarray) -> np.ndarray:
+        """xy: (..., 2) world [m] -> (...,) ground height [m]."""
+        return np.asarray(xy)[..., 0] * np.tan(self.slope_rad)
+
+    def normal(self, xy: np.ndarray) -> np.ndarray:
+        """xy: (..., 2) world [m] -> (..., 3) outward unit normals."""
+        return np.broadcast_to(self.normal_w, np.asarray(xy).shape[:-1] + (3,))
+
+    def signed_distance(self, points_w: np.ndarray) -> np.ndarray:
+        """points_w: (..., 3) world [m] -> (...,) distance above the ground along the normal [m]."""
+        return np.asarray(points_w) @ self.normal_w
+
+    def geom_quat(self) -> np.ndarray:
+        """(4,) orientation (w, x, y, z) of a MuJoCo plane geom whose +z is the normal."""
+        return quat_from_axis_angle(np.array([0.0, 1.0, 0.0]), -self.slope_rad)
+
+
+def make_terrain(kind: str, slope_deg: float) -> PlaneTerrain:
+    """Terrain from the config's ``terrain`` table."""
+    if kind == "plane":
+        return PlaneTerrain(np.deg2rad(slope_deg))
+    raise ValueError(f"unknown terrain kind {kind!r}")

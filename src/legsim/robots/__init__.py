@@ -1,0 +1,1 @@
+"""Robot descriptions: parameters, geometry and mass properties (numpy only)."""

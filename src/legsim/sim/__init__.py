@@ -1,0 +1,1 @@
+"""The loop that wires physics, task and control, and records what happened."""

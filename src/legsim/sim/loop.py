@@ -1,0 +1,178 @@
+"""The one loop: it owns the order of operations and the rates.
+
+Every physics step (``sim.physics_dt``, default 1 ms):
+
+1. plant.begin_step()            MuJoCo kinematics, M(q), bias, contact geometry
+2. on planner ticks (100 Hz)     planner.update(attitude, velocity, command) -> joint references
+3. on control ticks (1 kHz)      references interpolated to now; feed-forward + joint PID -> τ_cmd
+4. plant.finish_step(τ_cmd)      drivers/motors, implicit contact solve, MuJoCo integration
+5. accumulators, fall check, and on log ticks a row of the time series
+
+Logic uses simulation time only; the wall clock is read for the real-time factor and nothing else.
+"""
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from legsim.control.feedforward import gravity_feedforward
+from legsim.core.config import Config
+from legsim.core.errors import SimulationDiverged
+from legsim.core.rotations import quat_to_rpy, rot_z
+from legsim.physics.plant import RobotState
+from legsim.sim.assemble import Rig, assemble, standing_pose
+from legsim.sim.metrics import Accumulators, summarize
+from legsim.sim.recorder import Recorder
+from legsim.task.planner import Plan
+
+ProgressCallback = Callable[[float], None]
+PROGRESS_EVERY_S = 0.1  # [s] of simulated time between progress callbacks
+
+
+@dataclass
+class RunOutcome:
+    """status: 'ok' | 'fell' | 'diverged'; message: why it stopped early (None if it did not);
+    columns: recorded time series; summary: summary.json content."""
+
+    status: str
+    message: str | None
+    columns: dict[str, np.ndarray]
+    summary: dict = field(default_factory=dict)
+
+
+def run(cfg: Config, rng: np.random.Generator, progress: ProgressCallback | None = None) -> RunOutcome:
+    """Simulate ``cfg`` from the standing pose. ``rng`` is the run's only source of randomness."""
+    loop = Loop(assemble(cfg), rng)
+    wall_start = time.perf_counter()
+    status, message = loop.run(progress)
+    wall_s = time.perf_counter() - wall_start
+    columns = loop.recorder.columns()
+    command = cfg.command
+    summary = summarize(
+        columns,
+        loop.acc,
+        total_mass=loop.rig.desc.total_mass,
+        commanded_speed=float(np.hypot(command.vx, command.vy)),
+        status=status,
+        fell_at_s=loop.fell_at_s,
+        seed=cfg.sim.seed,
+        wall_s=wall_s,
+    )
+    if message:
+        summary["error"] = message
+    return RunOutcome(status, message, columns, summary)
+
+
+class Loop:
+    """Per-run state of the loop: current plan and command, accumulators, recorder."""
+
+    def __init__(self, rig: Rig, rng: np.random.Generator):
+        self.rig, self.rng = rig, rng
+        cfg: Config = rig.cfg
+        s = cfg.sim
+        self.dt = s.physics_dt
+        self.control_every = round(s.control_dt / s.physics_dt)
+        self.planner_every = round(s.planner_dt / s.physics_dt)
+        self.log_every = round(s.log_dt / s.physics_dt)
+        self.n_steps = round(s.duration_s / s.physics_dt)
+        self.recorder = Recorder(self.n_steps // self.log_every + 1)
+        self.acc = Accumulators()
+        self.fell_at_s: float | None = None
+        self.torque_cmd = np.zeros(len(rig.plant.dof_idx))
+        self.q_ref = np.zeros_like(self.torque_cmd)
+        self.plan: Plan | None = None
+        self.state: RobotState | None = None
+        self.rpy = np.zeros(3)
+        qpos, feet_h = standing_pose(rig)
+        rig.plant.set_state(qpos)
+        rig.planner.reset(feet_h)
+        rig.pid.reset()
+
+    def run(self, progress: ProgressCallback | None) -> tuple[str, str | None]:
+        """Step to the end, a fall or a divergence; returns (status, message)."""
+        progress_every = max(1, round(PROGRESS_EVERY_S / self.dt))
+        try:
+            for k in range(self.n_steps):
+                if self._step(k):
+                    return "fell", f"fell at t = {self.fell_at_s:.3f} s"
+                if progress is not None and (k + 1) % progress_every == 0:
+                    progress((k + 1) * self.dt)
+        except SimulationDiverged as err:
+            return "diverged", str(err)
+        return "ok", None
+
+    def _step(self, k: int) -> bool:
+        """One physics step; True if the robot fell."""
+        plant, t = self.rig.plant, k * self.dt
+        plant.begin_step()
+        observe = k % self.control_every == 0 or k % self.log_every == 0
+        if observe:
+            self.state = plant.observe()
+            self.rpy = quat_to_rpy(self.state.base_quat)
+        if k % self.control_every == 0:
+            self._control(k, t)
+        plant.finish_step(self.torque_cmd)
+        self._accumulate()
+        if k % self.log_every == 0:
+            self._record(t)
+        return observe and self._fallen(t)
+
+    def _control(self, k: int, t: float) -> None:
+        rig, state = self.rig, self.state
+        if k % self.planner_every == 0:
+            v_heading = rot_z(self.rpy[2]).T @ state.base_linvel_w
+            self.plan = rig.planner.update(t, self.rpy[:2], v_heading, self._command(t))
+        plan = self.plan
+        self.q_ref = plan.q_ref + plan.qd_ref * (t - plan.time_s)
+        feedforward = 0.0
+        if rig.cfg.control.feedforward == "gravity":
+            feedforward = gravity_feedforward(
+                state.bias, state.foot_jac_w, plan.stance, rig.desc.total_mass, rig.plant.dof_idx
+            )
+        self.torque_cmd = rig.pid.step(self.q_ref, plan.qd_ref, state.q, feedforward)
+        error = self.q_ref - state.q
+        self.acc.tracking_sq_sum += float(error @ error)
+        self.acc.tracking_samples += len(error)
+
+    def _command(self, t: float) -> np.ndarray:
+        """(3,) vx, vy [m/s], yaw rate [rad/s], ramped up over command.ramp_s."""
+        c = self.rig.cfg.command
+        scale = min(1.0, t / c.ramp_s) if c.ramp_s > 0 else 1.0
+        return scale * np.array([c.vx, c.vy, c.yaw_rate])
+
+    def _accumulate(self) -> None:
+        plant, acc = self.rig.plant, self.acc
+        motor = plant.last_motor
+        acc.energy_J += float(np.maximum(motor.power, 0.0).sum()) * self.dt
+        acc.saturated_samples += int(np.count_nonzero(motor.voltage_saturated))
+        acc.voltage_samples += len(motor.voltage)
+        acc.foot_slip_m += float(plant.tangential_speed.sum()) * self.dt
+
+    def _fallen(self, t: float) -> bool:
+        fall = self.rig.cfg.fall
+        height = float(self.rig.plant.terrain.signed_distance(self.state.base_pos_w))
+        tilted = max(abs(self.rpy[0]), abs(self.rpy[1])) > np.deg2rad(fall.tilt_deg)
+        if tilted or height < fall.min_height:
+            self.fell_at_s = t
+            return True
+        return False
+
+    def _record(self, t: float) -> None:
+        state, plant, motor = self.state, self.rig.plant, self.rig.plant.last_motor
+        base = np.concatenate(
+            [state.base_pos_w, state.base_quat, self.rpy, state.base_linvel_w, state.base_angvel_b]
+        )
+        joints = np.stack([state.q, state.qd, self.q_ref, motor.torque, motor.current, motor.voltage])
+        stance = self.plan.stance if self.plan is not None else np.ones(4, dtype=bool)
+        feet = np.concatenate(
+            [
+                state.foot_pos_w,
+                plant.contact_force_w,
+                plant.contact.mode[:, None].astype(float),
+                stance[:, None].astype(float),
+            ],
+            axis=1,
+        )
+        self.recorder.record(t, base, joints, feet)

@@ -1,0 +1,1 @@
+"""Task layer (numpy only): gait phase, foot trajectories, foot placement, leg IK/FK, planner."""

@@ -1,0 +1,50 @@
+"""Gait schedule on a phase variable.
+
+The gait clock holds a phase φ [cycles] that advances by f·dt; leg i is at phase
+φ_i = (φ + offset_i) mod 1 and is in stance while φ_i < duty factor, in swing afterwards. Trot:
+diagonal pairs (FL, RR) and (FR, RL) in phase, the pairs half a cycle apart.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from legsim.core.layout import TROT_PHASE_OFFSET
+
+
+@dataclass(frozen=True)
+class GaitParams:
+    """step_frequency_hz: cycles per second [Hz]; duty_factor: stance fraction [-];
+    phase_offset: (4,) leg phase offsets [cycles]."""
+
+    step_frequency_hz: float
+    duty_factor: float
+    phase_offset: np.ndarray = field(default_factory=TROT_PHASE_OFFSET.copy)
+
+    @property
+    def period_s(self) -> float:
+        return 1.0 / self.step_frequency_hz
+
+    @property
+    def stance_duration_s(self) -> float:
+        return self.duty_factor / self.step_frequency_hz
+
+    @property
+    def swing_duration_s(self) -> float:
+        return (1.0 - self.duty_factor) / self.step_frequency_hz
+
+
+def leg_phases(phase: float, params: GaitParams) -> np.ndarray:
+    """Global phase [cycles] -> (4,) leg phases in [0, 1)."""
+    return (phase + params.phase_offset) % 1.0
+
+
+def in_stance(leg_phase: np.ndarray, params: GaitParams) -> np.ndarray:
+    """(4,) leg phases -> (4,) bool, True in stance."""
+    return leg_phase < params.duty_factor
+
+
+def swing_progress(leg_phase: np.ndarray, params: GaitParams) -> np.ndarray:
+    """(4,) leg phases -> (4,) swing progress s in [0, 1] (0 at lift-off, 1 at touch-down);
+    meaningless for stance legs."""
+    return np.clip((leg_phase - params.duty_factor) / (1.0 - params.duty_factor), 0.0, 1.0)

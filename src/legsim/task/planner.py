@@ -1,0 +1,129 @@
+"""Trot planner: gait clock, stance and swing foot targets, foot placement and leg IK.
+
+Targets are planned in the heading frame H (origin at the trunk centre, z up, x along the trunk's
+heading) with the ground assumed ``body_height`` below the trunk centre, then turned into the
+trunk frame (see :func:`attitude_correction`); by default they are used as trunk-frame targets,
+so the stance legs hold the trunk level. Stance feet move backwards at the commanded velocity; swing
+feet follow the cycloid of :mod:`legsim.task.swing` from their lift-off point to the Raibert
+touch-down point with zero velocity relative to the ground at both ends.
+
+Each update returns the joint references at this tick and at the next one, so the controller
+can interpolate between planner ticks (q_ref(t) = q_ref + qd_ref·(t - t_plan)).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from legsim.core.leg_geometry import LegGeometry
+from legsim.core.rotations import rot_x, rot_y
+from legsim.task.gait import GaitParams, in_stance, leg_phases, swing_progress
+from legsim.task.kinematics import leg_ik
+from legsim.task.placement import raibert_touchdown
+from legsim.task.swing import swing_position
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    """gait: phase schedule; body_height: trunk centre above ground [m]; step_height: swing apex
+    [m]; stance_width: extra lateral foot offset [m]; raibert_gain [s]; max_step_length [m]."""
+
+    gait: GaitParams
+    body_height: float
+    step_height: float
+    stance_width: float
+    raibert_gain: float
+    max_step_length: float
+    attitude_gain: float = 0.0
+
+
+@dataclass
+class Plan:
+    """Planner output at ``time_s``: q_ref, qd_ref (12,) [rad], [rad/s]; stance (4,) bool
+    (planned support legs); foot_h (4, 3) foot-centre targets in the heading frame [m]."""
+
+    time_s: float
+    q_ref: np.ndarray
+    qd_ref: np.ndarray
+    stance: np.ndarray
+    foot_h: np.ndarray
+
+
+class TrotPlanner:
+    """Holds the gait phase and the per-leg stance/swing anchors; ``update`` once per tick."""
+
+    def __init__(self, params: PlannerParams, geo: LegGeometry, dt: float):
+        self.params, self.geo, self.dt = params, geo, dt
+        self.nominal_h = nominal_footholds(params, geo)
+        self.reset()
+
+    def reset(self, foot_h: np.ndarray | None = None) -> None:
+        """Restart the gait with all feet in stance at ``foot_h`` (4, 3) [m] (default: nominal)."""
+        start = self.nominal_h if foot_h is None else np.asarray(foot_h, dtype=float)
+        self.phase = 0.0  # [cycles]
+        self.stance = np.ones(4, dtype=bool)
+        self.stance_pos_h = start.copy()
+        self.liftoff_h = start.copy()
+        self.touchdown_h = start.copy()
+
+    def update(self, time_s: float, roll_pitch: np.ndarray, v_heading: np.ndarray, command: np.ndarray) -> Plan:
+        """roll_pitch: (2,) measured trunk roll, pitch [rad]; v_heading: (3,) measured trunk
+        velocity in the heading frame [m/s]; command: (3,) vx, vy [m/s], yaw rate [rad/s]."""
+        p, gait = self.params, self.params.gait
+        v_cmd = np.array([command[0], command[1], 0.0])
+        phase_now = leg_phases(self.phase, gait)
+        phase_next = phase_now + gait.step_frequency_hz * self.dt
+        stance = in_stance(phase_now, gait)
+        lifting = self.stance & ~stance
+        landing = ~self.stance & stance
+        self.liftoff_h[lifting] = self.stance_pos_h[lifting]
+        self.stance_pos_h[landing] = self.touchdown_h[landing]
+
+        stance_vel = -(v_cmd + np.cross([0.0, 0.0, command[2]], self.stance_pos_h))
+        self.touchdown_h = raibert_touchdown(
+            self.nominal_h, v_cmd, command[2], v_heading, gait.stance_duration_s, p.raibert_gain, p.max_step_length
+        )
+        foot_now = self._feet(stance, swing_progress(phase_now, gait), stance_vel, v_cmd, 0.0)
+        foot_next = self._feet(stance, swing_progress(phase_next, gait), stance_vel, v_cmd, self.dt)
+        self.stance_pos_h[stance] = foot_next[stance]
+        self.stance, self.phase = stance, self.phase + gait.step_frequency_hz * self.dt
+
+        q_now = self.joint_targets(foot_now, roll_pitch)
+        q_next = self.joint_targets(foot_next, roll_pitch)
+        return Plan(time_s, q_now.reshape(-1), ((q_next - q_now) / self.dt).reshape(-1), stance, foot_now)
+
+    def _feet(self, stance, progress, stance_vel, v_cmd, ahead_s) -> np.ndarray:
+        """(4, 3) foot targets ``ahead_s`` after this tick (stance legs) at swing ``progress``."""
+        swing = swing_position(
+            self.liftoff_h, self.touchdown_h, progress, self.params.step_height, -v_cmd,
+            self.params.gait.swing_duration_s,
+        )
+        return np.where(stance[:, None], self.stance_pos_h + stance_vel * ahead_s, swing)
+
+    def joint_targets(self, foot_h: np.ndarray, roll_pitch: np.ndarray) -> np.ndarray:
+        """(4, 3) heading-frame foot targets -> (4, 3) joint angles within the joint limits [rad]."""
+        foot_b = foot_h @ attitude_correction(roll_pitch, self.params.attitude_gain).T
+        q, _ = leg_ik(foot_b - self.geo.hip_pos_b, self.geo)
+        return np.clip(q, self.geo.q_lower, self.geo.q_upper)
+
+
+def attitude_correction(roll_pitch: np.ndarray, gain: float) -> np.ndarray:
+    """(3, 3) rotation applied to heading-frame targets to get trunk-frame targets.
+
+    gain = 0: the targets are used in the trunk frame as they are, so the stance legs hold the
+    trunk parallel to the ground plane they assume (attitude is stiffly controlled). gain = 1:
+    targets are rotated by the measured roll/pitch into the trunk frame (p_b = R_rpᵀ p_H), which
+    places feet correctly in the world but leaves the attitude uncontrolled. In between, the
+    trunk is levelled with a fraction (1 - gain) of the leg stiffness.
+    """
+    roll, pitch = gain * np.asarray(roll_pitch)
+    return (rot_y(pitch) @ rot_x(roll)).T
+
+
+def nominal_footholds(params: PlannerParams, geo: LegGeometry) -> np.ndarray:
+    """(4, 3) nominal foot centres in the heading frame: under the hips, ``abad_offset +
+    stance_width`` outwards, foot centre a foot radius above the ground [m]."""
+    lateral = geo.side * (geo.abad_offset + params.stance_width)
+    feet = geo.hip_pos_b + np.stack([np.zeros(4), lateral, np.zeros(4)], axis=1)
+    feet[:, 2] = -(params.body_height - geo.foot_radius)
+    return feet

@@ -1,0 +1,38 @@
+"""Swing-foot trajectory: a cycloid from lift-off to touch-down with a step height.
+
+With progress s ∈ [0, 1] over a swing of duration T and end velocity v_end (the velocity the foot
+must have at both ends in the planning frame, e.g. -v_body so that it is at rest on the ground):
+
+    c(s) = s - sin(2πs)/(2π)                 (c(0)=0, c(1)=1, c'(0)=c'(1)=0)
+    p(s) = p0 + (p1 - p0)·c(s) + v_end·T·(s - c(s)) + ẑ·h·(1 - cos 2πs)/2
+
+so p(0) = p0, p(1) = p1, ṗ(0) = ṗ(1) = v_end, and the apex is h above the chord at s = 1/2.
+"""
+
+import numpy as np
+
+
+def cycloid(s: np.ndarray) -> np.ndarray:
+    """Normalised cycloid c(s) = s - sin(2πs)/(2π), s: (...,) in [0, 1]."""
+    return s - np.sin(2 * np.pi * s) / (2 * np.pi)
+
+
+def swing_position(p0, p1, s, height, v_end, duration) -> np.ndarray:
+    """Swing foot positions.
+
+    p0, p1: (n, 3) lift-off and touch-down points [m]; s: (n,) progress [-]; height: apex
+    height above the chord [m]; v_end: (n, 3) or (3,) end velocity [m/s]; duration: swing
+    time T [s]. Returns (n, 3) [m].
+    """
+    s = np.asarray(s, dtype=float)[:, None]
+    c = cycloid(s)
+    lift = height * (1.0 - np.cos(2 * np.pi * s)) / 2.0
+    return p0 + (p1 - p0) * c + np.asarray(v_end) * duration * (s - c) + lift * np.array([0.0, 0.0, 1.0])
+
+
+def swing_velocity(p0, p1, s, height, v_end, duration) -> np.ndarray:
+    """Time derivative of :func:`swing_position` (ds/dt = 1/T), (n, 3) [m/s]."""
+    s = np.asarray(s, dtype=float)[:, None]
+    dc = 1.0 - np.cos(2 * np.pi * s)
+    dlift = height * np.pi * np.sin(2 * np.pi * s)
+    return ((p1 - p0) * dc + dlift * np.array([0.0, 0.0, 1.0])) / duration + np.asarray(v_end) * (1.0 - dc)
