@@ -57,11 +57,15 @@ def _collision_geom(body, **kwargs):
     return geom
 
 
-def build_quadruped_spec(desc: QuadrupedDescription, physics_dt: float, terrain: PlaneTerrain) -> mujoco.MjSpec:
-    """MjSpec of the quadruped (free-floating trunk, 12 hinge joints with motor actuators)."""
+def build_quadruped_spec(
+    desc: QuadrupedDescription, physics_dt: float, terrain: PlaneTerrain, fixed_base: bool = False
+) -> mujoco.MjSpec:
+    """MjSpec of the quadruped: trunk on a free joint ``root`` (or welded to the world 0.5 m up
+    when ``fixed_base``), 12 hinge joints with torque actuators of the same names."""
     spec = new_spec(physics_dt, terrain)
     trunk = spec.worldbody.add_body(name="trunk", pos=[0.0, 0.0, 0.5])
-    trunk.add_freejoint(name="root")
+    if not fixed_base:
+        trunk.add_freejoint(name="root")
     add_inertial(trunk, desc.trunk)
     _collision_geom(trunk, name="trunk", type=mujoco.mjtGeom.mjGEOM_BOX, size=desc.body_size / 2, rgba=TRUNK_RGBA)
     trunk.add_site(name="imu", pos=[0.0, 0.0, 0.0])
