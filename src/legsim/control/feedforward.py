@@ -11,6 +11,7 @@ contact-point Jacobian.
 """
 
 import numpy as np
+from numba import njit
 
 GRAVITY = 9.81  # [m/s²]
 
@@ -19,10 +20,17 @@ def gravity_feedforward(bias, foot_jac_w, stance, total_mass, joint_dofs) -> np.
     """bias: (nv,) C q̇ + G [N, N·m]; foot_jac_w: (4, 3, nv) world contact Jacobians;
     stance: (4,) bool support legs; total_mass [kg]; joint_dofs: (12,) dof indices of the joints.
     Returns (12,) feed-forward joint torques [N·m]."""
-    n_stance = int(np.count_nonzero(stance))
+    return _gravity_feedforward(bias, foot_jac_w, stance, total_mass * GRAVITY, joint_dofs)
+
+
+@njit(cache=True)
+def _gravity_feedforward(bias, foot_jac_w, stance, weight, joint_dofs):
     torque = bias[joint_dofs].copy()
+    n_stance = np.count_nonzero(stance)
     if n_stance == 0:
         return torque
-    support = total_mass * GRAVITY / n_stance
-    vertical_rows = foot_jac_w[stance, 2, :][:, joint_dofs]  # (n_stance, 12)
-    return torque - support * vertical_rows.sum(axis=0)
+    support = weight / n_stance
+    for i in range(stance.shape[0]):
+        if stance[i]:
+            torque -= support * foot_jac_w[i, 2][joint_dofs]
+    return torque

@@ -16,6 +16,7 @@ Using the measured position for the derivative avoids a kick when q_ref jumps, a
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 
 @dataclass(frozen=True)
@@ -39,35 +40,52 @@ class JointPid:
 
     def __init__(self, gains: PidGains, dt: float):
         self.gains, self.dt = gains, dt
-        self.alpha = float(np.exp(-2.0 * np.pi * gains.derivative_cutoff_hz * dt))
         n = len(gains.kp)
+        self._gain_rows = np.stack([gains.kp, gains.ki, gains.kd]).astype(float)
+        self._constants = np.array(
+            [
+                dt,
+                np.exp(-2.0 * np.pi * gains.derivative_cutoff_hz * dt),
+                gains.integral_limit,
+                gains.torque_limit,
+                1.0 if gains.anti_windup == "back_calculation" else 0.0,
+                gains.back_calculation_gain,
+            ]
+        )
         self.integral = np.zeros(n)
         self.rate = np.zeros(n)
-        self.last_q: np.ndarray | None = None
+        self.last_q = np.zeros(n)
+        self.started = np.zeros(1, dtype=np.bool_)
 
     def reset(self) -> None:
         self.integral[:] = 0.0
         self.rate[:] = 0.0
-        self.last_q = None
+        self.started[0] = False
 
     def step(self, q_ref, qd_ref, q, tau_ff) -> np.ndarray:
         """q_ref, qd_ref, q, tau_ff: (n,) [rad], [rad/s], [rad], [N·m] -> saturated torque (n,) [N·m]."""
-        g, dt = self.gains, self.dt
-        if self.last_q is not None:
-            raw = (q - self.last_q) / dt
-            self.rate = self.alpha * self.rate + (1.0 - self.alpha) * raw
-        self.last_q = q.copy()
-        error = q_ref - q
-        unsat = g.kp * error + self.integral + g.kd * (qd_ref - self.rate) + tau_ff
-        torque = np.clip(unsat, -g.torque_limit, g.torque_limit)
-        self._integrate(error, unsat, torque)
+        torque = np.empty(len(q))
+        feedforward = np.broadcast_to(np.asarray(tau_ff, dtype=float), torque.shape)
+        _pid_step(
+            q_ref, qd_ref, q, feedforward, self._gain_rows, self._constants,
+            self.integral, self.rate, self.last_q, self.started, torque,
+        )
         return torque
 
-    def _integrate(self, error, unsat, torque) -> None:
-        g, dt = self.gains, self.dt
-        if g.anti_windup == "back_calculation":
-            self.integral += (g.ki * error + g.back_calculation_gain * (torque - unsat)) * dt
-        else:
-            pushing_out = (unsat != torque) & (np.sign(error) == np.sign(unsat))
-            self.integral += np.where(pushing_out, 0.0, g.ki * error * dt)
-        np.clip(self.integral, -g.integral_limit, g.integral_limit, out=self.integral)
+
+@njit(cache=True)
+def _pid_step(q_ref, qd_ref, q, tau_ff, gains, constants, integral, rate, last_q, started, torque):
+    dt, alpha, integral_limit, torque_limit, back_calc, k_b = constants
+    for j in range(q.shape[0]):
+        if started[0]:
+            rate[j] = alpha * rate[j] + (1.0 - alpha) * (q[j] - last_q[j]) / dt
+        last_q[j] = q[j]
+        error = q_ref[j] - q[j]
+        unsat = gains[0, j] * error + integral[j] + gains[2, j] * (qd_ref[j] - rate[j]) + tau_ff[j]
+        torque[j] = min(max(unsat, -torque_limit), torque_limit)
+        if back_calc:
+            integral[j] += (gains[1, j] * error + k_b * (torque[j] - unsat)) * dt
+        elif not (torque[j] != unsat and error * unsat > 0.0):
+            integral[j] += gains[1, j] * error * dt
+        integral[j] = min(max(integral[j], -integral_limit), integral_limit)
+    started[0] = True

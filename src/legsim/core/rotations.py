@@ -1,5 +1,7 @@
 """Rotation helpers (numpy only). Quaternions are (w, x, y, z), as in MuJoCo."""
 
+import math
+
 import numpy as np
 
 
@@ -18,11 +20,20 @@ def quat_to_matrix(quat: np.ndarray) -> np.ndarray:
 def quat_to_rpy(quat: np.ndarray) -> np.ndarray:
     """quat: (..., 4) (w, x, y, z) -> (..., 3) roll, pitch, yaw [rad] (ZYX Tait-Bryan angles)."""
     q = np.asarray(quat, dtype=float)
+    if q.ndim == 1:  # one quaternion: scalar math is ~20x faster than array ops on 4 numbers
+        return np.array(_rpy(*q))
     w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
     pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
     yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
     return np.stack([roll, pitch, yaw], axis=-1)
+
+
+def _rpy(w: float, x: float, y: float, z: float) -> tuple[float, float, float]:
+    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = math.asin(min(1.0, max(-1.0, 2 * (w * y - z * x))))
+    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return roll, pitch, yaw
 
 
 def rot_x(angle: float) -> np.ndarray:

@@ -11,6 +11,7 @@ joint speed.
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 
 @dataclass(frozen=True)
@@ -52,6 +53,11 @@ class MotorOutput:
     voltage_saturated: np.ndarray
     power: np.ndarray
 
+    def positive_energy(self, dt: float) -> float:
+        """Electrical energy drawn from the supply over a step of ``dt`` [s], regeneration not
+        credited: Σ max(V·ī, 0)·dt [J]."""
+        return float(np.maximum(self.power, 0.0).sum()) * dt
+
 
 class MotorBank:
     """n identical DC motors and drivers; holds the armature currents (n,) [A]."""
@@ -61,31 +67,64 @@ class MotorBank:
         self.dt = dt
         self.current = np.zeros(n)
         tau_e = params.inductance / params.resistance
-        self._decay = np.exp(-dt / tau_e)  # current decay over one step
-        self._mean_weight = tau_e / dt * (1.0 - self._decay)  # mean of the decaying part
+        decay = np.exp(-dt / tau_e)  # current decay over one step
+        self._constants = np.array(
+            [
+                params.resistance,
+                params.kt * params.gear_ratio,
+                params.ke * params.gear_ratio,
+                params.supply_voltage,
+                params.current_limit,
+                decay,
+                tau_e / dt * (1.0 - decay),  # mean of the decaying part over the step
+            ]
+        )
+        self.output = MotorOutput(*(np.zeros(n) for _ in range(3)), np.zeros(n, dtype=np.bool_), np.zeros(n))
 
     def reset(self) -> None:
         self.current[:] = 0.0
 
     def driver_voltage(self, torque_cmd: np.ndarray, joint_speed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """torque_cmd, joint_speed: (n,) [N·m], [rad/s] -> voltage (n,) [V], saturated (n,) bool."""
-        p = self.params
-        current_cmd = np.clip(torque_cmd / (p.kt * p.gear_ratio), -p.current_limit, p.current_limit)
-        voltage = p.resistance * current_cmd + p.ke * p.gear_ratio * joint_speed
-        saturated = np.abs(voltage) > p.supply_voltage
-        return np.clip(voltage, -p.supply_voltage, p.supply_voltage), saturated
+        voltage, saturated = np.zeros(len(torque_cmd)), np.zeros(len(torque_cmd), dtype=np.bool_)
+        _driver(np.asarray(torque_cmd, float), np.asarray(joint_speed, float), self._constants, voltage, saturated)
+        return voltage, saturated
 
     def apply_voltage(self, voltage: np.ndarray, joint_speed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Advance the currents one step; voltage, joint_speed: (n,) -> (torque [N·m], mean current [A])."""
-        p = self.params
-        steady = (voltage - p.ke * p.gear_ratio * joint_speed) / p.resistance
-        start = self.current
-        mean = steady + (start - steady) * self._mean_weight
-        self.current = steady + (start - steady) * self._decay
-        return p.kt * p.gear_ratio * mean, mean
+        torque, mean = np.zeros(len(voltage)), np.zeros(len(voltage))
+        _motor(np.asarray(voltage, float), np.asarray(joint_speed, float), self._constants, self.current, torque, mean)
+        return torque, mean
 
     def step(self, torque_cmd: np.ndarray, joint_speed: np.ndarray) -> MotorOutput:
-        """Driver and motor for one step: torque command (n,) [N·m] at joint speed (n,) [rad/s]."""
-        voltage, saturated = self.driver_voltage(torque_cmd, joint_speed)
-        torque, current = self.apply_voltage(voltage, joint_speed)
-        return MotorOutput(torque, voltage, current, saturated, voltage * current)
+        """Driver and motor for one step: torque command (n,) [N·m] at joint speed (n,) [rad/s].
+        The returned MotorOutput is reused (overwritten) by the next call."""
+        out = self.output
+        _driver(torque_cmd, joint_speed, self._constants, out.voltage, out.voltage_saturated)
+        _motor(out.voltage, joint_speed, self._constants, self.current, out.torque, out.current)
+        np.multiply(out.voltage, out.current, out=out.power)
+        return out
+
+
+@njit(cache=True)
+def _driver(torque_cmd, joint_speed, constants, voltage, saturated):
+    """V = R·clip(τ/(Kt N), ±I_max) + Ke N ω, clipped to ±V_supply; writes voltage, saturated."""
+    resistance, torque_per_amp, emf_per_rad, supply, current_limit = constants[0:5]
+    for j in range(torque_cmd.shape[0]):
+        current_cmd = min(max(torque_cmd[j] / torque_per_amp, -current_limit), current_limit)
+        v = resistance * current_cmd + emf_per_rad * joint_speed[j]
+        saturated[j] = abs(v) > supply
+        voltage[j] = min(max(v, -supply), supply)
+
+
+@njit(cache=True)
+def _motor(voltage, joint_speed, constants, current, torque, mean_current):
+    """Exact zero-order-hold step of L di/dt = V - R i - Ke N ω; writes current (end of step),
+    mean_current over the step and torque = Kt N ī."""
+    resistance, torque_per_amp, emf_per_rad = constants[0:3]
+    decay, mean_weight = constants[5], constants[6]
+    for j in range(voltage.shape[0]):
+        steady = (voltage[j] - emf_per_rad * joint_speed[j]) / resistance
+        mean_current[j] = steady + (current[j] - steady) * mean_weight
+        current[j] = steady + (current[j] - steady) * decay
+        torque[j] = torque_per_amp * mean_current[j]

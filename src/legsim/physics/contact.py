@@ -14,15 +14,26 @@ Normal force (never pulls):   F_n = k (δ + θ h δ̇') + c δ̇' ≥ 0,   δ̇'
 Stick (anchor spring):        F_t = -k_t (e + θ h v_t') - c_t v_t',  |F_t| ≤ μs F_n
 Slip:                         F_t = -μd F_n ŝ   (ŝ: unit sliding direction)
 
-The spring is symplectic (θ = 0, no numerical loss of rebound energy) while the contact
-oscillation is resolved (Ω² = h² k W_ii ≤ 2) and blends towards trapezoidal (θ → 1/2,
-unconditionally stable) when it is not; the dampers are always implicit. The active set moves
-contacts between separated / stick / slip until the forces satisfy their constraints.
+e is the tangential offset of the contact point from its stiction anchor on the ground. The
+spring is symplectic (θ = 0, no numerical loss of rebound energy) while the contact oscillation is
+resolved (Ω² = h² k Σ_j |W_ij| ≤ 2) and blends towards trapezoidal (θ → 1/2, unconditionally
+stable) when it is not; the dampers are always implicit. The active set moves contacts between
+separated / stick / slip until forces and end velocities satisfy their mode:
+
+- separated if the solved F_n < 0; brought back if it penetrates and its spring would push;
+- stick -> slip when |F_t| > μs F_n (ŝ opposite to the force that stiction needed);
+- slip -> stick when the sliding velocity would reverse within the step, or at the start of a
+  step when it is below ``stick_speed``; a contact that lands faster than that lands sliding.
+
+The solve is a numba kernel (small dense systems, scalar loops) because it runs every physics step.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
+
+from legsim.physics.small_linalg import lu_solve
 
 NONE, STICK, SLIP = 0, 1, 2
 MAX_ACTIVE_SET_ITERATIONS = 12
@@ -41,6 +52,20 @@ class ContactParams:
     tangential_damping: float
     stick_speed: float
 
+    def as_array(self) -> np.ndarray:
+        """(7,) in field order, for the kernel."""
+        return np.array(
+            [
+                self.stiffness,
+                self.damping,
+                self.mu_static,
+                self.mu_dynamic,
+                self.tangential_stiffness,
+                self.tangential_damping,
+                self.stick_speed,
+            ]
+        )
+
 
 class ContactLayer:
     """State (mode and stiction anchor per point) and the implicit solve for n point contacts."""
@@ -49,110 +74,165 @@ class ContactLayer:
         self.params = params
         self.dt = dt
         self.n = n_points
-        self.mode = np.zeros(n_points, dtype=np.int8)  # NONE / STICK / SLIP
+        self.mode = np.zeros(n_points, dtype=np.int64)  # NONE / STICK / SLIP
         self.anchor_w = np.zeros((n_points, 3))  # stiction anchors on the ground, world [m]
         self.slip_dir = np.zeros((n_points, 2))  # unit sliding direction in (t1, t2)
-        self._eye = np.eye(3 * n_points)
-        self._normal_rows = np.arange(n_points) * 3 + 2
+        self.param_array = params.as_array()
 
     def reset(self) -> None:
         self.mode[:] = NONE
 
     def solve(self, depth, point_w, frames, v_now, v_free, W) -> np.ndarray:
-        """Contact forces for this step.
+        """Contact forces for this step; updates modes and anchors.
 
         depth: (n,) penetration [m]; point_w: (n, 3) contact points, world [m];
         frames: (n, 3, 3) rows t1, t2, n (world); v_now, v_free: (n, 3) local [m/s];
         W: (3n, 3n) local Delassus operator [1/kg].
         Returns F: (n, 3) local forces on the robot [N] (t1, t2, n).
         """
-        self._update_modes(depth, point_w, v_now)
-        offset = np.einsum("nij,nj->ni", frames[:, :2, :], point_w - self.anchor_w)  # (n, 2) [m]
-        gain = self._implicit_gains(W)
         force = np.zeros((self.n, 3))
-        for _ in range(MAX_ACTIVE_SET_ITERATIONS):
-            force = self._solve_linear(depth, offset, v_free, W, gain)
-            v_end = (v_free.reshape(-1) + self.dt * W @ force.reshape(-1)).reshape(self.n, 3)
-            if not self._switch_modes(force, v_end, depth, gain, point_w, offset):
-                break
-        return self._project(force)
-
-    def _update_modes(self, depth, point_w, v_now) -> None:
-        touching = depth > 0.0
-        self.mode[~touching] = NONE
-        speed = np.linalg.norm(v_now[:, :2], axis=1)
-        slow = speed < self.params.stick_speed
-        self._activate(touching & (self.mode == NONE), slow, point_w, v_now, speed)
-        resting = (self.mode == SLIP) & slow
-        self.mode[resting] = STICK
-        self.anchor_w[resting] = point_w[resting]
-        sliding = self.mode == SLIP
-        self.slip_dir[sliding] = v_now[sliding, :2] / speed[sliding, None]
-
-    def _activate(self, which, slow, point_w, v_tangential, speed) -> None:
-        """Bring contacts into play: sticking if they barely slide, else sliding along their
-        tangential velocity (a foot that lands while moving lands sliding)."""
-        stick, slip = which & slow, which & ~slow
-        self.mode[stick] = STICK
-        self.anchor_w[stick] = point_w[stick]
-        self.mode[slip] = SLIP
-        self.slip_dir[slip] = v_tangential[slip, :2] / speed[slip, None]
-
-    def _implicit_gains(self, W) -> np.ndarray:
-        """(3n,) damping-like gains d = θ k h + c per row, θ from the resolved-oscillation test."""
-        p, h = self.params, self.dt
-        stiffness = np.tile([p.tangential_stiffness, p.tangential_stiffness, p.stiffness], self.n)
-        damping = np.tile([p.tangential_damping, p.tangential_damping, p.damping], self.n)
-        omega_h_sq = h * h * stiffness * np.abs(W).sum(axis=1)  # Gershgorin bound on (ω h)²
-        theta = np.clip(0.5 * (1.0 - 2.0 / np.maximum(omega_h_sq, 1e-12)), 0.0, 0.5)
-        return theta * stiffness * h + damping
-
-    def _solve_linear(self, depth, offset, v_free, W, gain) -> np.ndarray:
-        p, h, n = self.params, self.dt, self.n
-        A = self._eye + h * gain[:, None] * W
-        b = -gain * v_free.reshape(-1)
-        b[self._normal_rows] += p.stiffness * depth
-        b_t = b.reshape(n, 3)[:, :2]
-        b_t -= p.tangential_stiffness * offset
-        for i in np.flatnonzero(self.mode != STICK):
-            rows = slice(3 * i, 3 * i + 2)
-            A[rows] = self._eye[rows]
-            b[rows] = 0.0
-            if self.mode[i] == SLIP:
-                A[rows, 3 * i + 2] = p.mu_dynamic * self.slip_dir[i]
-            else:
-                A[3 * i + 2] = self._eye[3 * i + 2]
-                b[3 * i + 2] = 0.0
-        return np.linalg.solve(A, b).reshape(n, 3)
-
-    def _switch_modes(self, force, v_end, depth, gain, point_w, offset) -> bool:
-        """Move contacts whose force or end velocity violates their mode; True if any changed.
-
-        force: (n, 3) solved forces; v_end: (n, 3) end-of-step velocities that they produce.
-        """
-        p = self.params
-        separating = (self.mode != NONE) & (force[:, 2] < 0.0)
-        spring = p.stiffness * depth - gain[self._normal_rows] * v_end[:, 2]
-        pressing = (self.mode == NONE) & (depth > 0.0) & (spring > 0.0)
-        tangential = np.linalg.norm(force[:, :2], axis=1)
-        breaking = (self.mode == STICK) & ~separating & (tangential > p.mu_static * force[:, 2])
-        reversing = (self.mode == SLIP) & ~separating & (np.sum(v_end[:, :2] * self.slip_dir, axis=1) < 0.0)
-        self.mode[separating] = NONE
-        speed = np.linalg.norm(v_end[:, :2], axis=1)
-        self._activate(pressing, speed < p.stick_speed, point_w, v_end, np.maximum(speed, 1e-12))
-        self.mode[breaking] = SLIP
-        self.slip_dir[breaking] = -force[breaking, :2] / tangential[breaking, None]
-        self.mode[reversing] = STICK
-        self.anchor_w[reversing] = point_w[reversing]
-        offset[reversing | pressing] = 0.0
-        return bool((separating | pressing | breaking | reversing).any())
-
-    def _project(self, force) -> np.ndarray:
-        """Safety net if the active set did not settle: no pulling, tangential force in the cone."""
-        force[:, 2] = np.maximum(force[:, 2], 0.0)
-        force[self.mode == NONE] = 0.0
-        limit = self.params.mu_static * force[:, 2]
-        tangential = np.linalg.norm(force[:, :2], axis=1)
-        over = tangential > limit
-        force[over, :2] *= (limit[over] / tangential[over])[:, None]
+        solve_contacts(
+            depth, point_w, frames, v_now, v_free, W, self.mode, self.anchor_w, self.slip_dir,
+            self.param_array, self.dt, force,
+        )
         return force
+
+
+@njit(cache=True)
+def solve_contacts(depth, point_w, frames, v_now, v_free, W, mode, anchor_w, slip_dir, params, dt, force):
+    """Kernel of :meth:`ContactLayer.solve`; writes ``force`` (n, 3) and updates the state arrays
+    ``mode`` (n,), ``anchor_w`` (n, 3), ``slip_dir`` (n, 2) in place. params: ContactParams.as_array()."""
+    stick_speed = params[6]
+    n = depth.shape[0]
+    for i in range(n):
+        speed = np.hypot(v_now[i, 0], v_now[i, 1])
+        if depth[i] <= 0.0:
+            mode[i] = NONE
+        elif mode[i] == NONE:
+            _activate(i, speed, v_now, point_w, mode, anchor_w, slip_dir, stick_speed)
+        elif mode[i] == SLIP:
+            if speed < stick_speed:
+                mode[i] = STICK
+                anchor_w[i] = point_w[i]
+            else:
+                slip_dir[i, 0], slip_dir[i, 1] = v_now[i, 0] / speed, v_now[i, 1] / speed
+    offset = _anchor_offsets(point_w, frames, anchor_w)
+    gain = _implicit_gains(W, params, dt, n)
+    v_end = np.empty((n, 3))
+    for _ in range(MAX_ACTIVE_SET_ITERATIONS):
+        _solve_linear(depth, offset, v_free, W, gain, mode, slip_dir, params, dt, force)
+        _end_velocity(v_free, W, force, dt, v_end)
+        if not _switch_modes(force, v_end, depth, gain, point_w, offset, mode, anchor_w, slip_dir, params):
+            break
+    _project(force, mode, params[2])
+
+
+@njit(cache=True)
+def _end_velocity(v_free, W, force, dt, v_end):
+    """v_end = v_free + h W F, all (n, 3) local (W (3n, 3n))."""
+    n = v_free.shape[0]
+    for r in range(3 * n):
+        s = 0.0
+        for c in range(3 * n):
+            s += W[r, c] * force[c // 3, c % 3]
+        v_end[r // 3, r % 3] = v_free[r // 3, r % 3] + dt * s
+
+
+@njit(cache=True)
+def _activate(i, speed, velocity, point_w, mode, anchor_w, slip_dir, stick_speed):
+    """Bring contact i into play: sticking if it barely slides, else sliding along its velocity."""
+    if speed < stick_speed:
+        mode[i] = STICK
+        anchor_w[i] = point_w[i]
+    else:
+        mode[i] = SLIP
+        slip_dir[i, 0], slip_dir[i, 1] = velocity[i, 0] / speed, velocity[i, 1] / speed
+
+
+@njit(cache=True)
+def _anchor_offsets(point_w, frames, anchor_w):
+    """(n, 2) tangential offsets of the contact points from their anchors [m]."""
+    n = point_w.shape[0]
+    offset = np.zeros((n, 2))
+    for i in range(n):
+        for a in range(2):
+            offset[i, a] = frames[i, a] @ (point_w[i] - anchor_w[i])
+    return offset
+
+
+@njit(cache=True)
+def _implicit_gains(W, params, dt, n):
+    """(3n,) gains d = θ k h + c per row, θ from the resolved-oscillation test (Gershgorin)."""
+    gain = np.empty(3 * n)
+    for r in range(3 * n):
+        normal = r % 3 == 2
+        stiffness = params[0] if normal else params[4]
+        damping = params[1] if normal else params[5]
+        omega_h_sq = dt * dt * stiffness * np.sum(np.abs(W[r]))
+        theta = min(max(0.5 * (1.0 - 2.0 / max(omega_h_sq, 1e-12)), 0.0), 0.5)
+        gain[r] = theta * stiffness * dt + damping
+    return gain
+
+
+@njit(cache=True)
+def _solve_linear(depth, offset, v_free, W, gain, mode, slip_dir, params, dt, force):
+    """Solve the linear system of the current modes; writes ``force`` (n, 3)."""
+    n = depth.shape[0]
+    A = np.eye(3 * n)
+    b = np.zeros(3 * n)
+    for i in range(n):
+        rows = (3 * i, 3 * i + 1, 3 * i + 2)
+        if mode[i] == NONE:
+            continue
+        normal = rows[2]
+        A[normal] += dt * gain[normal] * W[normal]
+        b[normal] = params[0] * depth[i] - gain[normal] * v_free[i, 2]
+        for a in range(2):
+            r = rows[a]
+            if mode[i] == STICK:
+                A[r] += dt * gain[r] * W[r]
+                b[r] = -params[4] * offset[i, a] - gain[r] * v_free[i, a]
+            else:
+                A[r, normal] = params[3] * slip_dir[i, a]
+    force[:] = lu_solve(A, b).reshape(n, 3)
+
+
+@njit(cache=True)
+def _switch_modes(force, v_end, depth, gain, point_w, offset, mode, anchor_w, slip_dir, params):
+    """Move contacts whose force or end velocity violates their mode; True if any changed."""
+    changed = False
+    for i in range(depth.shape[0]):
+        normal, tangential = force[i, 2], np.hypot(force[i, 0], force[i, 1])
+        if mode[i] != NONE and normal < 0.0:
+            mode[i] = NONE
+            changed = True
+        elif mode[i] == NONE:
+            if depth[i] > 0.0 and params[0] * depth[i] - gain[3 * i + 2] * v_end[i, 2] > 0.0:
+                speed = np.hypot(v_end[i, 0], v_end[i, 1])
+                _activate(i, speed, v_end, point_w, mode, anchor_w, slip_dir, params[6])
+                offset[i] = 0.0
+                changed = True
+        elif mode[i] == STICK and tangential > params[2] * normal:
+            mode[i] = SLIP
+            slip_dir[i, 0], slip_dir[i, 1] = -force[i, 0] / tangential, -force[i, 1] / tangential
+            changed = True
+        elif mode[i] == SLIP and v_end[i, 0] * slip_dir[i, 0] + v_end[i, 1] * slip_dir[i, 1] < 0.0:
+            mode[i] = STICK
+            anchor_w[i] = point_w[i]
+            offset[i] = 0.0
+            changed = True
+    return changed
+
+
+@njit(cache=True)
+def _project(force, mode, mu_static):
+    """Safety net if the active set did not settle: no pulling, tangential force in the cone."""
+    for i in range(force.shape[0]):
+        if mode[i] == NONE or force[i, 2] < 0.0:
+            force[i] = 0.0
+            continue
+        tangential = np.hypot(force[i, 0], force[i, 1])
+        limit = mu_static * force[i, 2]
+        if tangential > limit:
+            force[i, 0] *= limit / tangential
+            force[i, 1] *= limit / tangential

@@ -9,8 +9,13 @@ One physics step is split around MuJoCo's own pipeline:
    contact layer solves for the contact forces that make the Kelvin-Voigt/stiction laws hold at the
    end of the step given everything else (W = J M⁻¹ Jᵀ); Jᵀ F goes into qfrc_applied; mj_step2
    (actuation, MuJoCo's own constraints for trunk/leg collisions and joint limits, Euler).
+
+The plant also keeps running totals over all steps since ``set_state``: electrical energy drawn
+(positive power only) [J], voltage-saturated motor samples, and sliding distance of points in
+contact [m].
 """
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -19,6 +24,7 @@ import numpy as np
 from legsim.core.errors import SimulationDiverged
 from legsim.physics.actuator import MotorBank, MotorOutput, MotorParams
 from legsim.physics.contact import NONE, ContactLayer, ContactParams
+from legsim.physics.contact_dynamics import contact_geometry, contact_step
 from legsim.physics.terrain import PlaneTerrain
 
 UNSTABLE_WARNINGS = (
@@ -30,7 +36,9 @@ UNSTABLE_WARNINGS = (
 
 @dataclass
 class RobotState:
-    """What the loop hands to the task and control layers (all numpy, copies).
+    """What the loop hands to the task and control layers (numpy arrays).
+
+    The plant refreshes one RobotState in place at every ``observe()``: copy what you keep.
 
     time_s: simulation time [s]
     q, qd: (nj,) joint angles [rad] and rates [rad/s]
@@ -73,24 +81,31 @@ class Plant:
         self.model, self.data = model, mujoco.MjData(model)
         self.terrain = terrain
         self.dt = model.opt.timestep
-        self.site_ids = np.array([model.site(s).id for s in contact_sites], dtype=int)
-        self.site_body = model.site_bodyid[self.site_ids].copy()
-        self.radius = np.asarray(contact_radius, dtype=float)
-        self.contact = ContactLayer(contact, len(contact_sites), self.dt)
-        self.qpos_idx = np.array([model.jnt_qposadr[model.joint(j).id] for j in joints], dtype=int)
-        self.dof_idx = np.array([model.jnt_dofadr[model.joint(j).id] for j in joints], dtype=int)
-        self.actuator_ids = np.array([model.actuator(j).id for j in joints], dtype=int)
-        self.motors = MotorBank(motor, len(joints), self.dt) if motor is not None else None
         n, nv = len(contact_sites), model.nv
-        self._jac_w = np.zeros((n, 3, nv))
+        self.site_ids = np.array([model.site(s).id for s in contact_sites], dtype=np.int64)
+        self.site_body = model.site_bodyid[self.site_ids].astype(np.int64)
+        self.radius = np.asarray(contact_radius, dtype=float)
+        self.contact = ContactLayer(contact, n, self.dt)
+        self.qpos_idx = np.array([model.jnt_qposadr[model.joint(j).id] for j in joints], dtype=np.int64)
+        self.dof_idx = np.array([model.jnt_dofadr[model.joint(j).id] for j in joints], dtype=np.int64)
+        self.actuator_ids = np.array([model.actuator(j).id for j in joints], dtype=np.int64)
+        self.motors = MotorBank(motor, len(joints), self.dt) if motor is not None else None
+        self.last_motor: MotorOutput | None = self.motors.output if self.motors is not None else None
+        self.normal_w = terrain.normal_w
+        self.frames = _contact_frames(np.tile(self.normal_w, (n, 1)))
+        d = self.data
+        self._kinematics = (
+            d.subtree_com, model.body_rootid.astype(np.int64), model.body_dofadr.astype(np.int64),
+            model.body_dofnum.astype(np.int64), model.dof_parentid.astype(np.int64), d.cdof,
+        )
+        self.point_w, self.depth = np.zeros((n, 3)), np.zeros(n)
         self._jac_l = np.zeros((3 * n, nv))
-        self._minv_jt = np.zeros((3 * n, nv))
-        self._qacc_smooth = np.zeros((1, nv))
-        self.contact_force_l = np.zeros((n, 3))
-        self.contact_force_w = np.zeros((n, 3))
+        self._rhs, self._solved = np.zeros((3 * n + 1, nv)), np.zeros((3 * n + 1, nv))
+        self.contact_force_l, self.contact_force_w = np.zeros((n, 3)), np.zeros((n, 3))
         self.tangential_speed = np.zeros(n)  # sliding speed of points in contact [m/s]
-        self.last_motor: MotorOutput | None = None
-        self.mass_matrix = np.zeros((nv, nv))
+        self._contact_qfrc = np.zeros(nv)
+        self.state = _empty_state(len(joints), n, nv)
+        self.reset_totals()
 
     # -- state ---------------------------------------------------------------------------------
     @property
@@ -98,7 +113,7 @@ class Plant:
         return float(self.data.time)
 
     def set_state(self, qpos: np.ndarray, qvel: np.ndarray | None = None) -> None:
-        """Reset to a configuration (nq,) and velocity (nv,); contacts and currents restart."""
+        """Reset to a configuration (nq,) and velocity (nv,); contacts, currents, totals restart."""
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[:] = qpos
         if qvel is not None:
@@ -106,53 +121,53 @@ class Plant:
         self.contact.reset()
         if self.motors is not None:
             self.motors.reset()
+        self.reset_totals()
         mujoco.mj_forward(self.model, self.data)
+
+    def reset_totals(self) -> None:
+        self.energy_J = 0.0
+        self.saturated_samples = 0
+        self.slip_m = 0.0
 
     # -- the split step ------------------------------------------------------------------------
     def begin_step(self) -> None:
         """mj_step1 and the contact geometry at the current state."""
-        m, d = self.model, self.data
-        mujoco.mj_step1(m, d)
-        center = d.site_xpos[self.site_ids]
-        self.normal_w = self.terrain.normal(center[:, :2])
-        self.point_w = center - self.radius[:, None] * self.normal_w
-        self.depth = self.radius - self.terrain.signed_distance(center)
-        self.frames = _contact_frames(self.normal_w)
-        for i, body in enumerate(self.site_body):
-            mujoco.mj_jac(m, d, self._jac_w[i], None, self.point_w[i], int(body))
-        np.matmul(self.frames, self._jac_w, out=self._jac_l.reshape(self._jac_w.shape))
+        mujoco.mj_step1(self.model, self.data)
+        contact_geometry(
+            self.data.site_xpos, self.site_ids, self.radius, self.normal_w, 0.0, self.frames, self.site_body,
+            self._kinematics, self.point_w, self.depth, self.state.foot_jac_w, self._jac_l,
+        )
 
     def observe(self) -> RobotState:
-        """The state at the start of this step (after ``begin_step``)."""
-        m, d = self.model, self.data
-        mujoco.mj_fullM(m, d, self.mass_matrix)
-        return RobotState(
-            time_s=float(d.time),
-            q=d.qpos[self.qpos_idx].copy(),
-            qd=d.qvel[self.dof_idx].copy(),
-            base_pos_w=d.qpos[0:3].copy(),
-            base_quat=d.qpos[3:7].copy(),
-            base_linvel_w=d.qvel[0:3].copy(),
-            base_angvel_b=d.qvel[3:6].copy(),
-            mass_matrix=self.mass_matrix.copy(),
-            bias=d.qfrc_bias.copy(),
-            foot_pos_w=d.site_xpos[self.site_ids].copy(),
-            foot_jac_w=self._jac_w.copy(),
-            foot_contact=self.contact.mode != NONE,
-            foot_force_w=self.contact_force_w.copy(),
-        )
+        """The state at the start of this step (after ``begin_step``), refreshed in place."""
+        m, d, s = self.model, self.data, self.state
+        mujoco.mj_fullM(m, d, s.mass_matrix)
+        s.time_s = float(d.time)
+        s.q[:], s.qd[:] = d.qpos[self.qpos_idx], d.qvel[self.dof_idx]
+        s.base_pos_w[:], s.base_quat[:] = d.qpos[0:3], d.qpos[3:7]
+        s.base_linvel_w[:], s.base_angvel_b[:] = d.qvel[0:3], d.qvel[3:6]
+        s.bias[:] = d.qfrc_bias
+        s.foot_pos_w[:] = d.site_xpos[self.site_ids]
+        s.foot_contact[:] = self.contact.mode != NONE
+        s.foot_force_w[:] = self.contact_force_w
+        return s
 
     def finish_step(self, torque_cmd: np.ndarray | None = None) -> None:
         """Motors, contact solve and mj_step2. torque_cmd: (nj,) joint torque command [N·m]."""
         m, d = self.model, self.data
+        smooth = self._rhs[-1]
+        np.subtract(d.qfrc_passive, d.qfrc_bias, out=smooth)
         if self.motors is not None:
-            self.last_motor = self.motors.step(torque_cmd, d.qvel[self.dof_idx])
-            d.ctrl[self.actuator_ids] = self.last_motor.torque
-        self.contact_force_l = self._solve_contact()
-        d.qfrc_applied[:] = self._jac_l.T @ self.contact_force_l.reshape(-1)
-        self.contact_force_w = np.einsum("nji,nj->ni", self.frames, self.contact_force_l)
+            motor = self.motors.step(torque_cmd, d.qvel[self.dof_idx])
+            d.ctrl[self.actuator_ids] = motor.torque
+            smooth[self.dof_idx] += motor.torque
+            self.energy_J += motor.positive_energy(self.dt)
+            self.saturated_samples += int(motor.voltage_saturated.sum())
+        self._solve_contact()
+        d.qfrc_applied[:] = self._contact_qfrc
+        time_before = d.time
         mujoco.mj_step2(m, d)
-        self._check_finite()
+        self._check_finite(time_before)
 
     def step(self, torque_cmd: np.ndarray | None = None) -> None:
         """One physics step with a torque command held over it."""
@@ -160,35 +175,41 @@ class Plant:
         self.finish_step(torque_cmd)
 
     # -- internals -----------------------------------------------------------------------------
-    def _solve_contact(self) -> np.ndarray:
-        m, d, h = self.model, self.data, self.dt
-        n = len(self.site_ids)
-        if not np.any(self.depth > 0.0):
+    def _solve_contact(self) -> None:
+        if not (self.depth > 0.0).any():
             self.contact.reset()
-            self.tangential_speed[:] = 0.0
-            return np.zeros((n, 3))
-        smooth_force = d.qfrc_passive - d.qfrc_bias
-        if self.motors is not None:
-            smooth_force[self.dof_idx] += self.last_motor.torque
-        mujoco.mj_solveM(m, d, self._minv_jt, self._jac_l)
-        mujoco.mj_solveM(m, d, self._qacc_smooth, smooth_force.reshape(1, -1))
-        delassus = self._jac_l @ self._minv_jt.T
-        v_now = (self._jac_l @ d.qvel).reshape(n, 3)
-        v_free = v_now + h * (self._jac_l @ self._qacc_smooth[0]).reshape(n, 3)
-        force = self.contact.solve(self.depth, self.point_w, self.frames, v_now, v_free, delassus)
-        self.tangential_speed = np.linalg.norm(v_now[:, :2], axis=1) * (self.contact.mode != NONE)
-        return force
+            for array in (self.contact_force_l, self.contact_force_w, self.tangential_speed, self._contact_qfrc):
+                array[:] = 0.0
+            return
+        self._rhs[:-1] = self._jac_l
+        mujoco.mj_solveM(self.model, self.data, self._solved, self._rhs)
+        layer = self.contact
+        self.slip_m += contact_step(
+            self._solved, self._jac_l, self.data.qvel, self.depth, self.point_w, self.frames,
+            (layer.mode, layer.anchor_w, layer.slip_dir), layer.param_array, self.dt,
+            self.contact_force_l, self.contact_force_w, self._contact_qfrc, self.tangential_speed,
+        )
 
-    def _check_finite(self) -> None:
+    def _check_finite(self, time_before: float) -> None:
+        """MuJoCo resets the state (time included) when it finds bad accelerations: a clock that
+        did not advance, or a non-finite state, is a divergence."""
         d = self.data
-        for warning in UNSTABLE_WARNINGS:
-            if d.warning[warning].number > 0:
-                raise SimulationDiverged(
-                    d.time, f"MuJoCo warning {warning.name}", "reduce sim.physics_dt or soften the contact"
-                )
-        if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
+        if d.time < time_before + 0.5 * self.dt:
+            warned = [w.name for w in UNSTABLE_WARNINGS if d.warning[w].number > 0]
+            what = f"MuJoCo warning {', '.join(warned) or 'and state reset'}"
+            raise SimulationDiverged(time_before, what, "reduce sim.physics_dt or soften the contact or gains")
+        if not math.isfinite(d.qvel @ d.qvel + d.qpos @ d.qpos):
             bad = "qpos" if not np.isfinite(d.qpos).all() else "qvel"
-            raise SimulationDiverged(d.time, f"{bad} is not finite", "reduce sim.physics_dt or the gains")
+            raise SimulationDiverged(time_before, f"{bad} is not finite", "reduce sim.physics_dt or the gains")
+
+
+def _empty_state(n_joints: int, n_points: int, nv: int) -> RobotState:
+    zeros = np.zeros
+    return RobotState(
+        0.0, zeros(n_joints), zeros(n_joints), zeros(3), zeros(4), zeros(3), zeros(3), zeros((nv, nv)),
+        zeros(nv), zeros((n_points, 3)), zeros((n_points, 3, nv)), zeros(n_points, dtype=bool),
+        zeros((n_points, 3)),
+    )
 
 
 def _contact_frames(normal_w: np.ndarray) -> np.ndarray:

@@ -12,6 +12,7 @@ Logic uses simulation time only; the wall clock is read for the real-time factor
 """
 
 import time
+import traceback
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -33,21 +34,28 @@ PROGRESS_EVERY_S = 0.1  # [s] of simulated time between progress callbacks
 
 @dataclass
 class RunOutcome:
-    """status: 'ok' | 'fell' | 'diverged'; message: why it stopped early (None if it did not);
-    columns: recorded time series; summary: summary.json content."""
+    """status: 'ok' | 'fell' | 'diverged' | 'error'; message: why it stopped early (None if it
+    did not); columns: recorded time series up to the stop; summary: summary.json content;
+    traceback: the Python traceback when status is 'error' (an unexpected exception)."""
 
     status: str
     message: str | None
     columns: dict[str, np.ndarray]
     summary: dict = field(default_factory=dict)
+    traceback: str | None = None
 
 
 def run(cfg: Config, rng: np.random.Generator, progress: ProgressCallback | None = None) -> RunOutcome:
     """Simulate ``cfg`` from the standing pose. ``rng`` is the run's only source of randomness."""
     loop = Loop(assemble(cfg), rng)
     wall_start = time.perf_counter()
-    status, message = loop.run(progress)
+    trace = None
+    try:
+        status, message = loop.run(progress)
+    except Exception as err:  # a bug, not bad input: keep what was recorded and say what happened
+        status, message, trace = "error", " ".join(f"{type(err).__name__}: {err}".split()), traceback.format_exc()
     wall_s = time.perf_counter() - wall_start
+    loop.collect_totals(loop.steps_done)
     columns = loop.recorder.columns()
     command = cfg.command
     summary = summarize(
@@ -60,9 +68,9 @@ def run(cfg: Config, rng: np.random.Generator, progress: ProgressCallback | None
         seed=cfg.sim.seed,
         wall_s=wall_s,
     )
-    if message:
+    if status in ("diverged", "error"):
         summary["error"] = message
-    return RunOutcome(status, message, columns, summary)
+    return RunOutcome(status, message, columns, summary, trace)
 
 
 class Loop:
@@ -80,8 +88,10 @@ class Loop:
         self.recorder = Recorder(self.n_steps // self.log_every + 1)
         self.acc = Accumulators()
         self.fell_at_s: float | None = None
+        self.steps_done = 0
         self.torque_cmd = np.zeros(len(rig.plant.dof_idx))
         self.q_ref = np.zeros_like(self.torque_cmd)
+        self.command = np.zeros(3)
         self.plan: Plan | None = None
         self.state: RobotState | None = None
         self.rpy = np.zeros(3)
@@ -101,6 +111,7 @@ class Loop:
                     progress((k + 1) * self.dt)
         except SimulationDiverged as err:
             return "diverged", str(err)
+        self._record_final()
         return "ok", None
 
     def _step(self, k: int) -> bool:
@@ -114,7 +125,7 @@ class Loop:
         if k % self.control_every == 0:
             self._control(k, t)
         plant.finish_step(self.torque_cmd)
-        self._accumulate()
+        self.steps_done = k + 1
         if k % self.log_every == 0:
             self._record(t)
         return observe and self._fallen(t)
@@ -123,7 +134,8 @@ class Loop:
         rig, state = self.rig, self.state
         if k % self.planner_every == 0:
             v_heading = rot_z(self.rpy[2]).T @ state.base_linvel_w
-            self.plan = rig.planner.update(t, self.rpy[:2], v_heading, self._command(t))
+            self.command = self._command(t)
+            self.plan = rig.planner.update(t, self.rpy[:2], v_heading, self.command)
         plan = self.plan
         self.q_ref = plan.q_ref + plan.qd_ref * (t - plan.time_s)
         feedforward = 0.0
@@ -142,13 +154,13 @@ class Loop:
         scale = min(1.0, t / c.ramp_s) if c.ramp_s > 0 else 1.0
         return scale * np.array([c.vx, c.vy, c.yaw_rate])
 
-    def _accumulate(self) -> None:
+    def collect_totals(self, steps_done: int) -> None:
+        """Copy the plant's running totals into the accumulators."""
         plant, acc = self.rig.plant, self.acc
-        motor = plant.last_motor
-        acc.energy_J += float(np.maximum(motor.power, 0.0).sum()) * self.dt
-        acc.saturated_samples += int(np.count_nonzero(motor.voltage_saturated))
-        acc.voltage_samples += len(motor.voltage)
-        acc.foot_slip_m += float(plant.tangential_speed.sum()) * self.dt
+        acc.energy_J = plant.energy_J
+        acc.saturated_samples = plant.saturated_samples
+        acc.voltage_samples = steps_done * len(plant.dof_idx)
+        acc.foot_slip_m = plant.slip_m
 
     def _fallen(self, t: float) -> bool:
         fall = self.rig.cfg.fall
@@ -160,19 +172,16 @@ class Loop:
         return False
 
     def _record(self, t: float) -> None:
-        state, plant, motor = self.state, self.rig.plant, self.rig.plant.last_motor
-        base = np.concatenate(
-            [state.base_pos_w, state.base_quat, self.rpy, state.base_linvel_w, state.base_angvel_b]
+        plant = self.rig.plant
+        self.recorder.record(
+            t, self.state, self.rpy, self.q_ref, self.command, plant.last_motor, plant.contact_force_w,
+            plant.contact.mode, self.plan.stance,
         )
-        joints = np.stack([state.q, state.qd, self.q_ref, motor.torque, motor.current, motor.voltage])
-        stance = self.plan.stance if self.plan is not None else np.ones(4, dtype=bool)
-        feet = np.concatenate(
-            [
-                state.foot_pos_w,
-                plant.contact_force_w,
-                plant.contact.mode[:, None].astype(float),
-                stance[:, None].astype(float),
-            ],
-            axis=1,
-        )
-        self.recorder.record(t, base, joints, feet)
+
+    def _record_final(self) -> None:
+        """A last row at the end time (mj_step1 only computes derived quantities: no step)."""
+        plant = self.rig.plant
+        plant.begin_step()
+        self.state = plant.observe()
+        self.rpy = quat_to_rpy(self.state.base_quat)
+        self._record(self.n_steps * self.dt)

@@ -8,12 +8,14 @@ Foot centre relative to the leg's abad axis origin, trunk frame (geometry in Leg
 
 Inverse: the leg's length in its sagittal plane L = sqrt(py² + pz² - y0²), then
 θa = atan2(pz, py) - atan2(-L, y0), θk = -acos((D² - l1² - l2²) / (2 l1 l2)) with D² = x² + L²,
-θh = atan2(-x, L) - atan2(l2 sin θk, l1 + l2 cos θk). Targets the leg cannot reach are clamped to
-the reachable shell (radius between the knee-limited minimum and maximum) along the same
-direction from the hip pitch axis, so the result never contains NaN.
+θh = atan2(-x, L) - atan2(l2 sin θk, l1 + l2 cos θk). This is the walking branch: foot below the
+hip pitch axis in the leg plane (z' = -L < 0), knee bent backwards. Targets the leg cannot reach
+are clamped to the reachable shell (radius between the knee-limited minimum and maximum) along
+the same direction from the hip pitch axis, so the result never contains NaN.
 """
 
 import numpy as np
+from numba import njit
 
 from legsim.core.leg_geometry import LegGeometry
 
@@ -24,13 +26,18 @@ def leg_fk(q: np.ndarray, geo: LegGeometry) -> np.ndarray:
     """q: (4, 3) joint angles (abad, hip, knee) [rad] -> (4, 3) foot centres relative to the
     abad axis origins, trunk frame [m]."""
     q = np.asarray(q, dtype=float)
+    return _leg_fk(q, geo.side * geo.abad_offset, geo.thigh_length, geo.shank_length)
+
+
+@njit(cache=True)
+def _leg_fk(q, y0, l1, l2):
     abad, hip, knee = q[:, 0], q[:, 1], q[:, 2]
-    l1, l2 = geo.thigh_length, geo.shank_length
     x = -l1 * np.sin(hip) - l2 * np.sin(hip + knee)
     z = -l1 * np.cos(hip) - l2 * np.cos(hip + knee)
-    y0 = geo.side * geo.abad_offset
     c, s = np.cos(abad), np.sin(abad)
-    return np.stack([x, c * y0 - s * z, s * y0 + c * z], axis=1)
+    out = np.empty_like(q)
+    out[:, 0], out[:, 1], out[:, 2] = x, c * y0 - s * z, s * y0 + c * z
+    return out
 
 
 def reach_limits(geo: LegGeometry) -> tuple[np.ndarray, np.ndarray]:
@@ -43,31 +50,36 @@ def reach_limits(geo: LegGeometry) -> tuple[np.ndarray, np.ndarray]:
     return d_min, d_max
 
 
-def leg_ik(p: np.ndarray, geo: LegGeometry) -> tuple[np.ndarray, np.ndarray]:
-    """p: (4, 3) foot-centre targets relative to the abad axis origins, trunk frame [m].
+def leg_ik(p: np.ndarray, geo: LegGeometry, limits=None) -> tuple[np.ndarray, np.ndarray]:
+    """p: (4, 3) foot-centre targets relative to the abad axis origins, trunk frame [m];
+    limits: ``reach_limits(geo)`` if already computed.
 
     Returns q: (4, 3) joint angles [rad] (knee bent backwards) and reachable: (4,) bool, False
     where the target had to be clamped onto the workspace boundary.
     """
-    p = np.asarray(p, dtype=float)
+    d_min, d_max = reach_limits(geo) if limits is None else limits
+    p = np.ascontiguousarray(p, dtype=float)
+    return _leg_ik(p, geo.side * geo.abad_offset, geo.thigh_length, geo.shank_length, d_min, d_max)
+
+
+@njit(cache=True)
+def _leg_ik(p, y0, l1, l2, d_min, d_max):
     px, py, pz = p[:, 0], p[:, 1], p[:, 2]
-    y0 = geo.side * geo.abad_offset
-    lateral_sq = py * py + pz * pz
-    leg_sq = lateral_sq - y0 * y0
+    leg_sq = py * py + pz * pz - y0 * y0
     reachable = leg_sq > REACH_MARGIN
     leg_len = np.sqrt(np.maximum(leg_sq, REACH_MARGIN))
     abad = np.arctan2(pz, py) - np.arctan2(-leg_len, y0)
     abad = (abad + np.pi) % (2 * np.pi) - np.pi
 
     dist = np.hypot(px, leg_len)
-    d_min, d_max = reach_limits(geo)
-    clamped = np.clip(dist, d_min + REACH_MARGIN, d_max - REACH_MARGIN)
+    clamped = np.minimum(np.maximum(dist, d_min + REACH_MARGIN), d_max - REACH_MARGIN)
     reachable &= np.abs(clamped - dist) <= REACH_MARGIN
     scale = clamped / np.maximum(dist, REACH_MARGIN)
     x, length = px * scale, leg_len * scale
 
-    l1, l2 = geo.thigh_length, geo.shank_length
     cos_knee = (clamped * clamped - l1 * l1 - l2 * l2) / (2 * l1 * l2)
-    knee = -np.arccos(np.clip(cos_knee, -1.0, 1.0))
+    knee = -np.arccos(np.minimum(np.maximum(cos_knee, -1.0), 1.0))
     hip = np.arctan2(-x, length) - np.arctan2(l2 * np.sin(knee), l1 + l2 * np.cos(knee))
-    return np.stack([abad, hip, knee], axis=1), reachable
+    q = np.empty_like(p)
+    q[:, 0], q[:, 1], q[:, 2] = abad, hip, knee
+    return q, reachable

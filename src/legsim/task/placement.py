@@ -9,17 +9,35 @@ The first term centres the stance on the nominal foothold, the second corrects v
 """
 
 import numpy as np
+from numba import njit
 
 
 def raibert_touchdown(p_nominal, v_cmd, yaw_rate_cmd, v_measured, stance_duration, gain, max_offset):
     """p_nominal: (4, 3) nominal footholds [m]; v_cmd, v_measured: (3,) heading-frame trunk
     velocities [m/s]; yaw_rate_cmd [rad/s]; stance_duration [s]; gain k [s]; max_offset [m].
     Returns (4, 3) touch-down points [m] (z copied from p_nominal)."""
-    omega = np.array([0.0, 0.0, yaw_rate_cmd])
-    v_feet = np.asarray(v_cmd) + np.cross(omega, p_nominal)  # (4, 3)
-    error = np.asarray(v_measured) - np.asarray(v_cmd)
-    offset = v_feet * stance_duration / 2.0 + gain * error
-    offset[:, 2] = 0.0
-    norm = np.linalg.norm(offset, axis=1, keepdims=True)
-    offset *= np.minimum(1.0, max_offset / np.maximum(norm, 1e-12))
-    return p_nominal + offset
+    return _raibert(
+        np.ascontiguousarray(p_nominal, dtype=float), np.asarray(v_cmd, dtype=float), float(yaw_rate_cmd),
+        np.asarray(v_measured, dtype=float), float(stance_duration), float(gain), float(max_offset),
+    )
+
+
+@njit(cache=True)
+def _raibert(p_nominal, v_cmd, yaw_rate, v_measured, stance_duration, gain, max_offset):
+    out = p_nominal.copy()
+    for i in range(p_nominal.shape[0]):
+        off_x = (v_cmd[0] - yaw_rate * p_nominal[i, 1]) * stance_duration / 2 + gain * (v_measured[0] - v_cmd[0])
+        off_y = (v_cmd[1] + yaw_rate * p_nominal[i, 0]) * stance_duration / 2 + gain * (v_measured[1] - v_cmd[1])
+        scale = min(1.0, max_offset / max(np.hypot(off_x, off_y), 1e-12))
+        out[i, 0] += scale * off_x
+        out[i, 1] += scale * off_y
+    return out
+
+
+@njit(cache=True)
+def yaw_velocity(points: np.ndarray, yaw_rate: float) -> np.ndarray:
+    """Velocity ω ẑ × p of points (n, 3) [m] turning at ``yaw_rate`` [rad/s] about z: (n, 3) [m/s]."""
+    out = np.zeros_like(points)
+    out[:, 0] = -yaw_rate * points[:, 1]
+    out[:, 1] = yaw_rate * points[:, 0]
+    return out

@@ -18,8 +18,8 @@ import numpy as np
 from legsim.core.leg_geometry import LegGeometry
 from legsim.core.rotations import rot_x, rot_y
 from legsim.task.gait import GaitParams, in_stance, leg_phases, swing_progress
-from legsim.task.kinematics import leg_ik
-from legsim.task.placement import raibert_touchdown
+from legsim.task.kinematics import leg_ik, reach_limits
+from legsim.task.placement import raibert_touchdown, yaw_velocity
 from legsim.task.swing import swing_position
 
 
@@ -55,6 +55,7 @@ class TrotPlanner:
     def __init__(self, params: PlannerParams, geo: LegGeometry, dt: float):
         self.params, self.geo, self.dt = params, geo, dt
         self.nominal_h = nominal_footholds(params, geo)
+        self.reach = reach_limits(geo)
         self.reset()
 
     def reset(self, foot_h: np.ndarray | None = None) -> None:
@@ -79,7 +80,7 @@ class TrotPlanner:
         self.liftoff_h[lifting] = self.stance_pos_h[lifting]
         self.stance_pos_h[landing] = self.touchdown_h[landing]
 
-        stance_vel = -(v_cmd + np.cross([0.0, 0.0, command[2]], self.stance_pos_h))
+        stance_vel = -(v_cmd + yaw_velocity(self.stance_pos_h, command[2]))
         self.touchdown_h = raibert_touchdown(
             self.nominal_h, v_cmd, command[2], v_heading, gait.stance_duration_s, p.raibert_gain, p.max_step_length
         )
@@ -102,8 +103,10 @@ class TrotPlanner:
 
     def joint_targets(self, foot_h: np.ndarray, roll_pitch: np.ndarray) -> np.ndarray:
         """(4, 3) heading-frame foot targets -> (4, 3) joint angles within the joint limits [rad]."""
-        foot_b = foot_h @ attitude_correction(roll_pitch, self.params.attitude_gain).T
-        q, _ = leg_ik(foot_b - self.geo.hip_pos_b, self.geo)
+        foot_b = foot_h if self.params.attitude_gain == 0.0 else foot_h @ attitude_correction(
+            roll_pitch, self.params.attitude_gain
+        ).T
+        q, _ = leg_ik(foot_b - self.geo.hip_pos_b, self.geo, self.reach)
         return np.clip(q, self.geo.q_lower, self.geo.q_upper)
 
 
@@ -116,6 +119,8 @@ def attitude_correction(roll_pitch: np.ndarray, gain: float) -> np.ndarray:
     places feet correctly in the world but leaves the attitude uncontrolled. In between, the
     trunk is levelled with a fraction (1 - gain) of the leg stiffness.
     """
+    if gain == 0.0:
+        return np.eye(3)
     roll, pitch = gain * np.asarray(roll_pitch)
     return (rot_y(pitch) @ rot_x(roll)).T
 

@@ -10,6 +10,7 @@ so p(0) = p0, p(1) = p1, ṗ(0) = ṗ(1) = v_end, and the apex is h above the ch
 """
 
 import numpy as np
+from numba import njit
 
 
 def cycloid(s: np.ndarray) -> np.ndarray:
@@ -21,18 +22,32 @@ def swing_position(p0, p1, s, height, v_end, duration) -> np.ndarray:
     """Swing foot positions.
 
     p0, p1: (n, 3) lift-off and touch-down points [m]; s: (n,) progress [-]; height: apex
-    height above the chord [m]; v_end: (n, 3) or (3,) end velocity [m/s]; duration: swing
-    time T [s]. Returns (n, 3) [m].
+    height above the chord [m]; v_end: (3,) end velocity [m/s]; duration: swing time T [s].
+    Returns (n, 3) [m].
     """
-    s = np.asarray(s, dtype=float)[:, None]
-    c = cycloid(s)
-    lift = height * (1.0 - np.cos(2 * np.pi * s)) / 2.0
-    return p0 + (p1 - p0) * c + np.asarray(v_end) * duration * (s - c) + lift * np.array([0.0, 0.0, 1.0])
+    return _swing(_f(p0), _f(p1), _f(s), float(height), _f(v_end), float(duration), False)
 
 
 def swing_velocity(p0, p1, s, height, v_end, duration) -> np.ndarray:
     """Time derivative of :func:`swing_position` (ds/dt = 1/T), (n, 3) [m/s]."""
-    s = np.asarray(s, dtype=float)[:, None]
-    dc = 1.0 - np.cos(2 * np.pi * s)
-    dlift = height * np.pi * np.sin(2 * np.pi * s)
-    return ((p1 - p0) * dc + dlift * np.array([0.0, 0.0, 1.0])) / duration + np.asarray(v_end) * (1.0 - dc)
+    return _swing(_f(p0), _f(p1), _f(s), float(height), _f(v_end), float(duration), True)
+
+
+def _f(x) -> np.ndarray:
+    return np.ascontiguousarray(x, dtype=float)
+
+
+@njit(cache=True)
+def _swing(p0, p1, s, height, v_end, duration, derivative):
+    out = np.empty_like(p0)
+    for i in range(p0.shape[0]):
+        angle = 2 * np.pi * s[i]
+        if derivative:
+            dc = 1.0 - np.cos(angle)  # dc/ds
+            out[i] = ((p1[i] - p0[i]) * dc) / duration + v_end * (1.0 - dc)
+            out[i, 2] += height * np.pi * np.sin(angle) / duration
+        else:
+            c = s[i] - np.sin(angle) / (2 * np.pi)
+            out[i] = p0[i] + (p1[i] - p0[i]) * c + v_end * duration * (s[i] - c)
+            out[i, 2] += height * (1.0 - np.cos(angle)) / 2.0
+    return out

@@ -1,0 +1,6 @@
+"""``python -m legsim``: the same as the ``legsim`` command."""
+
+from legsim.app.cli import main
+
+if __name__ == "__main__":
+    main()

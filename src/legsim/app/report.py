@@ -1,0 +1,56 @@
+"""The short summary table printed after a run (values from summary.json, with units)."""
+
+from rich.table import Table
+
+MISSING = "—"
+
+
+def summary_table(summary: dict, title: str = "legsim run") -> Table:
+    """A rich Table of the main summary values; absent or null values show as a dash."""
+    table = Table(title=title, title_justify="left")
+    table.add_column("quantity")
+    table.add_column("value", justify="right")
+    table.add_column("unit")
+    for label, value, unit in summary_rows(summary):
+        table.add_row(label, value, unit)
+    return table
+
+
+def summary_rows(summary: dict) -> list[tuple[str, str, str]]:
+    """(label, formatted value, unit) for each row of the table."""
+    s = summary
+    fell = _fell(s)
+    return [
+        ("status", str(s.get("status", MISSING)), ""),
+        ("simulated time", _num(s.get("sim_time_s"), ".2f"), "s"),
+        ("distance", _num(s.get("distance_m"), ".3f"), "m"),
+        ("mean speed / command", _pair(s, "mean_speed_mps", "commanded_speed_mps", ".3f"), "m/s"),
+        ("roll / pitch max", _pair(s, "roll_max_deg", "pitch_max_deg", ".1f"), "deg"),
+        ("fell", fell, ""),
+        ("energy (electrical)", _num(s.get("energy_J"), ".1f"), "J"),
+        ("cost of transport", _num(s.get("cost_of_transport"), ".2f"), "-"),
+        ("joint tracking RMSE", _num(s.get("joint_rmse_rad"), ".4f"), "rad"),
+        ("voltage saturation", _num(_percent(s.get("voltage_saturation_frac")), ".1f"), "% of samples"),
+        ("foot slip", _num(s.get("foot_slip_m"), ".3f"), "m"),
+        ("real-time factor", _num(s.get("realtime_factor"), ".2f"), "x"),
+    ]
+
+
+def _fell(s: dict) -> str:
+    if "fell" not in s:
+        return MISSING
+    if not s["fell"]:
+        return "no"
+    return f"yes, at {_num(s.get('fell_at_s'), '.2f')} s"
+
+
+def _pair(s: dict, first: str, second: str, fmt: str) -> str:
+    return f"{_num(s.get(first), fmt)} / {_num(s.get(second), fmt)}"
+
+
+def _percent(fraction: float | None) -> float | None:
+    return None if fraction is None else 100.0 * fraction
+
+
+def _num(value: float | None, fmt: str) -> str:
+    return MISSING if value is None else format(value, fmt)

@@ -1,0 +1,69 @@
+"""Scenarios: the built-in TOML overlays shipped in ``legsim/scenarios/`` or a user's TOML file, and
+the resolved run config: defaults <- scenario <- ``--set`` overrides <- ``--seed`` <- ``--duration``."""
+
+import os
+from importlib.resources import files
+from importlib.resources.abc import Traversable
+from pathlib import Path
+
+from legsim.core.config import Config
+from legsim.core.config_io import apply_override, build_config, parse_override, parse_toml
+from legsim.core.errors import LegsimInputError
+
+BUILTIN_DIR = files("legsim") / "scenarios"
+
+
+def builtin_scenarios() -> dict[str, str]:
+    """Built-in scenario name -> its one-line description, sorted by name."""
+    return {
+        name: str(_read_toml(entry, f"{name}.toml").get("description", ""))
+        for name, entry in _builtins()
+    }
+
+
+def load_config(
+    scenario: str, sets: list[str], seed: int | None, duration: float | None
+) -> tuple[str, Config]:
+    """Resolve a scenario name or TOML path plus CLI overrides into (scenario name, validated Config).
+
+    seed: sim.seed if given; duration: sim.duration_s [s] if given. Raises LegsimInputError."""
+    name, raw = read_scenario(scenario)
+    for assignment in sets:
+        apply_override(raw, *parse_override(assignment))
+    if seed is not None:
+        apply_override(raw, "sim.seed", seed)
+    if duration is not None:
+        apply_override(raw, "sim.duration_s", duration)
+    return name, build_config(raw)
+
+
+def read_scenario(scenario: str) -> tuple[str, dict]:
+    """(name, raw table) of a built-in scenario name or a path to a TOML file (name = file stem)."""
+    builtins = dict(_builtins())
+    if scenario in builtins:
+        return scenario, _read_toml(builtins[scenario], f"{scenario}.toml")
+    path = Path(scenario)
+    if path.exists():
+        return path.stem, _read_toml(path, scenario)
+    choices = f"built-in scenarios are {', '.join(builtins)}"
+    if path.suffix == ".toml" or os.sep in scenario or "/" in scenario:
+        raise LegsimInputError(f"scenario file {scenario!r} not found; {choices}")
+    raise LegsimInputError(f"unknown scenario {scenario!r}: {choices}, or give a path to a .toml file")
+
+
+def _builtins() -> list[tuple[str, Traversable]]:
+    entries = [entry for entry in BUILTIN_DIR.iterdir() if entry.name.endswith(".toml")]
+    return sorted((entry.name.removesuffix(".toml"), entry) for entry in entries)
+
+
+def _read_toml(source: Traversable | Path, label: str) -> dict:
+    """Parse a TOML file; unreadable, non-UTF-8 or malformed files raise LegsimInputError."""
+    try:
+        data = source.read_bytes()
+    except OSError as err:
+        raise LegsimInputError(f"{label}: cannot read scenario file: {err.strerror or err}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise LegsimInputError(f"{label}: not UTF-8 text (byte {err.start}: {err.reason})") from None
+    return parse_toml(text, label)
