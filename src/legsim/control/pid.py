@@ -56,6 +56,7 @@ class JointPid:
         self.rate = np.zeros(n)
         self.last_q = np.zeros(n)
         self.started = np.zeros(1, dtype=np.bool_)
+        self.error_sq = 0.0  # Σ (q_ref - q)² of the last step [rad²]
 
     def reset(self) -> None:
         self.integral[:] = 0.0
@@ -65,9 +66,8 @@ class JointPid:
     def step(self, q_ref, qd_ref, q, tau_ff) -> np.ndarray:
         """q_ref, qd_ref, q, tau_ff: (n,) [rad], [rad/s], [rad], [N·m] -> saturated torque (n,) [N·m]."""
         torque = np.empty(len(q))
-        feedforward = np.broadcast_to(np.asarray(tau_ff, dtype=float), torque.shape)
-        _pid_step(
-            q_ref, qd_ref, q, feedforward, self._gain_rows, self._constants,
+        self.error_sq = _pid_step(
+            q_ref, qd_ref, q, tau_ff, self._gain_rows, self._constants,
             self.integral, self.rate, self.last_q, self.started, torque,
         )
         return torque
@@ -76,11 +76,13 @@ class JointPid:
 @njit(cache=True)
 def _pid_step(q_ref, qd_ref, q, tau_ff, gains, constants, integral, rate, last_q, started, torque):
     dt, alpha, integral_limit, torque_limit, back_calc, k_b = constants
+    error_sq = 0.0
     for j in range(q.shape[0]):
         if started[0]:
             rate[j] = alpha * rate[j] + (1.0 - alpha) * (q[j] - last_q[j]) / dt
         last_q[j] = q[j]
         error = q_ref[j] - q[j]
+        error_sq += error * error
         unsat = gains[0, j] * error + integral[j] + gains[2, j] * (qd_ref[j] - rate[j]) + tau_ff[j]
         torque[j] = min(max(unsat, -torque_limit), torque_limit)
         if back_calc:
@@ -89,3 +91,4 @@ def _pid_step(q_ref, qd_ref, q, tau_ff, gains, constants, integral, rate, last_q
             integral[j] += gains[1, j] * error * dt
         integral[j] = min(max(integral[j], -integral_limit), integral_limit)
     started[0] = True
+    return error_sq

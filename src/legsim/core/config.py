@@ -46,7 +46,7 @@ class SimConfig(Section):
     physics_dt: Num = field(0.001, "s", "physics step (MuJoCo + contact layer + motors)", gt=0, le=0.005)
     control_dt: Num = field(0.001, "s", "joint controller period (1 kHz, seed 001 §6.2)", gt=0, le=0.1)
     planner_dt: Num = field(0.01, "s", "gait planner period (100 Hz, seed 001 §6.2)", gt=0, le=0.5)
-    log_dt: Num = field(0.002, "s", "time-series logging period", gt=0, le=1.0)
+    log_dt: Num = field(0.005, "s", "time-series logging period (200 Hz)", gt=0, le=1.0)
     seed: Int = field(0, "-", "seed of the run's numpy Generator", ge=0)
 
     @model_validator(mode="after")

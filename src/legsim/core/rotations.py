@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+from numba import njit
 
 
 def quat_to_matrix(quat: np.ndarray) -> np.ndarray:
@@ -21,7 +22,7 @@ def quat_to_rpy(quat: np.ndarray) -> np.ndarray:
     """quat: (..., 4) (w, x, y, z) -> (..., 3) roll, pitch, yaw [rad] (ZYX Tait-Bryan angles)."""
     q = np.asarray(quat, dtype=float)
     if q.ndim == 1:  # one quaternion: scalar math is ~20x faster than array ops on 4 numbers
-        return np.array(_rpy(*q))
+        return quat_to_rpy_kernel(q)
     w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
     pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
@@ -29,6 +30,13 @@ def quat_to_rpy(quat: np.ndarray) -> np.ndarray:
     return np.stack([roll, pitch, yaw], axis=-1)
 
 
+@njit(cache=True)
+def quat_to_rpy_kernel(quat: np.ndarray) -> np.ndarray:
+    """(4,) (w, x, y, z) -> (3,) roll, pitch, yaw [rad]; compiled, for use inside other kernels."""
+    return np.array(_rpy(quat[0], quat[1], quat[2], quat[3]))
+
+
+@njit(cache=True)
 def _rpy(w: float, x: float, y: float, z: float) -> tuple[float, float, float]:
     roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
     pitch = math.asin(min(1.0, max(-1.0, 2 * (w * y - z * x))))

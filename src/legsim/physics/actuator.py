@@ -53,10 +53,6 @@ class MotorOutput:
     voltage_saturated: np.ndarray
     power: np.ndarray
 
-    def positive_energy(self, dt: float) -> float:
-        """Electrical energy drawn from the supply over a step of ``dt`` [s], regeneration not
-        credited: Σ max(V·ī, 0)·dt [J]."""
-        return float(np.maximum(self.power, 0.0).sum()) * dt
 
 
 class MotorBank:
@@ -96,6 +92,19 @@ class MotorBank:
         _motor(np.asarray(voltage, float), np.asarray(joint_speed, float), self._constants, self.current, torque, mean)
         return torque, mean
 
+    def drive(self, torque_cmd, qvel, dof_idx, ctrl, actuator_ids, passive, bias, smooth) -> tuple[float, int]:
+        """One step for joints at ``dof_idx`` of MuJoCo's qvel (nv,): writes actuator torques into
+        ``ctrl`` and smooth = passive - bias + actuation (the generalized force without contact,
+        (nv,)). Returns the electrical energy drawn over the step [J] (regeneration not credited)
+        and the number of motors whose voltage saturated. Outputs are in ``self.output``."""
+        out = self.output
+        energy, saturated = _drive(
+            torque_cmd, qvel, dof_idx, self._constants, self.current, out.torque, out.voltage, out.current,
+            out.voltage_saturated, ctrl, actuator_ids, passive, bias, smooth, self.dt,
+        )
+        np.multiply(out.voltage, out.current, out=out.power)
+        return energy, int(saturated)
+
     def step(self, torque_cmd: np.ndarray, joint_speed: np.ndarray) -> MotorOutput:
         """Driver and motor for one step: torque command (n,) [N·m] at joint speed (n,) [rad/s].
         The returned MotorOutput is reused (overwritten) by the next call."""
@@ -104,6 +113,27 @@ class MotorBank:
         _motor(out.voltage, joint_speed, self._constants, self.current, out.torque, out.current)
         np.multiply(out.voltage, out.current, out=out.power)
         return out
+
+
+@njit(cache=True)
+def _drive(
+    torque_cmd, qvel, dof_idx, constants, current, out_torque, out_voltage, out_current, saturated, ctrl,
+    actuator_ids, passive, bias, smooth, dt,
+):
+    """Driver + motor for the joints at ``dof_idx``; writes the outputs, ctrl (actuator torques)
+    and smooth = passive - bias + actuation (nv,). Returns (energy drawn [J], saturated count)."""
+    smooth[:] = passive - bias
+    speed = np.empty(torque_cmd.shape[0])
+    for j in range(speed.shape[0]):
+        speed[j] = qvel[dof_idx[j]]
+    _driver(torque_cmd, speed, constants, out_voltage, saturated)
+    _motor(out_voltage, speed, constants, current, out_torque, out_current)
+    energy = 0.0
+    for j in range(speed.shape[0]):
+        ctrl[actuator_ids[j]] = out_torque[j]
+        smooth[dof_idx[j]] += out_torque[j]
+        energy += max(out_voltage[j] * out_current[j], 0.0) * dt
+    return energy, np.count_nonzero(saturated)
 
 
 @njit(cache=True)

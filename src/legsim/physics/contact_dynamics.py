@@ -24,35 +24,81 @@ def contact_geometry(
     radius: (n,) [m]; normal: (3,) plane normal;
     plane_offset: n·x of points on the plane [m]; frames: (n, 3, 3); bodies: (n,) body ids;
     kinematics: (subtree_com, body_rootid, body_dofadr, body_dofnum, dof_parentid, cdof).
-    Writes point (n, 3), depth (n,), jac_w (n, 3, nv), jac_l (3n, nv)."""
+    Writes point (n, 3), depth (n,), jac_w (n, 3, nv), jac_l (3n, nv); returns whether any point
+    penetrates."""
     n = site_ids.shape[0]
+    touching = False
     for i in range(n):
         center = site_xpos[site_ids[i]]
         depth[i] = radius[i] - (center @ normal - plane_offset)
         point[i] = center - radius[i] * normal
+        touching |= depth[i] > 0.0
     subtree_com, rootid, dofadr, dofnum, parentid, cdof = kinematics
     point_jacobians(point, bodies, subtree_com, rootid, dofadr, dofnum, parentid, cdof, jac_w)
-    for i in range(n):
-        jac_l[3 * i : 3 * i + 3] = frames[i] @ jac_w[i]
+    nv = jac_w.shape[2]
+    for i in range(n):  # jac_l block i = frames[i] @ jac_w[i], as loops (no BLAS call overhead)
+        for a in range(3):
+            for c in range(nv):
+                jac_l[3 * i + a, c] = (
+                    frames[i, a, 0] * jac_w[i, 0, c] + frames[i, a, 1] * jac_w[i, 1, c] + frames[i, a, 2] * jac_w[i, 2, c]
+                )
+    return touching
 
 
 @njit(cache=True)
-def contact_step(solved, jac_l, qvel, depth, point, frames, state, params, dt, force_l, force_w, qfrc, slide_speed):
-    """solved: (3n + 1, nv) rows of M⁻¹[J_lᵀ | f]ᵀ; state: (mode, anchor_w, slip_dir) of the
-    contact layer. Writes force_l, force_w (n, 3) [N], qfrc (nv,) = J_lᵀ F [N, N·m] and
+def contact_step(
+    solved, jac_l, qvel, depth, point, frames, mode, anchor_w, slip_dir, params, dt, force_l, force_w, qfrc, slide_speed
+):
+    """solved: (3n + 1, nv) rows of M⁻¹[J_lᵀ | f]ᵀ; mode, anchor_w, slip_dir: the contact layer's
+    state. Writes force_l, force_w (n, 3) [N], qfrc (nv,) = J_lᵀ F [N, N·m] and
     slide_speed (n,) tangential speed of points in contact [m/s]; returns the distance slid
-    during the step, Σ slide_speed·h [m]."""
-    n = depth.shape[0]
-    rows = 3 * n
-    delassus = jac_l @ solved[:rows].T
-    v_now = (jac_l @ qvel).reshape(n, 3)
-    v_free = v_now + dt * (jac_l @ solved[rows]).reshape(n, 3)
-    mode, anchor_w, slip_dir = state
-    solve_contacts(depth, point, frames, v_now, v_free, delassus, mode, anchor_w, slip_dir, params, dt, force_l)
-    qfrc[:] = jac_l.T @ force_l.ravel()
+    during the step, Σ slide_speed·h [m].
+
+    Only penetrating points take part in the solve (a point above the ground cannot push this
+    step), so a trot solves two contacts, not four."""
+    n, nv = depth.shape[0], jac_l.shape[1]
+    active = np.flatnonzero(depth > 0.0)
+    m = active.shape[0]
+    rows = np.empty(3 * m, dtype=np.int64)
+    for k in range(m):
+        rows[3 * k : 3 * k + 3] = 3 * active[k] + np.arange(3)
+    delassus = np.empty((3 * m, 3 * m))
+    v_now, v_free = np.empty((m, 3)), np.empty((m, 3))
+    for r in range(3 * m):
+        for c in range(3 * m):
+            delassus[r, c] = _dot(jac_l[rows[r]], solved[rows[c]], nv)
+        v_now[r // 3, r % 3] = _dot(jac_l[rows[r]], qvel, nv)
+        v_free[r // 3, r % 3] = v_now[r // 3, r % 3] + dt * _dot(jac_l[rows[r]], solved[3 * n], nv)
+    sub_mode, sub_anchor, sub_slip = mode[active], anchor_w[active], slip_dir[active]
+    sub_force = np.zeros((m, 3))
+    solve_contacts(
+        depth[active], point[active], frames[active], v_now, v_free, delassus, sub_mode, sub_anchor, sub_slip,
+        params, dt, sub_force,
+    )
+    mode[:], force_l[:] = 0, 0.0
+    mode[active], anchor_w[active], slip_dir[active], force_l[active] = sub_mode, sub_anchor, sub_slip, sub_force
+    for c in range(nv):
+        total = 0.0
+        for r in range(3 * m):
+            total += jac_l[rows[r], c] * sub_force[r // 3, r % 3]
+        qfrc[c] = total
     slid = 0.0
-    for i in range(n):
-        force_w[i] = frames[i].T @ force_l[i]
-        slide_speed[i] = np.hypot(v_now[i, 0], v_now[i, 1]) if mode[i] != 0 else 0.0
+    slide_speed[:] = 0.0
+    for k in range(m):
+        i = active[k]
+        for a in range(3):
+            force_w[i, a] = frames[i, 0, a] * force_l[i, 0] + frames[i, 1, a] * force_l[i, 1] + frames[i, 2, a] * force_l[i, 2]
+        slide_speed[i] = np.hypot(v_now[k, 0], v_now[k, 1]) if mode[i] != 0 else 0.0
         slid += slide_speed[i] * dt
+    for i in range(n):
+        if depth[i] <= 0.0:
+            force_w[i] = 0.0
     return slid
+
+
+@njit(cache=True)
+def _dot(a, b, n):
+    total = 0.0
+    for k in range(n):
+        total += a[k] * b[k]
+    return total

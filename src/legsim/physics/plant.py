@@ -15,13 +15,14 @@ The plant also keeps running totals over all steps since ``set_state``: electric
 contact [m].
 """
 
-import math
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+from numba import njit
 
 from legsim.core.errors import SimulationDiverged
+from legsim.core.rotations import quat_to_rpy_kernel
 from legsim.physics.actuator import MotorBank, MotorOutput, MotorParams
 from legsim.physics.contact import NONE, ContactLayer, ContactParams
 from legsim.physics.contact_dynamics import contact_geometry, contact_step
@@ -42,7 +43,8 @@ class RobotState:
 
     time_s: simulation time [s]
     q, qd: (nj,) joint angles [rad] and rates [rad/s]
-    base_pos_w: (3,) trunk position [m]; base_quat: (4,) trunk orientation (w, x, y, z)
+    base_pos_w: (3,) trunk position [m]; base_quat: (4,) trunk orientation (w, x, y, z);
+    base_rpy: (3,) the same as roll, pitch, yaw [rad] (ZYX)
     base_linvel_w: (3,) trunk linear velocity, world [m/s]; base_angvel_b: (3,) body rates [rad/s]
     mass_matrix: (nv, nv) M(q) [kg, kg·m]; bias: (nv,) C(q, q̇)q̇ + G(q) [N, N·m]
     foot_pos_w: (n, 3) foot centres [m]; foot_jac_w: (n, 3, nv) contact-point Jacobians
@@ -55,6 +57,7 @@ class RobotState:
     qd: np.ndarray
     base_pos_w: np.ndarray
     base_quat: np.ndarray
+    base_rpy: np.ndarray
     base_linvel_w: np.ndarray
     base_angvel_b: np.ndarray
     mass_matrix: np.ndarray
@@ -99,11 +102,11 @@ class Plant:
             model.body_dofnum.astype(np.int64), model.dof_parentid.astype(np.int64), d.cdof,
         )
         self.point_w, self.depth = np.zeros((n, 3)), np.zeros(n)
-        self._jac_l = np.zeros((3 * n, nv))
         self._rhs, self._solved = np.zeros((3 * n + 1, nv)), np.zeros((3 * n + 1, nv))
+        self._jac_l = self._rhs[:-1]  # (3n, nv) contact Jacobians in the contact frames
         self.contact_force_l, self.contact_force_w = np.zeros((n, 3)), np.zeros((n, 3))
         self.tangential_speed = np.zeros(n)  # sliding speed of points in contact [m/s]
-        self._contact_qfrc = np.zeros(nv)
+        self.touching = False  # any contact point penetrating at this step
         self.state = _empty_state(len(joints), n, nv)
         self.reset_totals()
 
@@ -131,43 +134,43 @@ class Plant:
 
     # -- the split step ------------------------------------------------------------------------
     def begin_step(self) -> None:
-        """mj_step1 and the contact geometry at the current state."""
-        mujoco.mj_step1(self.model, self.data)
-        contact_geometry(
-            self.data.site_xpos, self.site_ids, self.radius, self.normal_w, 0.0, self.frames, self.site_body,
-            self._kinematics, self.point_w, self.depth, self.state.foot_jac_w, self._jac_l,
+        """mj_step1, the contact geometry and the sensed state at the current configuration."""
+        d, s = self.data, self.state
+        mujoco.mj_step1(self.model, d)
+        self.touching, finite = _sense(
+            d.qpos, d.qvel, d.qfrc_bias, d.site_xpos, self.qpos_idx, self.dof_idx, self.site_ids, self.radius,
+            self.normal_w, self.frames, self.site_body, self._kinematics, self.contact.mode, self.contact_force_w,
+            self.point_w, self.depth, self._jac_l, s.q, s.qd, s.base_pos_w, s.base_quat, s.base_rpy, s.base_linvel_w,
+            s.base_angvel_b, s.bias, s.foot_pos_w, s.foot_jac_w, s.foot_contact, s.foot_force_w,
         )
+        if not finite:
+            raise SimulationDiverged(d.time, "qpos or qvel is not finite", "reduce sim.physics_dt or the gains")
 
     def observe(self) -> RobotState:
         """The state at the start of this step (after ``begin_step``), refreshed in place."""
-        m, d, s = self.model, self.data, self.state
-        mujoco.mj_fullM(m, d, s.mass_matrix)
-        s.time_s = float(d.time)
-        s.q[:], s.qd[:] = d.qpos[self.qpos_idx], d.qvel[self.dof_idx]
-        s.base_pos_w[:], s.base_quat[:] = d.qpos[0:3], d.qpos[3:7]
-        s.base_linvel_w[:], s.base_angvel_b[:] = d.qvel[0:3], d.qvel[3:6]
-        s.bias[:] = d.qfrc_bias
-        s.foot_pos_w[:] = d.site_xpos[self.site_ids]
-        s.foot_contact[:] = self.contact.mode != NONE
-        s.foot_force_w[:] = self.contact_force_w
-        return s
+        mujoco.mj_fullM(self.model, self.data, self.state.mass_matrix)
+        self.state.time_s = float(self.data.time)
+        return self.state
 
     def finish_step(self, torque_cmd: np.ndarray | None = None) -> None:
         """Motors, contact solve and mj_step2. torque_cmd: (nj,) joint torque command [N·m]."""
         m, d = self.model, self.data
-        smooth = self._rhs[-1]
-        np.subtract(d.qfrc_passive, d.qfrc_bias, out=smooth)
+        smooth = self._rhs[-1]  # passive - bias + actuation: the generalized force without contact
         if self.motors is not None:
-            motor = self.motors.step(torque_cmd, d.qvel[self.dof_idx])
-            d.ctrl[self.actuator_ids] = motor.torque
-            smooth[self.dof_idx] += motor.torque
-            self.energy_J += motor.positive_energy(self.dt)
-            self.saturated_samples += int(motor.voltage_saturated.sum())
+            energy, saturated = self.motors.drive(
+                torque_cmd, d.qvel, self.dof_idx, d.ctrl, self.actuator_ids, d.qfrc_passive, d.qfrc_bias, smooth
+            )
+            self.energy_J += energy
+            self.saturated_samples += saturated
+        else:
+            np.subtract(d.qfrc_passive, d.qfrc_bias, out=smooth)
         self._solve_contact()
-        d.qfrc_applied[:] = self._contact_qfrc
         time_before = d.time
         mujoco.mj_step2(m, d)
-        self._check_finite(time_before)
+        if d.time < time_before + 0.5 * self.dt:  # MuJoCo found bad accelerations and reset
+            warned = [w.name for w in UNSTABLE_WARNINGS if d.warning[w].number > 0]
+            what = f"MuJoCo warning {', '.join(warned) or 'and state reset'}"
+            raise SimulationDiverged(time_before, what, "reduce sim.physics_dt or soften the contact or gains")
 
     def step(self, torque_cmd: np.ndarray | None = None) -> None:
         """One physics step with a torque command held over it."""
@@ -176,37 +179,60 @@ class Plant:
 
     # -- internals -----------------------------------------------------------------------------
     def _solve_contact(self) -> None:
-        if not (self.depth > 0.0).any():
+        """Contact forces into qfrc_applied (which holds nothing else)."""
+        if not self.touching:
             self.contact.reset()
-            for array in (self.contact_force_l, self.contact_force_w, self.tangential_speed, self._contact_qfrc):
+            for array in (self.contact_force_l, self.contact_force_w, self.tangential_speed, self.data.qfrc_applied):
                 array[:] = 0.0
             return
-        self._rhs[:-1] = self._jac_l
         mujoco.mj_solveM(self.model, self.data, self._solved, self._rhs)
         layer = self.contact
         self.slip_m += contact_step(
             self._solved, self._jac_l, self.data.qvel, self.depth, self.point_w, self.frames,
-            (layer.mode, layer.anchor_w, layer.slip_dir), layer.param_array, self.dt,
-            self.contact_force_l, self.contact_force_w, self._contact_qfrc, self.tangential_speed,
+            layer.mode, layer.anchor_w, layer.slip_dir, layer.param_array, self.dt,
+            self.contact_force_l, self.contact_force_w, self.data.qfrc_applied, self.tangential_speed,
         )
 
-    def _check_finite(self, time_before: float) -> None:
-        """MuJoCo resets the state (time included) when it finds bad accelerations: a clock that
-        did not advance, or a non-finite state, is a divergence."""
-        d = self.data
-        if d.time < time_before + 0.5 * self.dt:
-            warned = [w.name for w in UNSTABLE_WARNINGS if d.warning[w].number > 0]
-            what = f"MuJoCo warning {', '.join(warned) or 'and state reset'}"
-            raise SimulationDiverged(time_before, what, "reduce sim.physics_dt or soften the contact or gains")
-        if not math.isfinite(d.qvel @ d.qvel + d.qpos @ d.qpos):
-            bad = "qpos" if not np.isfinite(d.qpos).all() else "qvel"
-            raise SimulationDiverged(time_before, f"{bad} is not finite", "reduce sim.physics_dt or the gains")
+
+@njit(cache=True)
+def _sense(
+    qpos, qvel, qfrc_bias, site_xpos, qpos_idx, dof_idx, site_ids, radius, normal, frames, site_body, kinematics,
+    mode, force_w, point, depth, jac_l, q, qd, base_pos, base_quat, base_rpy, base_linvel, base_angvel, bias,
+    foot_pos, foot_jac, foot_contact, foot_force,
+):
+    """Contact geometry and the state copy in one call; returns (any point touching, state finite)."""
+    touching = contact_geometry(
+        site_xpos, site_ids, radius, normal, 0.0, frames, site_body, kinematics, point, depth, foot_jac, jac_l
+    )
+    _fill_state(
+        qpos, qvel, qfrc_bias, site_xpos, qpos_idx, dof_idx, site_ids, mode, force_w,
+        q, qd, base_pos, base_quat, base_linvel, base_angvel, bias, foot_pos, foot_contact, foot_force,
+    )
+    base_rpy[:] = quat_to_rpy_kernel(base_quat)
+    return touching, np.isfinite(qpos).all() and np.isfinite(qvel).all()
+
+
+@njit(cache=True)
+def _fill_state(
+    qpos, qvel, qfrc_bias, site_xpos, qpos_idx, dof_idx, site_ids, mode, force_w,
+    q, qd, base_pos, base_quat, base_linvel, base_angvel, bias, foot_pos, foot_contact, foot_force,
+):
+    """Copy the sensed quantities from MuJoCo's arrays into a RobotState's arrays."""
+    for j in range(q.shape[0]):
+        q[j], qd[j] = qpos[qpos_idx[j]], qvel[dof_idx[j]]
+    base_pos[:], base_quat[:] = qpos[0:3], qpos[3:7]
+    base_linvel[:], base_angvel[:] = qvel[0:3], qvel[3:6]
+    bias[:] = qfrc_bias
+    for i in range(site_ids.shape[0]):
+        foot_pos[i] = site_xpos[site_ids[i]]
+        foot_contact[i] = mode[i] != 0
+        foot_force[i] = force_w[i]
 
 
 def _empty_state(n_joints: int, n_points: int, nv: int) -> RobotState:
     zeros = np.zeros
     return RobotState(
-        0.0, zeros(n_joints), zeros(n_joints), zeros(3), zeros(4), zeros(3), zeros(3), zeros((nv, nv)),
+        0.0, zeros(n_joints), zeros(n_joints), zeros(3), zeros(4), zeros(3), zeros(3), zeros(3), zeros((nv, nv)),
         zeros(nv), zeros((n_points, 3)), zeros((n_points, 3, nv)), zeros(n_points, dtype=bool),
         zeros((n_points, 3)),
     )

@@ -21,7 +21,7 @@ import numpy as np
 from legsim.control.feedforward import gravity_feedforward
 from legsim.core.config import Config
 from legsim.core.errors import SimulationDiverged
-from legsim.core.rotations import quat_to_rpy, rot_z
+from legsim.core.rotations import rot_z
 from legsim.physics.plant import RobotState
 from legsim.sim.assemble import Rig, assemble, standing_pose
 from legsim.sim.metrics import Accumulators, summarize
@@ -89,6 +89,10 @@ class Loop:
         self.acc = Accumulators()
         self.fell_at_s: float | None = None
         self.steps_done = 0
+        self.max_tilt_rad = float(np.deg2rad(cfg.fall.tilt_deg))
+        self.gravity_feedforward = cfg.control.feedforward == "gravity"
+        self.mass, self.dofs = rig.desc.total_mass, rig.plant.dof_idx
+        self.no_feedforward = np.zeros(len(rig.plant.dof_idx))
         self.torque_cmd = np.zeros(len(rig.plant.dof_idx))
         self.q_ref = np.zeros_like(self.torque_cmd)
         self.command = np.zeros(3)
@@ -121,32 +125,29 @@ class Loop:
         observe = k % self.control_every == 0 or k % self.log_every == 0
         if observe:
             self.state = plant.observe()
-            self.rpy = quat_to_rpy(self.state.base_quat)
+            self.rpy = self.state.base_rpy
         if k % self.control_every == 0:
             self._control(k, t)
         plant.finish_step(self.torque_cmd)
         self.steps_done = k + 1
         if k % self.log_every == 0:
             self._record(t)
-        return observe and self._fallen(t)
+        return k % self.planner_every == 0 and self._fallen(t)
 
     def _control(self, k: int, t: float) -> None:
-        rig, state = self.rig, self.state
+        state, pid = self.state, self.rig.pid
         if k % self.planner_every == 0:
             v_heading = rot_z(self.rpy[2]).T @ state.base_linvel_w
             self.command = self._command(t)
-            self.plan = rig.planner.update(t, self.rpy[:2], v_heading, self.command)
+            self.plan = self.rig.planner.update(t, self.rpy[:2], v_heading, self.command)
         plan = self.plan
         self.q_ref = plan.q_ref + plan.qd_ref * (t - plan.time_s)
-        feedforward = 0.0
-        if rig.cfg.control.feedforward == "gravity":
-            feedforward = gravity_feedforward(
-                state.bias, state.foot_jac_w, plan.stance, rig.desc.total_mass, rig.plant.dof_idx
-            )
-        self.torque_cmd = rig.pid.step(self.q_ref, plan.qd_ref, state.q, feedforward)
-        error = self.q_ref - state.q
-        self.acc.tracking_sq_sum += float(error @ error)
-        self.acc.tracking_samples += len(error)
+        feedforward = self.no_feedforward
+        if self.gravity_feedforward:
+            feedforward = gravity_feedforward(state.bias, state.foot_jac_w, plan.stance, self.mass, self.dofs)
+        self.torque_cmd = pid.step(self.q_ref, plan.qd_ref, state.q, feedforward)
+        self.acc.tracking_sq_sum += pid.error_sq
+        self.acc.tracking_samples += len(state.q)
 
     def _command(self, t: float) -> np.ndarray:
         """(3,) vx, vy [m/s], yaw rate [rad/s], ramped up over command.ramp_s."""
@@ -165,8 +166,8 @@ class Loop:
     def _fallen(self, t: float) -> bool:
         fall = self.rig.cfg.fall
         height = float(self.rig.plant.terrain.signed_distance(self.state.base_pos_w))
-        tilted = max(abs(self.rpy[0]), abs(self.rpy[1])) > np.deg2rad(fall.tilt_deg)
-        if tilted or height < fall.min_height:
+        roll, pitch, _ = self.rpy.tolist()
+        if max(abs(roll), abs(pitch)) > self.max_tilt_rad or height < fall.min_height:
             self.fell_at_s = t
             return True
         return False
@@ -183,5 +184,5 @@ class Loop:
         plant = self.rig.plant
         plant.begin_step()
         self.state = plant.observe()
-        self.rpy = quat_to_rpy(self.state.base_quat)
+        self.rpy = self.state.base_rpy
         self._record(self.n_steps * self.dt)

@@ -51,19 +51,24 @@ def reach_limits(geo: LegGeometry) -> tuple[np.ndarray, np.ndarray]:
 
 
 def leg_ik(p: np.ndarray, geo: LegGeometry, limits=None) -> tuple[np.ndarray, np.ndarray]:
-    """p: (4, 3) foot-centre targets relative to the abad axis origins, trunk frame [m];
-    limits: ``reach_limits(geo)`` if already computed.
+    """p: (4k, 3) foot-centre targets relative to the abad axis origins, trunk frame [m], for k
+    sets of the four legs (k = 1 usually); limits: ``reach_limits(geo)`` if already computed.
 
-    Returns q: (4, 3) joint angles [rad] (knee bent backwards) and reachable: (4,) bool, False
+    Returns q: (4k, 3) joint angles [rad] (knee bent backwards) and reachable: (4k,) bool, False
     where the target had to be clamped onto the workspace boundary.
     """
     d_min, d_max = reach_limits(geo) if limits is None else limits
     p = np.ascontiguousarray(p, dtype=float)
-    return _leg_ik(p, geo.side * geo.abad_offset, geo.thigh_length, geo.shank_length, d_min, d_max)
+    sets = len(p) // len(geo.side)
+    y0 = np.tile(geo.side * geo.abad_offset, sets)
+    return leg_ik_rows(p, y0, geo.thigh_length, geo.shank_length, np.tile(d_min, sets), np.tile(d_max, sets))
 
 
 @njit(cache=True)
-def _leg_ik(p, y0, l1, l2, d_min, d_max):
+def leg_ik_rows(p, y0, l1, l2, d_min, d_max):
+    """The IK kernel with the geometry spelled out per row: p (m, 3) targets [m]; y0 (m,) signed
+    abad offsets side·l_abad [m]; l1, l2 thigh and shank lengths [m]; d_min, d_max (m,) reach
+    limits [m]. Returns q (m, 3) [rad] and reachable (m,)."""
     px, py, pz = p[:, 0], p[:, 1], p[:, 2]
     leg_sq = py * py + pz * pz - y0 * y0
     reachable = leg_sq > REACH_MARGIN

@@ -14,11 +14,12 @@ can interpolate between planner ticks (q_ref(t) = q_ref + qd_ref·(t - t_plan)).
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from legsim.core.leg_geometry import LegGeometry
 from legsim.core.rotations import rot_x, rot_y
 from legsim.task.gait import GaitParams, in_stance, leg_phases, swing_progress
-from legsim.task.kinematics import leg_ik, reach_limits
+from legsim.task.kinematics import leg_ik_rows, reach_limits
 from legsim.task.placement import raibert_touchdown, yaw_velocity
 from legsim.task.swing import swing_position
 
@@ -55,7 +56,11 @@ class TrotPlanner:
     def __init__(self, params: PlannerParams, geo: LegGeometry, dt: float):
         self.params, self.geo, self.dt = params, geo, dt
         self.nominal_h = nominal_footholds(params, geo)
-        self.reach = reach_limits(geo)
+        d_min, d_max = reach_limits(geo)
+        twice = lambda a: np.concatenate([a, a])  # noqa: E731 - rows for 'now' and 'next tick'
+        self._ik8 = (twice(geo.side * geo.abad_offset), geo.thigh_length, geo.shank_length, twice(d_min), twice(d_max))
+        self._hip8, self._q_lower8, self._q_upper8 = twice(geo.hip_pos_b), twice(geo.q_lower), twice(geo.q_upper)
+        self._rows8 = np.zeros((8, 3))
         self.reset()
 
     def reset(self, foot_h: np.ndarray | None = None) -> None:
@@ -73,41 +78,51 @@ class TrotPlanner:
         p, gait = self.params, self.params.gait
         v_cmd = np.array([command[0], command[1], 0.0])
         phase_now = leg_phases(self.phase, gait)
-        phase_next = phase_now + gait.step_frequency_hz * self.dt
         stance = in_stance(phase_now, gait)
-        lifting = self.stance & ~stance
-        landing = ~self.stance & stance
+        lifting, landing = self.stance & ~stance, ~self.stance & stance
         self.liftoff_h[lifting] = self.stance_pos_h[lifting]
         self.stance_pos_h[landing] = self.touchdown_h[landing]
-
-        stance_vel = -(v_cmd + yaw_velocity(self.stance_pos_h, command[2]))
         self.touchdown_h = raibert_touchdown(
             self.nominal_h, v_cmd, command[2], v_heading, gait.stance_duration_s, p.raibert_gain, p.max_step_length
         )
-        foot_now = self._feet(stance, swing_progress(phase_now, gait), stance_vel, v_cmd, 0.0)
-        foot_next = self._feet(stance, swing_progress(phase_next, gait), stance_vel, v_cmd, self.dt)
-        self.stance_pos_h[stance] = foot_next[stance]
-        self.stance, self.phase = stance, self.phase + gait.step_frequency_hz * self.dt
-
-        q_now = self.joint_targets(foot_now, roll_pitch)
-        q_next = self.joint_targets(foot_next, roll_pitch)
-        return Plan(time_s, q_now.reshape(-1), ((q_next - q_now) / self.dt).reshape(-1), stance, foot_now)
-
-    def _feet(self, stance, progress, stance_vel, v_cmd, ahead_s) -> np.ndarray:
-        """(4, 3) foot targets ``ahead_s`` after this tick (stance legs) at swing ``progress``."""
+        advance = gait.step_frequency_hz * self.dt  # [cycles] per tick
+        stance_vel = -(v_cmd + yaw_velocity(self.stance_pos_h, command[2]))
         swing = swing_position(
-            self.liftoff_h, self.touchdown_h, progress, self.params.step_height, -v_cmd,
-            self.params.gait.swing_duration_s,
+            self._twice(self.liftoff_h), self._twice(self.touchdown_h),
+            swing_progress(np.concatenate([phase_now, phase_now + advance]), gait), p.step_height, -v_cmd,
+            gait.swing_duration_s,
         )
-        return np.where(stance[:, None], self.stance_pos_h + stance_vel * ahead_s, swing)
+        feet = _choose(stance, self.stance_pos_h, stance_vel * self.dt, swing)
+        self.stance_pos_h[stance] = feet[4:][stance]
+        self.stance, self.phase = stance, self.phase + advance
+        q = self.joint_targets(feet, roll_pitch)
+        return Plan(time_s, q[:4].reshape(-1), ((q[4:] - q[:4]) / self.dt).reshape(-1), stance, feet[:4])
+
+    def _twice(self, legs: np.ndarray) -> np.ndarray:
+        """(4, 3) -> (8, 3): the same leg values for 'now' and 'one tick later'."""
+        self._rows8[:4], self._rows8[4:] = legs, legs
+        return self._rows8.copy()
 
     def joint_targets(self, foot_h: np.ndarray, roll_pitch: np.ndarray) -> np.ndarray:
-        """(4, 3) heading-frame foot targets -> (4, 3) joint angles within the joint limits [rad]."""
+        """(8, 3) heading-frame foot targets (the four legs now and one tick later) -> (8, 3) joint
+        angles within the joint limits [rad]."""
         foot_b = foot_h if self.params.attitude_gain == 0.0 else foot_h @ attitude_correction(
             roll_pitch, self.params.attitude_gain
         ).T
-        q, _ = leg_ik(foot_b - self.geo.hip_pos_b, self.geo, self.reach)
-        return np.clip(q, self.geo.q_lower, self.geo.q_upper)
+        q, _ = leg_ik_rows(foot_b - self._hip8, *self._ik8)
+        return np.minimum(np.maximum(q, self._q_lower8), self._q_upper8)
+
+
+@njit(cache=True)
+def _choose(stance, stance_pos, stance_step, swing):
+    """(8, 3) targets: stance legs at stance_pos (now) and stance_pos + stance_step (next tick),
+    swing legs on ``swing`` (8, 3)."""
+    feet = swing.copy()
+    for i in range(4):
+        if stance[i]:
+            feet[i] = stance_pos[i]
+            feet[i + 4] = stance_pos[i] + stance_step[i]
+    return feet
 
 
 def attitude_correction(roll_pitch: np.ndarray, gain: float) -> np.ndarray:
