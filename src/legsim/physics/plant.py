@@ -43,7 +43,8 @@ class RobotState:
 
     time_s: simulation time [s]
     q, qd: (nj,) joint angles [rad] and rates [rad/s]
-    base_pos_w: (3,) trunk position [m]; base_quat: (4,) trunk orientation (w, x, y, z);
+    base_pos_w: (3,) trunk position [m]; base_quat: (4,) trunk orientation (w, x, y, z) (both
+    stay at their initial values for a model without a free root joint);
     base_rpy: (3,) the same as roll, pitch, yaw [rad] (ZYX)
     base_linvel_w: (3,) trunk linear velocity, world [m/s]; base_angvel_b: (3,) body rates [rad/s]
     mass_matrix: (nv, nv) M(q) [kg, kg·m]; bias: (nv,) C(q, q̇)q̇ + G(q) [N, N·m]
@@ -89,6 +90,7 @@ class Plant:
         self.site_body = model.site_bodyid[self.site_ids].astype(np.int64)
         self.radius = np.asarray(contact_radius, dtype=float)
         self.contact = ContactLayer(contact, n, self.dt)
+        self.floating = model.njnt > 0 and model.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
         self.qpos_idx = np.array([model.jnt_qposadr[model.joint(j).id] for j in joints], dtype=np.int64)
         self.dof_idx = np.array([model.jnt_dofadr[model.joint(j).id] for j in joints], dtype=np.int64)
         self.actuator_ids = np.array([model.actuator(j).id for j in joints], dtype=np.int64)
@@ -138,7 +140,8 @@ class Plant:
         d, s = self.data, self.state
         mujoco.mj_step1(self.model, d)
         self.touching, finite = _sense(
-            d.qpos, d.qvel, d.qfrc_bias, d.site_xpos, self.qpos_idx, self.dof_idx, self.site_ids, self.radius,
+            self.floating, d.qpos, d.qvel, d.qfrc_bias, d.site_xpos, self.qpos_idx, self.dof_idx, self.site_ids,
+            self.radius,
             self.normal_w, self.frames, self.site_body, self._kinematics, self.contact.mode, self.contact_force_w,
             self.point_w, self.depth, self._jac_l, s.q, s.qd, s.base_pos_w, s.base_quat, s.base_rpy, s.base_linvel_w,
             s.base_angvel_b, s.bias, s.foot_pos_w, s.foot_jac_w, s.foot_contact, s.foot_force_w,
@@ -196,7 +199,7 @@ class Plant:
 
 @njit(cache=True)
 def _sense(
-    qpos, qvel, qfrc_bias, site_xpos, qpos_idx, dof_idx, site_ids, radius, normal, frames, site_body, kinematics,
+    floating, qpos, qvel, qfrc_bias, site_xpos, qpos_idx, dof_idx, site_ids, radius, normal, frames, site_body, kinematics,
     mode, force_w, point, depth, jac_l, q, qd, base_pos, base_quat, base_rpy, base_linvel, base_angvel, bias,
     foot_pos, foot_jac, foot_contact, foot_force,
 ):
@@ -205,7 +208,7 @@ def _sense(
         site_xpos, site_ids, radius, normal, 0.0, frames, site_body, kinematics, point, depth, foot_jac, jac_l
     )
     _fill_state(
-        qpos, qvel, qfrc_bias, site_xpos, qpos_idx, dof_idx, site_ids, mode, force_w,
+        floating, qpos, qvel, qfrc_bias, site_xpos, qpos_idx, dof_idx, site_ids, mode, force_w,
         q, qd, base_pos, base_quat, base_linvel, base_angvel, bias, foot_pos, foot_contact, foot_force,
     )
     base_rpy[:] = quat_to_rpy_kernel(base_quat)
@@ -214,14 +217,15 @@ def _sense(
 
 @njit(cache=True)
 def _fill_state(
-    qpos, qvel, qfrc_bias, site_xpos, qpos_idx, dof_idx, site_ids, mode, force_w,
+    floating, qpos, qvel, qfrc_bias, site_xpos, qpos_idx, dof_idx, site_ids, mode, force_w,
     q, qd, base_pos, base_quat, base_linvel, base_angvel, bias, foot_pos, foot_contact, foot_force,
 ):
     """Copy the sensed quantities from MuJoCo's arrays into a RobotState's arrays."""
     for j in range(q.shape[0]):
         q[j], qd[j] = qpos[qpos_idx[j]], qvel[dof_idx[j]]
-    base_pos[:], base_quat[:] = qpos[0:3], qpos[3:7]
-    base_linvel[:], base_angvel[:] = qvel[0:3], qvel[3:6]
+    if floating:
+        base_pos[:], base_quat[:] = qpos[0:3], qpos[3:7]
+        base_linvel[:], base_angvel[:] = qvel[0:3], qvel[3:6]
     bias[:] = qfrc_bias
     for i in range(site_ids.shape[0]):
         foot_pos[i] = site_xpos[site_ids[i]]
@@ -232,7 +236,7 @@ def _fill_state(
 def _empty_state(n_joints: int, n_points: int, nv: int) -> RobotState:
     zeros = np.zeros
     return RobotState(
-        0.0, zeros(n_joints), zeros(n_joints), zeros(3), zeros(4), zeros(3), zeros(3), zeros(3), zeros((nv, nv)),
+        0.0, zeros(n_joints), zeros(n_joints), zeros(3), np.array([1.0, 0.0, 0.0, 0.0]), zeros(3), zeros(3), zeros(3), zeros((nv, nv)),
         zeros(nv), zeros((n_points, 3)), zeros((n_points, 3, nv)), zeros(n_points, dtype=bool),
         zeros((n_points, 3)),
     )
