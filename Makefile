@@ -1,0 +1,25 @@
+# legsim developer entry points. `make run` and `make test` create .venv on first use.
+PYTHON ?= python3
+VENV   ?= .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+.PHONY: run test bench clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+run: $(STAMP)  ## trot the default quadruped 10 s and write a run folder under runs/
+	$(BIN)/legsim run
+
+test: $(STAMP)  ## the test suite, on two processes
+	$(BIN)/python -m pytest -n 2
+
+bench: $(STAMP)  ## full stack vs bare MuJoCo speed
+	$(BIN)/python benchmarks/bench_sim.py
+
+clean:
+	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache
+	find src tests benchmarks -name __pycache__ -type d -prune -exec rm -rf {} +
