@@ -28,11 +28,17 @@ from legsim.physics.contact import NONE, ContactLayer, ContactParams
 from legsim.physics.contact_dynamics import contact_geometry, contact_step
 from legsim.physics.terrain import PlaneTerrain
 
-UNSTABLE_WARNINGS = (
-    mujoco.mjtWarning.mjWARN_BADQACC,
-    mujoco.mjtWarning.mjWARN_BADQVEL,
-    mujoco.mjtWarning.mjWARN_BADQPOS,
-)
+MUJOCO_WARNINGS: list[str] = []  # MuJoCo's warning texts, newest last (see _collect_warning)
+
+
+def _collect_warning(message: str) -> None:
+    """MuJoCo prints warnings and appends them to MUJOCO_LOG.TXT in the working directory; we keep
+    them instead, and a divergence error quotes the latest."""
+    MUJOCO_WARNINGS.append(message)
+    del MUJOCO_WARNINGS[:-20]
+
+
+mujoco.set_mju_user_warning(_collect_warning)
 
 
 @dataclass
@@ -171,8 +177,7 @@ class Plant:
         time_before = d.time
         mujoco.mj_step2(m, d)
         if d.time < time_before + 0.5 * self.dt:  # MuJoCo found bad accelerations and reset
-            warned = [w.name for w in UNSTABLE_WARNINGS if d.warning[w].number > 0]
-            what = f"MuJoCo warning {', '.join(warned) or 'and state reset'}"
+            what = f"MuJoCo reset the state ({MUJOCO_WARNINGS[-1] if MUJOCO_WARNINGS else 'no warning text'})"
             raise SimulationDiverged(time_before, what, "reduce sim.physics_dt or soften the contact or gains")
 
     def step(self, torque_cmd: np.ndarray | None = None) -> None:

@@ -1,0 +1,31 @@
+"""A simulation that blows up stops with the time and the quantity, and keeps its data."""
+
+from pathlib import Path
+
+import numpy as np
+
+from legsim.core.config_io import build_config
+from legsim.sim.loop import run
+
+# Explicit joint damping is stable only while kd·dt/I_eff < 2: kd = 50 N·m·s/rad at dt = 5 ms on
+# leg inertias of ~0.01 kg·m² is far beyond that, with motor and torque limits out of the way.
+UNSTABLE = {
+    "sim": {"duration_s": 1.0, "physics_dt": 0.005, "control_dt": 0.005, "planner_dt": 0.01, "log_dt": 0.005},
+    "control": {"pid": {"kp": 20000.0, "kd": 50.0, "torque_limit": 1e6}},
+    "motor": {"current_limit": 1000.0, "supply_voltage": 1000.0, "resistance": 0.01},
+    "fall": {"tilt_deg": 180.0, "min_height": 0.0},
+}
+
+
+def test_divergence_is_reported_with_time_and_quantity(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    outcome = run(build_config(UNSTABLE), np.random.default_rng(0))
+    assert outcome.status == "diverged"
+    assert "diverged at t = " in outcome.message and "QACC" in outcome.message
+    stop_s = float(outcome.message.split("t = ")[1].split(" s")[0])
+    assert 0.0 < stop_s < 1.0
+    times = outcome.columns["time_s"]
+    assert len(times) > 5 and times[-1] <= stop_s  # data kept up to the divergence
+    assert np.isfinite(outcome.columns["base_pos_z_m"]).all()
+    assert outcome.summary["status"] == "diverged" and outcome.summary["error"] == outcome.message
+    assert not list(Path(tmp_path).iterdir())  # no MUJOCO_LOG.TXT left in the working directory

@@ -1,0 +1,61 @@
+"""Scenario tests (acceptance 7 and 8): what a user checks after `legsim run`."""
+
+import numpy as np
+import pytest
+
+from legsim.app.scenarios import load_config
+from legsim.sim.loop import run
+from legsim.sim.metrics import WALL_CLOCK_FIELDS
+
+
+@pytest.fixture(scope="module")
+def default_trot():
+    _, cfg = load_config("default", [], None, None)
+    return run(cfg, np.random.default_rng(cfg.sim.seed))
+
+
+def test_default_scenario_trots_forward_at_the_commanded_speed(default_trot):
+    """10 s at 0.5 m/s: at least 4 m, mean speed within 15 % of the command, no fall, |roll| and
+    |pitch| under 10 degrees."""
+    s = default_trot.summary
+    assert s["status"] == "ok" and not s["fell"]
+    assert s["sim_time_s"] == pytest.approx(10.0)
+    assert s["distance_m"] >= 4.0
+    assert abs(s["mean_speed_mps"] - s["commanded_speed_mps"]) <= 0.15 * s["commanded_speed_mps"]
+    assert s["roll_max_deg"] < 10.0 and s["pitch_max_deg"] < 10.0
+
+
+def test_default_trot_goes_straight_and_uses_its_feet(default_trot):
+    """Heading held (|yaw| small, lateral drift small), diagonal pairs alternate in contact."""
+    c = default_trot.columns
+    assert np.max(np.abs(c["base_yaw_rad"])) < np.deg2rad(10.0)
+    assert abs(c["base_pos_y_m"][-1]) < 0.3
+    late = c["time_s"] > 2.0
+    fl, fr = c["FL_contact"][late] > 0, c["FR_contact"][late] > 0
+    assert 0.3 < fl.mean() < 0.8 and 0.3 < fr.mean() < 0.8  # each foot is on the ground part of the time
+    assert np.mean(fl & fr) < 0.35  # ... mostly not at the same time as its lateral neighbour
+
+
+def test_summary_physics_is_consistent(default_trot):
+    """Cost of transport is E / (m g d); energy is positive; feet slide little while in stance."""
+    s = default_trot.summary
+    assert s["energy_J"] > 0.0
+    assert s["cost_of_transport"] == pytest.approx(s["energy_J"] / (s["total_mass_kg"] * 9.81 * s["distance_m"]))
+    assert s["foot_slip_m"] < 0.1 * s["distance_m"] * 4
+
+
+def test_standing_still_drifts_less_than_5_cm():
+    _, cfg = load_config("default", ["command.vx=0"], None, None)
+    summary = run(cfg, np.random.default_rng(0)).summary
+    assert summary["status"] == "ok"
+    assert summary["distance_m"] < 0.05
+
+
+def test_same_seed_gives_identical_summaries():
+    """Acceptance 8: two runs of one config and seed agree bit for bit (wall-clock fields aside)."""
+    _, cfg = load_config("default", [], 7, 2.0)
+    first, second = (run(cfg, np.random.default_rng(cfg.sim.seed)) for _ in range(2))
+    strip = lambda summary: {k: v for k, v in summary.items() if k not in WALL_CLOCK_FIELDS}  # noqa: E731
+    assert strip(first.summary) == strip(second.summary)
+    for name, values in first.columns.items():
+        np.testing.assert_array_equal(values, second.columns[name], err_msg=name)
