@@ -57,6 +57,7 @@ class JointPid:
         self.last_q = np.zeros(n)
         self.started = np.zeros(1, dtype=np.bool_)
         self.error_sq = 0.0  # Σ (q_ref - q)² of the last step [rad²]
+        self.torque = np.zeros(n)  # output of the last step [N·m], overwritten by the next
 
     def reset(self) -> None:
         self.integral[:] = 0.0
@@ -64,13 +65,13 @@ class JointPid:
         self.started[0] = False
 
     def step(self, q_ref, qd_ref, q, tau_ff) -> np.ndarray:
-        """q_ref, qd_ref, q, tau_ff: (n,) [rad], [rad/s], [rad], [N·m] -> saturated torque (n,) [N·m]."""
-        torque = np.empty(len(q))
+        """q_ref, qd_ref, q, tau_ff: (n,) [rad], [rad/s], [rad], [N·m] -> saturated torque (n,) [N·m]
+        (the controller's ``torque`` array, overwritten by the next step: copy it to keep it)."""
         self.error_sq = _pid_step(
             q_ref, qd_ref, q, tau_ff, self._gain_rows, self._constants,
-            self.integral, self.rate, self.last_q, self.started, torque,
+            self.integral, self.rate, self.last_q, self.started, self.torque,
         )
-        return torque
+        return self.torque
 
 
 @njit(cache=True)

@@ -100,9 +100,8 @@ class MotorBank:
         out = self.output
         energy, saturated = _drive(
             torque_cmd, qvel, dof_idx, self._constants, self.current, out.torque, out.voltage, out.current,
-            out.voltage_saturated, ctrl, actuator_ids, passive, bias, smooth, self.dt,
+            out.voltage_saturated, out.power, ctrl, actuator_ids, passive, bias, smooth, self.dt,
         )
-        np.multiply(out.voltage, out.current, out=out.power)
         return energy, int(saturated)
 
     def step(self, torque_cmd: np.ndarray, joint_speed: np.ndarray) -> MotorOutput:
@@ -117,8 +116,8 @@ class MotorBank:
 
 @njit(cache=True)
 def _drive(
-    torque_cmd, qvel, dof_idx, constants, current, out_torque, out_voltage, out_current, saturated, ctrl,
-    actuator_ids, passive, bias, smooth, dt,
+    torque_cmd, qvel, dof_idx, constants, current, out_torque, out_voltage, out_current, saturated, out_power,
+    ctrl, actuator_ids, passive, bias, smooth, dt,
 ):
     """Driver + motor for the joints at ``dof_idx``; writes the outputs, ctrl (actuator torques)
     and smooth = passive - bias + actuation (nv,). Returns (energy drawn [J], saturated count)."""
@@ -132,7 +131,8 @@ def _drive(
     for j in range(speed.shape[0]):
         ctrl[actuator_ids[j]] = out_torque[j]
         smooth[dof_idx[j]] += out_torque[j]
-        energy += max(out_voltage[j] * out_current[j], 0.0) * dt
+        out_power[j] = out_voltage[j] * out_current[j]
+        energy += max(out_power[j], 0.0) * dt
     return energy, np.count_nonzero(saturated)
 
 

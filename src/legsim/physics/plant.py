@@ -117,6 +117,7 @@ class Plant:
         self.touching = False  # any contact point penetrating at this step
         self.state = _empty_state(len(joints), n, nv)
         self.reset_totals()
+        self._bind_kernel_arguments()
 
     # -- state ---------------------------------------------------------------------------------
     @property
@@ -141,19 +142,30 @@ class Plant:
         self.slip_m = 0.0
 
     # -- the split step ------------------------------------------------------------------------
+    def _bind_kernel_arguments(self) -> None:
+        """The kernels' array arguments, gathered once: MuJoCo's buffers and ours never move, and
+        looking them up every step costs more than the kernels' own work."""
+        d, s, layer = self.data, self.state, self.contact
+        self._sense_args = (
+            self.floating, d.qpos, d.qvel, d.qfrc_bias, d.site_xpos, self.qpos_idx, self.dof_idx, self.site_ids,
+            self.radius, self.normal_w, self.frames, self.site_body, self._kinematics, layer.mode,
+            self.contact_force_w, self.point_w, self.depth, self._jac_l, s.q, s.qd, s.base_pos_w, s.base_quat,
+            s.base_rpy, s.base_linvel_w, s.base_angvel_b, s.bias, s.foot_pos_w, s.foot_jac_w, s.foot_contact,
+            s.foot_force_w,
+        )
+        self._drive_args = (d.qvel, self.dof_idx, d.ctrl, self.actuator_ids, d.qfrc_passive, d.qfrc_bias, self._rhs[-1])
+        self._contact_args = (
+            self._solved, self._jac_l, d.qvel, self.depth, self.point_w, self.frames, layer.mode, layer.anchor_w,
+            layer.slip_dir, layer.param_array, self.dt, self.contact_force_l, self.contact_force_w,
+            d.qfrc_applied, self.tangential_speed,
+        )
+
     def begin_step(self) -> None:
         """mj_step1, the contact geometry and the sensed state at the current configuration."""
-        d, s = self.data, self.state
-        mujoco.mj_step1(self.model, d)
-        self.touching, finite = _sense(
-            self.floating, d.qpos, d.qvel, d.qfrc_bias, d.site_xpos, self.qpos_idx, self.dof_idx, self.site_ids,
-            self.radius,
-            self.normal_w, self.frames, self.site_body, self._kinematics, self.contact.mode, self.contact_force_w,
-            self.point_w, self.depth, self._jac_l, s.q, s.qd, s.base_pos_w, s.base_quat, s.base_rpy, s.base_linvel_w,
-            s.base_angvel_b, s.bias, s.foot_pos_w, s.foot_jac_w, s.foot_contact, s.foot_force_w,
-        )
+        mujoco.mj_step1(self.model, self.data)
+        self.touching, finite = _sense(*self._sense_args)
         if not finite:
-            raise SimulationDiverged(d.time, "qpos or qvel is not finite", "reduce sim.physics_dt or the gains")
+            raise SimulationDiverged(self.data.time, "qpos or qvel is not finite", "reduce sim.physics_dt or the gains")
 
     def observe(self) -> RobotState:
         """The state at the start of this step (after ``begin_step``), refreshed in place."""
@@ -164,15 +176,13 @@ class Plant:
     def finish_step(self, torque_cmd: np.ndarray | None = None) -> None:
         """Motors, contact solve and mj_step2. torque_cmd: (nj,) joint torque command [N·m]."""
         m, d = self.model, self.data
-        smooth = self._rhs[-1]  # passive - bias + actuation: the generalized force without contact
+        # the last row of _rhs: passive - bias + actuation, the generalized force without contact
         if self.motors is not None:
-            energy, saturated = self.motors.drive(
-                torque_cmd, d.qvel, self.dof_idx, d.ctrl, self.actuator_ids, d.qfrc_passive, d.qfrc_bias, smooth
-            )
+            energy, saturated = self.motors.drive(torque_cmd, *self._drive_args)
             self.energy_J += energy
             self.saturated_samples += saturated
         else:
-            np.subtract(d.qfrc_passive, d.qfrc_bias, out=smooth)
+            np.subtract(d.qfrc_passive, d.qfrc_bias, out=self._rhs[-1])
         self._solve_contact()
         time_before = d.time
         mujoco.mj_step2(m, d)
@@ -194,12 +204,7 @@ class Plant:
                 array[:] = 0.0
             return
         mujoco.mj_solveM(self.model, self.data, self._solved, self._rhs)
-        layer = self.contact
-        self.slip_m += contact_step(
-            self._solved, self._jac_l, self.data.qvel, self.depth, self.point_w, self.frames,
-            layer.mode, layer.anchor_w, layer.slip_dir, layer.param_array, self.dt,
-            self.contact_force_l, self.contact_force_w, self.data.qfrc_applied, self.tangential_speed,
-        )
+        self.slip_m += contact_step(*self._contact_args)
 
 
 @njit(cache=True)

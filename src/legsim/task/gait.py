@@ -8,6 +8,7 @@ diagonal pairs (FL, RR) and (FR, RL) in phase, the pairs half a cycle apart.
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from legsim.core.layout import TROT_PHASE_OFFSET
 
@@ -36,15 +37,33 @@ class GaitParams:
 
 def leg_phases(phase: float, params: GaitParams) -> np.ndarray:
     """Global phase [cycles] -> (4,) leg phases in [0, 1)."""
-    return (phase + params.phase_offset) % 1.0
+    return np.array([leg_phase(phase, offset) for offset in params.phase_offset])
 
 
-def in_stance(leg_phase: np.ndarray, params: GaitParams) -> np.ndarray:
+def in_stance(leg_phase_: np.ndarray, params: GaitParams) -> np.ndarray:
     """(4,) leg phases -> (4,) bool, True in stance."""
-    return leg_phase < params.duty_factor
+    return np.array([is_stance(x, params.duty_factor) for x in leg_phase_])
 
 
-def swing_progress(leg_phase: np.ndarray, params: GaitParams) -> np.ndarray:
-    """(4,) leg phases -> (4,) swing progress s in [0, 1] (0 at lift-off, 1 at touch-down);
+def swing_progress(leg_phase_: np.ndarray, params: GaitParams) -> np.ndarray:
+    """(n,) leg phases -> (n,) swing progress s in [0, 1] (0 at lift-off, 1 at touch-down);
     meaningless for stance legs."""
-    return np.clip((leg_phase - params.duty_factor) / (1.0 - params.duty_factor), 0.0, 1.0)
+    return np.array([swing_progress_of(x, params.duty_factor) for x in leg_phase_])
+
+
+@njit(cache=True)
+def leg_phase(phase: float, offset: float) -> float:
+    """Phase of one leg in [0, 1) [cycles]."""
+    return (phase + offset) % 1.0
+
+
+@njit(cache=True)
+def is_stance(leg_phase_: float, duty_factor: float) -> bool:
+    """A leg is in stance for the first ``duty_factor`` of its cycle."""
+    return leg_phase_ < duty_factor
+
+
+@njit(cache=True)
+def swing_progress_of(leg_phase_: float, duty_factor: float) -> float:
+    """Swing progress of one leg, (φ - duty) / (1 - duty) clipped to [0, 1]."""
+    return min(max((leg_phase_ - duty_factor) / (1.0 - duty_factor), 0.0), 1.0)

@@ -16,14 +16,14 @@ def raibert_touchdown(p_nominal, v_cmd, yaw_rate_cmd, v_measured, stance_duratio
     """p_nominal: (4, 3) nominal footholds [m]; v_cmd, v_measured: (3,) heading-frame trunk
     velocities [m/s]; yaw_rate_cmd [rad/s]; stance_duration [s]; gain k [s]; max_offset [m].
     Returns (4, 3) touch-down points [m] (z copied from p_nominal)."""
-    return _raibert(
+    return raibert_kernel(
         np.ascontiguousarray(p_nominal, dtype=float), np.asarray(v_cmd, dtype=float), float(yaw_rate_cmd),
         np.asarray(v_measured, dtype=float), float(stance_duration), float(gain), float(max_offset),
     )
 
 
 @njit(cache=True)
-def _raibert(p_nominal, v_cmd, yaw_rate, v_measured, stance_duration, gain, max_offset):
+def raibert_kernel(p_nominal, v_cmd, yaw_rate, v_measured, stance_duration, gain, max_offset):
     out = p_nominal.copy()
     for i in range(p_nominal.shape[0]):
         off_x = (v_cmd[0] - yaw_rate * p_nominal[i, 1]) * stance_duration / 2 + gain * (v_measured[0] - v_cmd[0])
@@ -35,9 +35,6 @@ def _raibert(p_nominal, v_cmd, yaw_rate, v_measured, stance_duration, gain, max_
 
 
 @njit(cache=True)
-def yaw_velocity(points: np.ndarray, yaw_rate: float) -> np.ndarray:
-    """Velocity ω ẑ × p of points (n, 3) [m] turning at ``yaw_rate`` [rad/s] about z: (n, 3) [m/s]."""
-    out = np.zeros_like(points)
-    out[:, 0] = -yaw_rate * points[:, 1]
-    out[:, 1] = yaw_rate * points[:, 0]
-    return out
+def yaw_velocity(point: np.ndarray, yaw_rate: float) -> np.ndarray:
+    """Velocity ω ẑ × p of a point (3,) [m] turning at ``yaw_rate`` [rad/s] about z: (3,) [m/s]."""
+    return np.array([-yaw_rate * point[1], yaw_rate * point[0], 0.0])

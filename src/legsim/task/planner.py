@@ -18,10 +18,10 @@ from numba import njit
 
 from legsim.core.leg_geometry import LegGeometry
 from legsim.core.rotations import rot_x, rot_y
-from legsim.task.gait import GaitParams, in_stance, leg_phases, swing_progress
+from legsim.task.gait import GaitParams, is_stance, leg_phase, swing_progress_of
 from legsim.task.kinematics import leg_ik_rows, reach_limits
-from legsim.task.placement import raibert_touchdown, yaw_velocity
-from legsim.task.swing import swing_position
+from legsim.task.placement import raibert_kernel, yaw_velocity
+from legsim.task.swing import swing_point
 
 
 @dataclass(frozen=True)
@@ -60,7 +60,6 @@ class TrotPlanner:
         twice = lambda a: np.concatenate([a, a])  # noqa: E731 - rows for 'now' and 'next tick'
         self._ik8 = (twice(geo.side * geo.abad_offset), geo.thigh_length, geo.shank_length, twice(d_min), twice(d_max))
         self._hip8, self._q_lower8, self._q_upper8 = twice(geo.hip_pos_b), twice(geo.q_lower), twice(geo.q_upper)
-        self._rows8 = np.zeros((8, 3))
         self.reset()
 
     def reset(self, foot_h: np.ndarray | None = None) -> None:
@@ -76,32 +75,16 @@ class TrotPlanner:
         """roll_pitch: (2,) measured trunk roll, pitch [rad]; v_heading: (3,) measured trunk
         velocity in the heading frame [m/s]; command: (3,) vx, vy [m/s], yaw rate [rad/s]."""
         p, gait = self.params, self.params.gait
-        v_cmd = np.array([command[0], command[1], 0.0])
-        phase_now = leg_phases(self.phase, gait)
-        stance = in_stance(phase_now, gait)
-        lifting, landing = self.stance & ~stance, ~self.stance & stance
-        self.liftoff_h[lifting] = self.stance_pos_h[lifting]
-        self.stance_pos_h[landing] = self.touchdown_h[landing]
-        self.touchdown_h = raibert_touchdown(
-            self.nominal_h, v_cmd, command[2], v_heading, gait.stance_duration_s, p.raibert_gain, p.max_step_length
+        feet, stance = np.empty((8, 3)), np.empty(4, dtype=np.bool_)
+        _plan_tick(
+            self.phase, gait.phase_offset, gait.step_frequency_hz, gait.duty_factor, self.dt,
+            np.array([command[0], command[1], 0.0]), float(command[2]), np.asarray(v_heading, dtype=float),
+            self.nominal_h, p.raibert_gain, p.max_step_length, p.step_height,
+            self.stance, self.stance_pos_h, self.liftoff_h, self.touchdown_h, feet, stance,
         )
-        advance = gait.step_frequency_hz * self.dt  # [cycles] per tick
-        stance_vel = -(v_cmd + yaw_velocity(self.stance_pos_h, command[2]))
-        swing = swing_position(
-            self._twice(self.liftoff_h), self._twice(self.touchdown_h),
-            swing_progress(np.concatenate([phase_now, phase_now + advance]), gait), p.step_height, -v_cmd,
-            gait.swing_duration_s,
-        )
-        feet = _choose(stance, self.stance_pos_h, stance_vel * self.dt, swing)
-        self.stance_pos_h[stance] = feet[4:][stance]
-        self.stance, self.phase = stance, self.phase + advance
+        self.stance, self.phase = stance, self.phase + gait.step_frequency_hz * self.dt
         q = self.joint_targets(feet, roll_pitch)
         return Plan(time_s, q[:4].reshape(-1), ((q[4:] - q[:4]) / self.dt).reshape(-1), stance, feet[:4])
-
-    def _twice(self, legs: np.ndarray) -> np.ndarray:
-        """(4, 3) -> (8, 3): the same leg values for 'now' and 'one tick later'."""
-        self._rows8[:4], self._rows8[4:] = legs, legs
-        return self._rows8.copy()
 
     def joint_targets(self, foot_h: np.ndarray, roll_pitch: np.ndarray) -> np.ndarray:
         """(8, 3) heading-frame foot targets (the four legs now and one tick later) -> (8, 3) joint
@@ -114,15 +97,29 @@ class TrotPlanner:
 
 
 @njit(cache=True)
-def _choose(stance, stance_pos, stance_step, swing):
-    """(8, 3) targets: stance legs at stance_pos (now) and stance_pos + stance_step (next tick),
-    swing legs on ``swing`` (8, 3)."""
-    feet = swing.copy()
+def _plan_tick(
+    phase, phase_offset, frequency, duty, dt, v_cmd, yaw_rate, v_measured, nominal, raibert_gain, max_step,
+    step_height, stance_prev, stance_pos, liftoff, touchdown, feet, stance,
+):
+    """One planner tick on the per-leg state (stance_pos, liftoff, touchdown (4, 3), updated in
+    place): writes stance (4,) and feet (8, 3), the targets now (rows 0-3) and one tick later."""
+    stance_s, swing_s = duty / frequency, (1.0 - duty) / frequency
     for i in range(4):
-        if stance[i]:
+        stance[i] = is_stance(leg_phase(phase, phase_offset[i]), duty)
+        if stance_prev[i] and not stance[i]:
+            liftoff[i] = stance_pos[i]
+        elif stance[i] and not stance_prev[i]:
+            stance_pos[i] = touchdown[i]
+    touchdown[:] = raibert_kernel(nominal, v_cmd, yaw_rate, v_measured, stance_s, raibert_gain, max_step)
+    for i in range(4):
+        if stance[i]:  # moving back under the trunk at the commanded velocity
             feet[i] = stance_pos[i]
-            feet[i + 4] = stance_pos[i] + stance_step[i]
-    return feet
+            feet[i + 4] = stance_pos[i] - (v_cmd + yaw_velocity(stance_pos[i], yaw_rate)) * dt
+            stance_pos[i] = feet[i + 4]
+            continue
+        for row, ahead in ((i, 0.0), (i + 4, frequency * dt)):
+            progress = swing_progress_of(leg_phase(phase, phase_offset[i]) + ahead, duty)
+            feet[row] = swing_point(liftoff[i], touchdown[i], progress, step_height, -v_cmd, swing_s)
 
 
 def attitude_correction(roll_pitch: np.ndarray, gain: float) -> np.ndarray:

@@ -41,13 +41,21 @@ def _f(x) -> np.ndarray:
 def _swing(p0, p1, s, height, v_end, duration, derivative):
     out = np.empty_like(p0)
     for i in range(p0.shape[0]):
-        angle = 2 * np.pi * s[i]
         if derivative:
+            angle = 2 * np.pi * s[i]
             dc = 1.0 - np.cos(angle)  # dc/ds
             out[i] = ((p1[i] - p0[i]) * dc) / duration + v_end * (1.0 - dc)
             out[i, 2] += height * np.pi * np.sin(angle) / duration
         else:
-            c = s[i] - np.sin(angle) / (2 * np.pi)
-            out[i] = p0[i] + (p1[i] - p0[i]) * c + v_end * duration * (s[i] - c)
-            out[i, 2] += height * (1.0 - np.cos(angle)) / 2.0
+            out[i] = swing_point(p0[i], p1[i], s[i], height, v_end, duration)
+    return out
+
+
+@njit(cache=True)
+def swing_point(p0, p1, s, height, v_end, duration):
+    """One foot of :func:`swing_position`: p0, p1, v_end (3,); s, height, duration scalars."""
+    angle = 2 * np.pi * s
+    c = s - np.sin(angle) / (2 * np.pi)
+    out = p0 + (p1 - p0) * c + v_end * duration * (s - c)
+    out[2] += height * (1.0 - np.cos(angle)) / 2.0
     return out
