@@ -135,7 +135,8 @@ def _show(value: Any) -> str:
 
 
 def to_toml(config: BaseModel) -> str:
-    """Render a (resolved) config as TOML with every key and a ``# [unit] description`` comment."""
+    """Render a (resolved) config as TOML with every key and a ``# [unit] description`` comment;
+    a value that differs from its default says so (``default 1.2``)."""
     lines: list[str] = []
     _emit_table(config, [], lines)
     return "\n".join(lines).strip() + "\n"
@@ -152,7 +153,10 @@ def _emit_table(section: BaseModel, path: list[str], lines: list[str]) -> None:
         extra = info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
         unit = extra.get("unit", "-")
         comment = f"[{unit}] {info.description}" if unit != "-" else info.description
-        lines.append(f"{name} = {_toml_value(getattr(section, name))}  # {comment}")
+        value = getattr(section, name)
+        if value != info.default:
+            comment += f" (default {_toml_value(info.default)})"
+        lines.append(f"{name} = {_toml_value(value)}  # {comment}")
     for name in subsections:
         _emit_table(getattr(section, name), path + [name], lines)
 

@@ -1,5 +1,6 @@
 """Terrain behind one interface: height and outward normal at (x, y), signed distance of points,
-and the MuJoCo geometry that stands for it (for trunk/leg collisions and for display).
+the ground material the contact layer uses, and the MuJoCo geometry that stands for it (for
+trunk/leg collisions and for display).
 
 A plane through the origin inclined by ``slope_deg`` about the y axis rises along +x:
 height(x, y) = x·tan(θ), normal n = (-sin θ, 0, cos θ).
@@ -10,13 +11,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from legsim.core.rotations import quat_from_axis_angle
+from legsim.physics.contact import ContactParams
 
 
 @dataclass(frozen=True)
 class PlaneTerrain:
-    """Inclined plane through the world origin; ``slope_rad`` about +y (ground rises along +x)."""
+    """Inclined plane through the world origin; ``slope_rad`` about +y (ground rises along +x);
+    ``material``: the ground's contact parameters (None where only the geometry matters)."""
 
     slope_rad: float = 0.0
+    material: ContactParams | None = None
 
     @property
     def normal_w(self) -> np.ndarray:
@@ -40,8 +44,8 @@ class PlaneTerrain:
         return quat_from_axis_angle(np.array([0.0, 1.0, 0.0]), -self.slope_rad)
 
 
-def make_terrain(kind: str, slope_deg: float) -> PlaneTerrain:
-    """Terrain from the config's ``terrain`` table."""
+def make_terrain(kind: str, slope_deg: float, material: ContactParams | None = None) -> PlaneTerrain:
+    """Terrain from the config's ``terrain`` table, made of ``material`` (the ``contact`` table)."""
     if kind == "plane":
-        return PlaneTerrain(np.deg2rad(slope_deg))
+        return PlaneTerrain(float(np.deg2rad(slope_deg)), material)
     raise ValueError(f"unknown terrain kind {kind!r}")

@@ -34,12 +34,12 @@ class Rig:
 def assemble(cfg: Config) -> Rig:
     """Build model, plant, planner and joint controller for ``cfg``."""
     desc = describe_quadruped(cfg.robot)
-    terrain = make_terrain(cfg.terrain.kind, cfg.terrain.slope_deg)
+    terrain = make_terrain(cfg.terrain.kind, cfg.terrain.slope_deg, ContactParams(**cfg.contact.model_dump()))
     model = build_quadruped_spec(desc, cfg.sim.physics_dt, terrain).compile()
     plant = Plant(
         model,
         terrain,
-        ContactParams(**cfg.contact.model_dump()),
+        terrain.material,
         [f"{leg}_foot" for leg in LEGS],
         np.full(len(LEGS), desc.legs.foot_radius),
         list(JOINT_NAMES),
