@@ -1,13 +1,16 @@
 """Feed-forward torques from the model quantities the loop hands over.
 
-Static balance of the floating-base dynamics M q̈ + C q̇ + G = S τ + Σ Jᵢᵀ Fᵢ with q̈ = 0 gives the
-joint torques that hold the legs against gravity and Coriolis and make the stance feet carry the
-robot's weight:
+The joint rows of the floating-base dynamics M q̈ + C q̇ + G = S τ + Σ Jᵢᵀ Fᵢ with q̈ = 0 give the
+joint torques that hold the legs against gravity and Coriolis while the stance feet push with
+forces F_i:
 
     τ_ff = b_j - Σ_(i in stance) J_(i,j)ᵀ F_i,    F_i = m g / n_stance · ẑ
 
 where b_j are the joint rows of the bias C q̇ + G and J_(i,j) the joint columns of foot i's
-contact-point Jacobian.
+contact-point Jacobian. The equal split carries the weight (Σ F_z = m g) but balances the trunk's
+moments only when the centre of mass is above the stance feet's centroid; the remainder (e.g.
+2.6 N·m of pitch on the default robot, whose COM is 2.2 cm behind the feet) is left to the
+feedback controller.
 """
 
 import numpy as np

@@ -63,8 +63,9 @@ def describe_validation_error(err: ValidationError) -> str:
     if kind == "value_error":
         return f"config error: {ctx.get('error', first['msg'])}"
     model, path = _walk(Config, loc)
-    if kind == "missing" and len(loc) > len(path):  # a list too short for its tuple field
-        got = "a shorter list"
+    if len(loc) > len(path) and isinstance(loc[len(path)], str):  # a union field: number or list
+        kind = "number_or_list"
+    elif kind == "missing" and len(loc) > len(path):  # a list too short for its tuple field
         kind = "too_short"
     unit = _unit_of(model, path[-1]) if path else ""
     default = _default_of(model, path[-1]) if path else ""
@@ -119,6 +120,8 @@ def _allowed(kind: str, ctx: dict, unit: str) -> str:
         return f"expected a {'whole ' if kind.startswith('int') else ''}number{unit}"
     if kind == "literal_error":
         return f"allowed values are {ctx.get('expected')}"
+    if kind == "number_or_list":
+        return f"expected a number or a list of 3 numbers (abad, hip, knee){unit}"
     if kind in ("tuple_type", "too_short", "too_long"):
         return f"expected a list of numbers{unit} of the default's length"
     if kind in ("model_type", "dict_type"):
@@ -166,6 +169,6 @@ def _toml_value(value: Any) -> str:
         return "true" if value else "false"
     if isinstance(value, (int, float)):
         return repr(value)
-    if isinstance(value, str):
-        return json.dumps(value)
+    if isinstance(value, str):  # a TOML basic string: JSON escapes, but no surrogate pairs, and DEL escaped
+        return json.dumps(value, ensure_ascii=False).replace("\x7f", "\\u007f")
     return "[" + ", ".join(_toml_value(v) for v in value) + "]"
