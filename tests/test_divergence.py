@@ -4,7 +4,12 @@ from pathlib import Path
 
 import numpy as np
 
+import pytest
+
+from legsim.core.config import Config
 from legsim.core.config_io import build_config
+from legsim.core.errors import SimulationDiverged
+from legsim.sim.assemble import assemble, standing_pose
 from legsim.sim.loop import run
 
 # Explicit joint damping is stable only while kd·dt/I_eff < 2: kd = 50 N·m·s/rad at dt = 5 ms on
@@ -21,7 +26,7 @@ def test_divergence_is_reported_with_time_and_quantity(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     outcome = run(build_config(UNSTABLE), np.random.default_rng(0))
     assert outcome.status == "diverged"
-    assert "diverged at t = " in outcome.message and "QACC" in outcome.message
+    assert "diverged at t = " in outcome.message and ("qvel of " in outcome.message or "qpos of " in outcome.message)
     stop_s = float(outcome.message.split("t = ")[1].split(" s")[0])
     assert 0.0 < stop_s < 1.0
     times = outcome.columns["time_s"]
@@ -29,3 +34,19 @@ def test_divergence_is_reported_with_time_and_quantity(tmp_path, monkeypatch):
     assert np.isfinite(outcome.columns["base_pos_z_m"]).all()
     assert outcome.summary["status"] == "diverged" and outcome.summary["error"] == outcome.message
     assert not list(Path(tmp_path).iterdir())  # no MUJOCO_LOG.TXT left in the working directory
+
+
+@pytest.mark.parametrize("bad", [np.nan, 1e12])
+def test_a_bad_state_is_not_silently_reset(bad):
+    """MuJoCo's auto-reset is off: a NaN or huge joint velocity stops the plant at its next step,
+    naming the joint, instead of restarting from the initial pose."""
+    rig = assemble(Config())
+    qpos, _ = standing_pose(rig)
+    rig.plant.set_state(qpos)
+    for _ in range(5):
+        rig.plant.step(np.zeros(12))
+    rig.plant.data.qvel[7] = bad  # dof 7: FL_hip (dofs 0-5 belong to the free root joint)
+    with pytest.raises(SimulationDiverged, match="qvel of FL_hip"):
+        for _ in range(3):
+            rig.plant.step(np.zeros(12))
+    assert rig.plant.time > 0.004  # the clock did not go back to zero

@@ -17,10 +17,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from legsim.core.config import ContactConfig
 from legsim.physics.actuator import MotorBank, MotorParams
 from legsim.physics.build import new_spec
-from legsim.physics.contact import ContactParams
 from legsim.physics.plant import Plant
 from legsim.physics.terrain import PlaneTerrain
 
@@ -61,8 +59,7 @@ def hinge_plant(params: MotorParams, joint_range: float | None = None) -> Plant:
         **limits,
     )
     spec.add_actuator(name="j", target="j", trntype=mujoco.mjtTrn.mjTRN_JOINT).set_to_motor()
-    contact = ContactParams(**ContactConfig().model_dump())
-    plant = Plant(spec.compile(), terrain, contact, [], np.zeros(0), ["j"], params)
+    plant = Plant(spec.compile(), terrain, [], np.zeros(0), ["j"], params)
     plant.set_state(np.zeros(1))
     return plant
 

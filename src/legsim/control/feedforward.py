@@ -16,7 +16,7 @@ feedback controller.
 import numpy as np
 from numba import njit
 
-GRAVITY = 9.81  # [m/s²]
+from legsim.core.constants import GRAVITY
 
 
 def gravity_feedforward(bias, foot_jac_w, stance, total_mass, joint_dofs) -> np.ndarray:

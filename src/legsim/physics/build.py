@@ -9,6 +9,7 @@ Each foot centre carries a site ``<leg>_foot``.
 import mujoco
 import numpy as np
 
+from legsim.core.constants import GRAVITY
 from legsim.core.layout import JOINT_KINDS, LEGS
 from legsim.physics.terrain import PlaneTerrain
 from legsim.robots.quadruped import LinkMass, QuadrupedDescription
@@ -27,7 +28,9 @@ def new_spec(physics_dt: float, terrain: PlaneTerrain) -> mujoco.MjSpec:
     spec.compiler.degree = False  # joint ranges are in radians
     spec.option.timestep = physics_dt
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
-    spec.option.gravity = [0.0, 0.0, -9.81]
+    spec.option.gravity = [0.0, 0.0, -GRAVITY]
+    # a blow-up must stop the run with a message, not restart it silently from the initial pose
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
     ground = spec.worldbody.add_geom(
         name="ground",
         type=mujoco.mjtGeom.mjGEOM_PLANE,
@@ -68,7 +71,6 @@ def build_quadruped_spec(
         trunk.add_freejoint(name="root")
     add_inertial(trunk, desc.trunk)
     _collision_geom(trunk, name="trunk", type=mujoco.mjtGeom.mjGEOM_BOX, size=desc.body_size / 2, rgba=TRUNK_RGBA)
-    trunk.add_site(name="imu", pos=[0.0, 0.0, 0.0])
     for leg_index, leg in enumerate(LEGS):
         _add_leg(spec, trunk, desc, leg_index, leg)
     return spec

@@ -14,7 +14,10 @@ Normal force (never pulls):   F_n = k (δ + θ h δ̇') + c δ̇' ≥ 0,   δ̇'
 Stick (anchor spring):        F_t = -k_t (e + θ h v_t') - c_t v_t',  |F_t| ≤ μs F_n
 Slip:                         F_t = -μd F_n ŝ   (ŝ: unit sliding direction)
 
-e is the tangential offset of the contact point from its stiction anchor on the ground. The
+v is the velocity of the body's material point at the contact, and e the tangential offset
+that point has slid since the contact stuck: e starts at zero and integrates e += h v_t' while
+sticking, so a foot that rolls (material point at rest) feels no spring force, one that slides
+does. The
 spring is symplectic (θ = 0, no numerical loss of rebound energy) while the contact oscillation is
 resolved (Ω² = h² k Σ_j |W_ij| ≤ 2) and blends towards trapezoidal (θ → 1/2, unconditionally
 stable) when it is not; the dampers are always implicit. The active set moves contacts between
@@ -70,61 +73,48 @@ class ContactParams:
 class ContactLayer:
     """State (mode and stiction anchor per point) and the implicit solve for n point contacts."""
 
-    def __init__(self, params: ContactParams, n_points: int, dt: float):
+    def __init__(self, params: ContactParams | None, n_points: int):
+        if params is None and n_points > 0:
+            raise ValueError("contact points need a ground material (terrain.material)")
         self.params = params
-        self.dt = dt
-        self.n = n_points
         self.mode = np.zeros(n_points, dtype=np.int64)  # NONE / STICK / SLIP
-        self.anchor_w = np.zeros((n_points, 3))  # stiction anchors on the ground, world [m]
+        self.offset = np.zeros((n_points, 2))  # tangential slide since sticking, (t1, t2) [m]
         self.slip_dir = np.zeros((n_points, 2))  # unit sliding direction in (t1, t2)
-        self.param_array = params.as_array()
+        self.param_array = params.as_array() if params is not None else np.zeros(7)
 
     def reset(self) -> None:
         self.mode[:] = NONE
 
-    def solve(self, depth, point_w, frames, v_now, v_free, W) -> np.ndarray:
-        """Contact forces for this step; updates modes and anchors.
-
-        depth: (n,) penetration [m]; point_w: (n, 3) contact points, world [m];
-        frames: (n, 3, 3) rows t1, t2, n (world); v_now, v_free: (n, 3) local [m/s];
-        W: (3n, 3n) local Delassus operator [1/kg].
-        Returns F: (n, 3) local forces on the robot [N] (t1, t2, n).
-        """
-        force = np.zeros((self.n, 3))
-        solve_contacts(
-            depth, point_w, frames, v_now, v_free, W, self.mode, self.anchor_w, self.slip_dir,
-            self.param_array, self.dt, force,
-        )
-        return force
-
 
 @njit(cache=True)
-def solve_contacts(depth, point_w, frames, v_now, v_free, W, mode, anchor_w, slip_dir, params, dt, force):
-    """Kernel of :meth:`ContactLayer.solve`; writes ``force`` (n, 3) and updates the state arrays
-    ``mode`` (n,), ``anchor_w`` (n, 3), ``slip_dir`` (n, 2) in place. params: ContactParams.as_array()."""
+def solve_contacts(depth, v_now, v_free, W, mode, offset, slip_dir, params, dt, force):
+    """Contact forces for one step of n points; writes ``force`` (n, 3) local [N] (t1, t2, n) and
+    updates the state arrays ``mode`` (n,), ``offset`` (n, 2), ``slip_dir`` (n, 2) in place.
+
+    depth: (n,) penetration [m]; v_now, v_free: (n, 3) local velocities now and at the end of the
+    step without contact force [m/s]; W: (3n, 3n) local Delassus operator [1/kg];
+    params: ContactParams.as_array(); dt: step [s]."""
     stick_speed = params[6]
     n = depth.shape[0]
     for i in range(n):
         speed = np.hypot(v_now[i, 0], v_now[i, 1])
         if depth[i] <= 0.0:
             mode[i] = NONE
-        elif mode[i] == NONE:
-            _activate(i, speed, v_now, point_w, mode, anchor_w, slip_dir, stick_speed)
-        elif mode[i] == SLIP:
-            if speed < stick_speed:
-                mode[i] = STICK
-                anchor_w[i] = point_w[i]
-            else:
-                slip_dir[i, 0], slip_dir[i, 1] = v_now[i, 0] / speed, v_now[i, 1] / speed
-    offset = _anchor_offsets(point_w, frames, anchor_w)
+        elif mode[i] != STICK:  # landing, or sliding: stick again once slow, else slide along v
+            _activate(i, speed, v_now, mode, offset, slip_dir, stick_speed)
     gain = _implicit_gains(W, params, dt, n)
     v_end = np.empty((n, 3))
     for _ in range(MAX_ACTIVE_SET_ITERATIONS):
         _solve_linear(depth, offset, v_free, W, gain, mode, slip_dir, params, dt, force)
         _end_velocity(v_free, W, force, dt, v_end)
-        if not _switch_modes(force, v_end, depth, gain, point_w, offset, mode, anchor_w, slip_dir, params):
+        if not _switch_modes(force, v_end, depth, gain, offset, mode, slip_dir, params):
             break
     _project(force, mode, params[2])
+    _end_velocity(v_free, W, force, dt, v_end)
+    for i in range(n):
+        if mode[i] == STICK:
+            offset[i, 0] += dt * v_end[i, 0]
+            offset[i, 1] += dt * v_end[i, 1]
 
 
 @njit(cache=True)
@@ -139,25 +129,15 @@ def _end_velocity(v_free, W, force, dt, v_end):
 
 
 @njit(cache=True)
-def _activate(i, speed, velocity, point_w, mode, anchor_w, slip_dir, stick_speed):
-    """Bring contact i into play: sticking if it barely slides, else sliding along its velocity."""
+def _activate(i, speed, velocity, mode, offset, slip_dir, stick_speed):
+    """Bring contact i into play: sticking (from zero offset) if it barely slides, else sliding
+    along its tangential velocity."""
     if speed < stick_speed:
         mode[i] = STICK
-        anchor_w[i] = point_w[i]
+        offset[i] = 0.0
     else:
         mode[i] = SLIP
         slip_dir[i, 0], slip_dir[i, 1] = velocity[i, 0] / speed, velocity[i, 1] / speed
-
-
-@njit(cache=True)
-def _anchor_offsets(point_w, frames, anchor_w):
-    """(n, 2) tangential offsets of the contact points from their anchors [m]."""
-    n = point_w.shape[0]
-    offset = np.zeros((n, 2))
-    for i in range(n):
-        for a in range(2):
-            offset[i, a] = frames[i, a] @ (point_w[i] - anchor_w[i])
-    return offset
 
 
 @njit(cache=True)
@@ -198,7 +178,7 @@ def _solve_linear(depth, offset, v_free, W, gain, mode, slip_dir, params, dt, fo
 
 
 @njit(cache=True)
-def _switch_modes(force, v_end, depth, gain, point_w, offset, mode, anchor_w, slip_dir, params):
+def _switch_modes(force, v_end, depth, gain, offset, mode, slip_dir, params):
     """Move contacts whose force or end velocity violates their mode; True if any changed."""
     changed = False
     for i in range(depth.shape[0]):
@@ -209,8 +189,7 @@ def _switch_modes(force, v_end, depth, gain, point_w, offset, mode, anchor_w, sl
         elif mode[i] == NONE:
             if depth[i] > 0.0 and params[0] * depth[i] - gain[3 * i + 2] * v_end[i, 2] > 0.0:
                 speed = np.hypot(v_end[i, 0], v_end[i, 1])
-                _activate(i, speed, v_end, point_w, mode, anchor_w, slip_dir, params[6])
-                offset[i] = 0.0
+                _activate(i, speed, v_end, mode, offset, slip_dir, params[6])
                 changed = True
         elif mode[i] == STICK and tangential > params[2] * normal:
             mode[i] = SLIP
@@ -218,7 +197,6 @@ def _switch_modes(force, v_end, depth, gain, point_w, offset, mode, anchor_w, sl
             changed = True
         elif mode[i] == SLIP and v_end[i, 0] * slip_dir[i, 0] + v_end[i, 1] * slip_dir[i, 1] < 0.0:
             mode[i] = STICK
-            anchor_w[i] = point_w[i]
             offset[i] = 0.0
             changed = True
     return changed

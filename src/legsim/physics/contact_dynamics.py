@@ -1,8 +1,9 @@
 """Kernels that connect the contact layer to the multibody dynamics at one physics step.
 
 Geometry (start of step): contact point p = c - r n of a sphere of radius r centred at c above a
-plane with outward normal n, penetration δ = r - (n·c - d₀), translational Jacobian J (world)
-and J_l = R J in the contact frame (rows t1, t2, n).
+plane through the origin with outward normal n, penetration δ = r - n·c, the translational
+Jacobian J (world) of the body's material point at p, and J_l = R J in the contact frame (rows
+t1, t2, n).
 
 Dynamics (after the smooth forces are known): with M X = [J_lᵀ | f] solved by MuJoCo's own
 factorisation (f = passive - bias + actuation), W = J_l M⁻¹ J_lᵀ, v_now = J_l q̇ and
@@ -17,24 +18,21 @@ from legsim.physics.jacobian import point_jacobians
 
 
 @njit(cache=True)
-def contact_geometry(
-    site_xpos, site_ids, radius, normal, plane_offset, frames, bodies, kinematics, point, depth, jac_w, jac_l
-):
+def contact_geometry(site_xpos, site_ids, radius, normal, frames, bodies, kinematics, point, depth, jac_w, jac_l):
     """site_xpos: (nsite, 3) MuJoCo site positions; site_ids: (n,) sites at the sphere centres;
-    radius: (n,) [m]; normal: (3,) plane normal;
-    plane_offset: n·x of points on the plane [m]; frames: (n, 3, 3); bodies: (n,) body ids;
-    kinematics: (subtree_com, body_rootid, body_dofadr, body_dofnum, dof_parentid, cdof).
+    radius: (n,) [m]; normal: (3,) normal of the ground plane through the origin; frames: (n, 3, 3);
+    bodies: (n,) body ids;
+    kinematics: (subtree_com, body_rootid, body_parentid, body_dofadr, body_dofnum, dof_parentid, cdof).
     Writes point (n, 3), depth (n,), jac_w (n, 3, nv), jac_l (3n, nv); returns whether any point
     penetrates."""
     n = site_ids.shape[0]
     touching = False
     for i in range(n):
         center = site_xpos[site_ids[i]]
-        depth[i] = radius[i] - (center @ normal - plane_offset)
+        depth[i] = radius[i] - center @ normal
         point[i] = center - radius[i] * normal
         touching |= depth[i] > 0.0
-    subtree_com, rootid, dofadr, dofnum, parentid, cdof = kinematics
-    point_jacobians(point, bodies, subtree_com, rootid, dofadr, dofnum, parentid, cdof, jac_w)
+    point_jacobians(point, bodies, *kinematics, jac_w)
     nv = jac_w.shape[2]
     for i in range(n):  # jac_l block i = frames[i] @ jac_w[i], as loops (no BLAS call overhead)
         for a in range(3):
@@ -47,9 +45,9 @@ def contact_geometry(
 
 @njit(cache=True)
 def contact_step(
-    solved, jac_l, qvel, depth, point, frames, mode, anchor_w, slip_dir, params, dt, force_l, force_w, qfrc, slide_speed
+    solved, jac_l, qvel, depth, frames, mode, offset, slip_dir, params, dt, force_l, force_w, qfrc, slide_speed
 ):
-    """solved: (3n + 1, nv) rows of M⁻¹[J_lᵀ | f]ᵀ; mode, anchor_w, slip_dir: the contact layer's
+    """solved: (3n + 1, nv) rows of M⁻¹[J_lᵀ | f]ᵀ; mode, offset, slip_dir: the contact layer's
     state. Writes force_l, force_w (n, 3) [N], qfrc (nv,) = J_lᵀ F [N, N·m] and
     slide_speed (n,) tangential speed of points in contact [m/s]; returns the distance slid
     during the step, Σ slide_speed·h [m].
@@ -69,14 +67,11 @@ def contact_step(
             delassus[r, c] = _dot(jac_l[rows[r]], solved[rows[c]], nv)
         v_now[r // 3, r % 3] = _dot(jac_l[rows[r]], qvel, nv)
         v_free[r // 3, r % 3] = v_now[r // 3, r % 3] + dt * _dot(jac_l[rows[r]], solved[3 * n], nv)
-    sub_mode, sub_anchor, sub_slip = mode[active], anchor_w[active], slip_dir[active]
+    sub_mode, sub_offset, sub_slip = mode[active], offset[active], slip_dir[active]
     sub_force = np.zeros((m, 3))
-    solve_contacts(
-        depth[active], point[active], frames[active], v_now, v_free, delassus, sub_mode, sub_anchor, sub_slip,
-        params, dt, sub_force,
-    )
+    solve_contacts(depth[active], v_now, v_free, delassus, sub_mode, sub_offset, sub_slip, params, dt, sub_force)
     mode[:], force_l[:] = 0, 0.0
-    mode[active], anchor_w[active], slip_dir[active], force_l[active] = sub_mode, sub_anchor, sub_slip, sub_force
+    mode[active], offset[active], slip_dir[active], force_l[active] = sub_mode, sub_offset, sub_slip, sub_force
     for c in range(nv):
         total = 0.0
         for r in range(3 * m):

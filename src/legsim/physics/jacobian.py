@@ -1,7 +1,7 @@
 """Translational Jacobians of points fixed on bodies, from MuJoCo's own kinematic quantities.
 
-For a point p on body b, every dof d on the chain from b to the root (walked through
-``dof_parentid``) contributes the column
+For a point p on body b, every dof d on the chain from b to the root (from the nearest body at
+or above b that has dofs, walked through ``dof_parentid``) contributes the column
 
     J[:, d] = cdof_lin[d] + cdof_ang[d] × (p - subtree_com[root of b])
 
@@ -14,14 +14,18 @@ from numba import njit
 
 
 @njit(cache=True)
-def point_jacobians(points, bodies, subtree_com, body_rootid, body_dofadr, body_dofnum, dof_parentid, cdof, out):
+def point_jacobians(
+    points, bodies, subtree_com, body_rootid, body_parentid, body_dofadr, body_dofnum, dof_parentid, cdof, out
+):
     """points: (n, 3) world [m]; bodies: (n,) body ids; MuJoCo arrays as named;
     out: (n, 3, nv) written with the translational Jacobians (columns off the chain are zero)."""
     out[:] = 0.0
     for i in range(points.shape[0]):
         body = bodies[i]
         offset = points[i] - subtree_com[body_rootid[body]]
-        dof = body_dofadr[body] + body_dofnum[body] - 1
+        while body > 0 and body_dofnum[body] == 0:  # a welded body moves with its parent's dofs
+            body = body_parentid[body]
+        dof = body_dofadr[body] + body_dofnum[body] - 1 if body_dofnum[body] > 0 else -1
         while dof >= 0:
             ang, lin = cdof[dof, 0:3], cdof[dof, 3:6]
             out[i, 0, dof] = lin[0] + ang[1] * offset[2] - ang[2] * offset[1]

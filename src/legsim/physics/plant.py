@@ -2,8 +2,8 @@
 
 One physics step is split around MuJoCo's own pipeline:
 
-1. ``begin_step()``: mj_step1 (kinematics, M(q), bias C q̇ + G, passive forces) and the contact
-   geometry of every contact point: penetration, local frame, Jacobian.
+1. ``begin_step()``: mj_step1 (kinematics, M(q), bias C q̇ + G, passive forces), the contact
+   geometry of every contact point (penetration, local frame, Jacobian) and the sensed state.
 2. the loop reads ``observe()`` and, on control ticks, computes a torque command.
 3. ``finish_step(torque_cmd)``: drivers and motors turn the command into joint torques; the
    contact layer solves for the contact forces that make the Kelvin-Voigt/stiction laws hold at the
@@ -15,79 +15,35 @@ The plant also keeps running totals over all steps since ``set_state``: electric
 contact [m].
 """
 
-from dataclasses import dataclass
-
 import mujoco
 import numpy as np
-from numba import njit
 
 from legsim.core.errors import SimulationDiverged
-from legsim.core.rotations import quat_to_rpy_kernel
+from legsim.core.state import RobotState
 from legsim.physics.actuator import MotorBank, MotorOutput, MotorParams
-from legsim.physics.contact import NONE, ContactLayer, ContactParams
-from legsim.physics.contact_dynamics import contact_geometry, contact_step
+from legsim.physics.contact import ContactLayer
+from legsim.physics.contact_dynamics import contact_step
+from legsim.physics.mujoco_log import route_mujoco_warnings
+from legsim.physics.sensing import sense
 from legsim.physics.terrain import PlaneTerrain
 
-MUJOCO_WARNINGS: list[str] = []  # MuJoCo's warning texts, newest last (see _collect_warning)
-
-
-def _collect_warning(message: str) -> None:
-    """MuJoCo prints warnings and appends them to MUJOCO_LOG.TXT in the working directory; we keep
-    them instead, and a divergence error quotes the latest."""
-    MUJOCO_WARNINGS.append(message)
-    del MUJOCO_WARNINGS[:-20]
-
-
-mujoco.set_mju_user_warning(_collect_warning)
-
-
-@dataclass
-class RobotState:
-    """What the loop hands to the task and control layers (numpy arrays).
-
-    The plant refreshes one RobotState in place at every ``observe()``: copy what you keep.
-
-    time_s: simulation time [s]
-    q, qd: (nj,) joint angles [rad] and rates [rad/s]
-    base_pos_w: (3,) trunk position [m]; base_quat: (4,) trunk orientation (w, x, y, z) (both
-    stay at their initial values for a model without a free root joint);
-    base_rpy: (3,) the same as roll, pitch, yaw [rad] (ZYX)
-    base_linvel_w: (3,) trunk linear velocity, world [m/s]; base_angvel_b: (3,) body rates [rad/s]
-    mass_matrix: (nv, nv) M(q) [kg, kg·m]; bias: (nv,) C(q, q̇)q̇ + G(q) [N, N·m]
-    foot_pos_w: (n, 3) foot centres [m]; foot_jac_w: (n, 3, nv) contact-point Jacobians
-    foot_contact: (n,) bool, in contact during the last step; foot_force_w: (n, 3) last contact
-    force on the robot, world [N]
-    """
-
-    time_s: float
-    q: np.ndarray
-    qd: np.ndarray
-    base_pos_w: np.ndarray
-    base_quat: np.ndarray
-    base_rpy: np.ndarray
-    base_linvel_w: np.ndarray
-    base_angvel_b: np.ndarray
-    mass_matrix: np.ndarray
-    bias: np.ndarray
-    foot_pos_w: np.ndarray
-    foot_jac_w: np.ndarray
-    foot_contact: np.ndarray
-    foot_force_w: np.ndarray
+DIVERGENCE_HINT = "reduce sim.physics_dt, the gains or the contact stiffness"
 
 
 class Plant:
-    """MuJoCo model + contact layer at named sites + DC motors on named joints."""
+    """MuJoCo model + contact layer at named sites on the terrain's material + DC motors on
+    named joints."""
 
     def __init__(
         self,
         model: mujoco.MjModel,
         terrain: PlaneTerrain,
-        contact: ContactParams,
         contact_sites: list[str],
         contact_radius: np.ndarray,
         joints: list[str] = (),
         motor: MotorParams | None = None,
     ):
+        route_mujoco_warnings()
         self.model, self.data = model, mujoco.MjData(model)
         self.terrain = terrain
         self.dt = model.opt.timestep
@@ -95,8 +51,9 @@ class Plant:
         self.site_ids = np.array([model.site(s).id for s in contact_sites], dtype=np.int64)
         self.site_body = model.site_bodyid[self.site_ids].astype(np.int64)
         self.radius = np.asarray(contact_radius, dtype=float)
-        self.contact = ContactLayer(contact, n, self.dt)
+        self.contact = ContactLayer(terrain.material, n)
         self.floating = model.njnt > 0 and model.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
+        self.joints = list(joints)
         self.qpos_idx = np.array([model.jnt_qposadr[model.joint(j).id] for j in joints], dtype=np.int64)
         self.dof_idx = np.array([model.jnt_dofadr[model.joint(j).id] for j in joints], dtype=np.int64)
         self.actuator_ids = np.array([model.actuator(j).id for j in joints], dtype=np.int64)
@@ -104,18 +61,13 @@ class Plant:
         self.last_motor: MotorOutput | None = self.motors.output if self.motors is not None else None
         self.normal_w = terrain.normal_w
         self.frames = _contact_frames(np.tile(self.normal_w, (n, 1)))
-        d = self.data
-        self._kinematics = (
-            d.subtree_com, model.body_rootid.astype(np.int64), model.body_dofadr.astype(np.int64),
-            model.body_dofnum.astype(np.int64), model.dof_parentid.astype(np.int64), d.cdof,
-        )
-        self.point_w, self.depth = np.zeros((n, 3)), np.zeros(n)
+        self.point_w, self.depth = np.zeros((n, 3)), np.zeros(n)  # contact points [m], penetration [m]
         self._rhs, self._solved = np.zeros((3 * n + 1, nv)), np.zeros((3 * n + 1, nv))
         self._jac_l = self._rhs[:-1]  # (3n, nv) contact Jacobians in the contact frames
         self.contact_force_l, self.contact_force_w = np.zeros((n, 3)), np.zeros((n, 3))
         self.tangential_speed = np.zeros(n)  # sliding speed of points in contact [m/s]
         self.touching = False  # any contact point penetrating at this step
-        self.state = _empty_state(len(joints), n, nv)
+        self.state = RobotState.zeros(len(joints), n, nv)
         self.reset_totals()
         self._bind_kernel_arguments()
 
@@ -142,40 +94,22 @@ class Plant:
         self.slip_m = 0.0
 
     # -- the split step ------------------------------------------------------------------------
-    def _bind_kernel_arguments(self) -> None:
-        """The kernels' array arguments, gathered once: MuJoCo's buffers and ours never move, and
-        looking them up every step costs more than the kernels' own work."""
-        d, s, layer = self.data, self.state, self.contact
-        self._sense_args = (
-            self.floating, d.qpos, d.qvel, d.qfrc_bias, d.site_xpos, self.qpos_idx, self.dof_idx, self.site_ids,
-            self.radius, self.normal_w, self.frames, self.site_body, self._kinematics, layer.mode,
-            self.contact_force_w, self.point_w, self.depth, self._jac_l, s.q, s.qd, s.base_pos_w, s.base_quat,
-            s.base_rpy, s.base_linvel_w, s.base_angvel_b, s.bias, s.foot_pos_w, s.foot_jac_w, s.foot_contact,
-            s.foot_force_w,
-        )
-        self._drive_args = (d.qvel, self.dof_idx, d.ctrl, self.actuator_ids, d.qfrc_passive, d.qfrc_bias, self._rhs[-1])
-        self._contact_args = (
-            self._solved, self._jac_l, d.qvel, self.depth, self.point_w, self.frames, layer.mode, layer.anchor_w,
-            layer.slip_dir, layer.param_array, self.dt, self.contact_force_l, self.contact_force_w,
-            d.qfrc_applied, self.tangential_speed,
-        )
-
     def begin_step(self) -> None:
         """mj_step1, the contact geometry and the sensed state at the current configuration."""
         mujoco.mj_step1(self.model, self.data)
-        self.touching, finite = _sense(*self._sense_args)
-        if not finite:
-            raise SimulationDiverged(self.data.time, "qpos or qvel is not finite", "reduce sim.physics_dt or the gains")
+        self.state.time_s = float(self.data.time)
+        self.touching, bad_qvel, bad_qpos = sense(*self._sense_args)
+        if bad_qvel >= 0 or bad_qpos >= 0:
+            raise SimulationDiverged(self.state.time_s, self._describe_bad(bad_qvel, bad_qpos), DIVERGENCE_HINT)
 
     def observe(self) -> RobotState:
-        """The state at the start of this step (after ``begin_step``), refreshed in place."""
+        """The state at the start of this step (after ``begin_step``), with M(q) filled in."""
         mujoco.mj_fullM(self.model, self.data, self.state.mass_matrix)
-        self.state.time_s = float(self.data.time)
         return self.state
 
     def finish_step(self, torque_cmd: np.ndarray | None = None) -> None:
         """Motors, contact solve and mj_step2. torque_cmd: (nj,) joint torque command [N·m]."""
-        m, d = self.model, self.data
+        d = self.data
         # the last row of _rhs: passive - bias + actuation, the generalized force without contact
         if self.motors is not None:
             energy, saturated = self.motors.drive(torque_cmd, *self._drive_args)
@@ -184,11 +118,7 @@ class Plant:
         else:
             np.subtract(d.qfrc_passive, d.qfrc_bias, out=self._rhs[-1])
         self._solve_contact()
-        time_before = d.time
-        mujoco.mj_step2(m, d)
-        if d.time < time_before + 0.5 * self.dt:  # MuJoCo found bad accelerations and reset
-            what = f"MuJoCo reset the state ({MUJOCO_WARNINGS[-1] if MUJOCO_WARNINGS else 'no warning text'})"
-            raise SimulationDiverged(time_before, what, "reduce sim.physics_dt or soften the contact or gains")
+        mujoco.mj_step2(self.model, d)
 
     def step(self, torque_cmd: np.ndarray | None = None) -> None:
         """One physics step with a torque command held over it."""
@@ -196,6 +126,27 @@ class Plant:
         self.finish_step(torque_cmd)
 
     # -- internals -----------------------------------------------------------------------------
+    def _bind_kernel_arguments(self) -> None:
+        """The kernels' array arguments, gathered once: MuJoCo's buffers and ours never move, and
+        looking them up every step costs more than the kernels' own work."""
+        m, d, s, layer = self.model, self.data, self.state, self.contact
+        kinematics = (
+            d.subtree_com, m.body_rootid.astype(np.int64), m.body_parentid.astype(np.int64),
+            m.body_dofadr.astype(np.int64), m.body_dofnum.astype(np.int64), m.dof_parentid.astype(np.int64), d.cdof,
+        )
+        self._sense_args = (
+            self.floating, d.qpos, d.qvel, d.qfrc_bias, d.site_xpos, self.qpos_idx, self.dof_idx, self.site_ids,
+            self.radius, self.normal_w, self.frames, self.site_body, kinematics, layer.mode, self.contact_force_w,
+            self.point_w, self.depth, self._jac_l, s.q, s.qd, s.base_pos_w, s.base_quat, s.base_rpy,
+            s.base_linvel_w, s.base_angvel_b, s.bias, s.foot_pos_w, s.foot_jac_w, s.foot_contact, s.foot_force_w,
+        )
+        self._drive_args = (d.qvel, self.dof_idx, d.ctrl, self.actuator_ids, d.qfrc_passive, d.qfrc_bias, self._rhs[-1])
+        self._contact_args = (
+            self._solved, self._jac_l, d.qvel, self.depth, self.frames, layer.mode, layer.offset, layer.slip_dir,
+            layer.param_array, self.dt, self.contact_force_l, self.contact_force_w, d.qfrc_applied,
+            self.tangential_speed,
+        )
+
     def _solve_contact(self) -> None:
         """Contact forces into qfrc_applied (which holds nothing else)."""
         if not self.touching:
@@ -206,50 +157,16 @@ class Plant:
         mujoco.mj_solveM(self.model, self.data, self._solved, self._rhs)
         self.slip_m += contact_step(*self._contact_args)
 
-
-@njit(cache=True)
-def _sense(
-    floating, qpos, qvel, qfrc_bias, site_xpos, qpos_idx, dof_idx, site_ids, radius, normal, frames, site_body, kinematics,
-    mode, force_w, point, depth, jac_l, q, qd, base_pos, base_quat, base_rpy, base_linvel, base_angvel, bias,
-    foot_pos, foot_jac, foot_contact, foot_force,
-):
-    """Contact geometry and the state copy in one call; returns (any point touching, state finite)."""
-    touching = contact_geometry(
-        site_xpos, site_ids, radius, normal, 0.0, frames, site_body, kinematics, point, depth, foot_jac, jac_l
-    )
-    _fill_state(
-        floating, qpos, qvel, qfrc_bias, site_xpos, qpos_idx, dof_idx, site_ids, mode, force_w,
-        q, qd, base_pos, base_quat, base_linvel, base_angvel, bias, foot_pos, foot_contact, foot_force,
-    )
-    base_rpy[:] = quat_to_rpy_kernel(base_quat)
-    return touching, np.isfinite(qpos).all() and np.isfinite(qvel).all()
-
-
-@njit(cache=True)
-def _fill_state(
-    floating, qpos, qvel, qfrc_bias, site_xpos, qpos_idx, dof_idx, site_ids, mode, force_w,
-    q, qd, base_pos, base_quat, base_linvel, base_angvel, bias, foot_pos, foot_contact, foot_force,
-):
-    """Copy the sensed quantities from MuJoCo's arrays into a RobotState's arrays."""
-    for j in range(q.shape[0]):
-        q[j], qd[j] = qpos[qpos_idx[j]], qvel[dof_idx[j]]
-    if floating:
-        base_pos[:], base_quat[:] = qpos[0:3], qpos[3:7]
-        base_linvel[:], base_angvel[:] = qvel[0:3], qvel[3:6]
-    bias[:] = qfrc_bias
-    for i in range(site_ids.shape[0]):
-        foot_pos[i] = site_xpos[site_ids[i]]
-        foot_contact[i] = mode[i] != 0
-        foot_force[i] = force_w[i]
-
-
-def _empty_state(n_joints: int, n_points: int, nv: int) -> RobotState:
-    zeros = np.zeros
-    return RobotState(
-        0.0, zeros(n_joints), zeros(n_joints), zeros(3), np.array([1.0, 0.0, 0.0, 0.0]), zeros(3), zeros(3), zeros(3), zeros((nv, nv)),
-        zeros(nv), zeros((n_points, 3)), zeros((n_points, 3, nv)), zeros(n_points, dtype=bool),
-        zeros((n_points, 3)),
-    )
+    def _describe_bad(self, bad_qvel: int, bad_qpos: int) -> str:
+        """Name the quantity that blew up: 'qvel of FL_knee = nan' (or of the free root joint)."""
+        m, d = self.model, self.data
+        if bad_qvel >= 0:
+            joint, value, what = m.dof_jntid[bad_qvel], d.qvel[bad_qvel], "qvel"
+        else:
+            joint = int(np.searchsorted(m.jnt_qposadr, bad_qpos, side="right") - 1)
+            value, what = d.qpos[bad_qpos], "qpos"
+        name = m.joint(int(joint)).name or f"joint {int(joint)}"
+        return f"{what} of {name} = {value:.3g}"
 
 
 def _contact_frames(normal_w: np.ndarray) -> np.ndarray:

@@ -6,6 +6,7 @@ import numpy as np
 
 from legsim.control.pid import JointPid, PidGains
 from legsim.core.config import Config
+from legsim.core.constants import GRAVITY
 from legsim.core.layout import JOINT_NAMES, LEGS, per_joint_kind
 from legsim.physics.actuator import MotorParams
 from legsim.physics.build import build_quadruped_spec
@@ -16,8 +17,6 @@ from legsim.robots.quadruped import QuadrupedDescription, describe_quadruped
 from legsim.task.gait import GaitParams
 from legsim.task.kinematics import leg_ik
 from legsim.task.planner import PlannerParams, TrotPlanner
-
-GRAVITY = 9.81  # [m/s²]
 
 
 @dataclass
@@ -39,7 +38,6 @@ def assemble(cfg: Config) -> Rig:
     plant = Plant(
         model,
         terrain,
-        terrain.material,
         [f"{leg}_foot" for leg in LEGS],
         np.full(len(LEGS), desc.legs.foot_radius),
         list(JOINT_NAMES),

@@ -22,7 +22,7 @@ from legsim.control.feedforward import gravity_feedforward
 from legsim.core.config import Config
 from legsim.core.errors import SimulationDiverged
 from legsim.core.rotations import rot_z
-from legsim.physics.plant import RobotState
+from legsim.core.state import RobotState
 from legsim.sim.assemble import Rig, assemble, standing_pose
 from legsim.sim.metrics import Accumulators, summarize
 from legsim.sim.recorder import Recorder

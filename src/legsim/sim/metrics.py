@@ -6,7 +6,7 @@ import numpy as np
 
 from legsim import __version__
 
-GRAVITY = 9.81  # [m/s²]
+from legsim.core.constants import GRAVITY
 MIN_DISTANCE_FOR_COT = 1e-3  # [m]; below this the cost of transport is undefined (null)
 
 
