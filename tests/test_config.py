@@ -35,13 +35,14 @@ def leaf_fields(model: type[BaseModel], path=()):
 
 
 def toml_lines_by_key(text: str) -> dict:
-    """{(table path, key): comment} from to_toml's output, tracking the [a.b] headers."""
+    """{(table path, key): comment} from to_toml's output, tracking the [a.b] headers; an unset
+    optional key is printed commented out, '# key = (unset)  # comment'."""
     table, out = (), {}
     for line in text.splitlines():
         if line.startswith("["):
             table = tuple(line.strip("[]").split("."))
         elif " = " in line:
-            key, _, rest = line.partition(" = ")
+            key, _, rest = line.removeprefix("# ").partition(" = ")
             out[(table, key)] = rest.rpartition("  # ")[2]
     return out
 
@@ -222,7 +223,7 @@ def test_body_height_must_be_below_leg_reach():
     ({"gait": {"duty_factor": 0.99}}, "gait.duty_factor", "must be < 0.95"),
     ({"sim": 5}, "sim", "expected a table"),
     ({"description": 3}, "description", "quoted string"),
-    ({"sim": {"duration_s": 0.001}}, "sim.duration_s", "sim.planner_dt"),
+    ({"sim": {"duration_s": 0.0015}}, "sim.duration_s", "sim.physics_dt"),
 ])
 def test_error_messages_are_one_line_and_name_the_key(raw, key, says):
     message = error_of(raw)

@@ -18,7 +18,7 @@ UNSTABLE = {
     "sim": {"duration_s": 1.0, "physics_dt": 0.005, "control_dt": 0.005, "planner_dt": 0.01, "log_dt": 0.005},
     "control": {"pid": {"kp": 20000.0, "kd": 50.0, "torque_limit": 1e6}},
     "motor": {"current_limit": 1000.0, "supply_voltage": 1000.0, "resistance": 0.01},
-    "fall": {"tilt_deg": 180.0, "min_height": 0.0},
+    "fall": {"enabled": False},
 }
 
 
@@ -31,7 +31,7 @@ def test_divergence_is_reported_with_time_and_quantity(tmp_path, monkeypatch):
     assert 0.0 < stop_s < 1.0
     times = outcome.columns["time_s"]
     assert len(times) > 5 and times[-1] <= stop_s  # data kept up to the divergence
-    assert np.isfinite(outcome.columns["base_pos_z_m"]).all()
+    assert np.isfinite(outcome.columns["base_pos_w_z_m"]).all()
     assert outcome.summary["status"] == "diverged" and outcome.summary["error"] == outcome.message
     assert not list(Path(tmp_path).iterdir())  # no MUJOCO_LOG.TXT left in the working directory
 

@@ -2,27 +2,37 @@
 
 import numpy as np
 
-from legsim.task.gait import GaitParams, in_stance, leg_phases, swing_progress
+from legsim.task.gait import GaitParams, is_stance, leg_phase, swing_progress_of
 from legsim.task.placement import raibert_touchdown
-from legsim.task.swing import swing_position, swing_velocity
+from legsim.task.swing import swing_point, swing_velocity
 
 P0 = np.array([[0.10, 0.13, -0.25], [-0.05, -0.13, -0.25]])
 P1 = np.array([[0.20, 0.13, -0.22], [0.05, -0.13, -0.25]])
 
 
+def swing(s, h, v_end, T, derivative=False):
+    """Both feet of P0 -> P1 at progress s."""
+    f = swing_velocity if derivative else swing_point
+    return np.array([f(P0[i], P1[i], float(s), h, v_end, T) for i in range(len(P0))])
+
+
 def test_trot_moves_diagonal_pairs_together_with_the_duty_factor():
     params = GaitParams(step_frequency_hz=2.0, duty_factor=0.6)
     phases = np.linspace(0.0, 1.0, 1000, endpoint=False)
-    stance = np.array([in_stance(leg_phases(phi, params), params) for phi in phases])  # (1000, 4)
+    stance = np.array(
+        [[is_stance(leg_phase(phi, off), params.duty_factor) for off in params.phase_offset] for phi in phases]
+    )  # (1000, 4)
     np.testing.assert_array_equal(stance[:, 0], stance[:, 3])  # FL with RR
     np.testing.assert_array_equal(stance[:, 1], stance[:, 2])  # FR with RL
+    np.testing.assert_array_equal(stance[:, 0], np.roll(stance[:, 1], 500))  # pairs half a cycle apart
     np.testing.assert_allclose(stance.mean(axis=0), 0.6, atol=1e-3)  # stance fraction = duty factor
     assert params.stance_duration_s == 0.3 and abs(params.swing_duration_s - 0.2) < 1e-12
 
 
 def test_swing_progress_runs_from_lift_off_to_touch_down():
-    params = GaitParams(step_frequency_hz=2.0, duty_factor=0.5)
-    np.testing.assert_allclose(swing_progress(np.array([0.5, 0.75, 0.999999, 0.2]), params), [0.0, 0.5, 1.0, 0.0], atol=1e-5)
+    """s = (φ - duty) / (1 - duty), clipped to [0, 1]."""
+    got = [swing_progress_of(phi, 0.5) for phi in (0.5, 0.75, 0.999999, 0.2)]
+    np.testing.assert_allclose(got, [0.0, 0.5, 1.0, 0.0], atol=1e-5)
 
 
 def test_swing_starts_and_ends_on_its_points_with_the_end_velocity():
@@ -30,14 +40,13 @@ def test_swing_starts_and_ends_on_its_points_with_the_end_velocity():
     v_end = np.array([-0.5, 0.0, 0.0])
     T, h = 0.2, 0.06
     for s_end, expected in ((0.0, P0), (1.0, P1)):
-        s = np.full(2, s_end)
-        np.testing.assert_allclose(swing_position(P0, P1, s, h, v_end, T), expected, atol=1e-15)
-        np.testing.assert_allclose(swing_velocity(P0, P1, s, h, v_end, T), np.tile(v_end, (2, 1)), atol=1e-12)
+        np.testing.assert_allclose(swing(s_end, h, v_end, T), expected, atol=1e-15)
+        np.testing.assert_allclose(swing(s_end, h, v_end, T, derivative=True), np.tile(v_end, (2, 1)), atol=1e-12)
 
 
 def test_swing_apex_is_step_height_above_the_chord_midpoint():
     """At s = 1/2: c = 1/2, s - c = 0, lift = h, so p = (p0 + p1)/2 + h ẑ."""
-    apex = swing_position(P0, P1, np.full(2, 0.5), 0.06, np.array([-0.5, 0.0, 0.0]), 0.2)
+    apex = swing(0.5, 0.06, np.array([-0.5, 0.0, 0.0]), 0.2)
     np.testing.assert_allclose(apex, (P0 + P1) / 2 + [0.0, 0.0, 0.06], atol=1e-15)
 
 
@@ -45,9 +54,8 @@ def test_swing_velocity_is_the_derivative_of_the_position():
     """Central difference in time: ṗ ≈ (p(s + ds) - p(s - ds)) / (2 ds T)."""
     T, h, v_end, ds = 0.25, 0.05, np.array([-0.3, 0.1, 0.0]), 1e-6
     for s in np.linspace(0.05, 0.95, 7):
-        numeric = (swing_position(P0, P1, np.full(2, s + ds), h, v_end, T)
-                   - swing_position(P0, P1, np.full(2, s - ds), h, v_end, T)) / (2 * ds * T)
-        np.testing.assert_allclose(swing_velocity(P0, P1, np.full(2, s), h, v_end, T), numeric, atol=1e-6)
+        numeric = (swing(s + ds, h, v_end, T) - swing(s - ds, h, v_end, T)) / (2 * ds * T)
+        np.testing.assert_allclose(swing(s, h, v_end, T, derivative=True), numeric, atol=1e-6)
 
 
 NOMINAL = np.array([[0.19, 0.13, -0.25], [0.19, -0.13, -0.25], [-0.19, 0.13, -0.25], [-0.19, -0.13, -0.25]])
@@ -55,21 +63,24 @@ NOMINAL = np.array([[0.19, 0.13, -0.25], [0.19, -0.13, -0.25], [-0.19, 0.13, -0.
 
 def test_raibert_centres_the_stance_on_the_nominal_foothold():
     """No velocity error: p_td = p_nom + v·T_st/2, so the foot passes under the hip mid-stance."""
-    td = raibert_touchdown(NOMINAL, np.array([0.5, 0.0, 0.0]), 0.0, np.array([0.5, 0.0, 0.0]), 0.2, 0.03, 0.5)
+    v = np.array([0.5, 0.0, 0.0])
+    td = raibert_touchdown(NOMINAL, v, 0.0, v, 0.0, 0.2, 0.03, 0.5)
     np.testing.assert_allclose(td, NOMINAL + [0.05, 0.0, 0.0], atol=1e-15)
 
 
-def test_raibert_corrects_velocity_error_and_yaw():
-    """p_td = p_nom + (v + ω ẑ × p_nom)·T/2 + k (v_meas - v_cmd); ω ẑ × (x, y) = ω (-y, x)."""
-    omega, T, k = 0.8, 0.2, 0.03
+def test_raibert_corrects_velocity_and_yaw_errors():
+    """With hip velocities u = v + ω ẑ × p_nom (ω ẑ × (x, y) = ω (-y, x)):
+    p_td = p_nom + u_cmd·T/2 + k (u_meas - u_cmd)."""
+    omega, omega_meas, T, k = 0.8, 0.5, 0.2, 0.03
     v_cmd, v_meas = np.array([0.2, 0.1, 0.0]), np.array([0.4, 0.0, 0.0])
-    td = raibert_touchdown(NOMINAL, v_cmd, omega, v_meas, T, k, 1.0)
+    td = raibert_touchdown(NOMINAL, v_cmd, omega, v_meas, omega_meas, T, k, 1.0)
+    x, y = NOMINAL[:, 0], NOMINAL[:, 1]
     expected = NOMINAL.copy()
-    expected[:, 0] += (v_cmd[0] - omega * NOMINAL[:, 1]) * T / 2 + k * (v_meas[0] - v_cmd[0])
-    expected[:, 1] += (v_cmd[1] + omega * NOMINAL[:, 0]) * T / 2 + k * (v_meas[1] - v_cmd[1])
+    expected[:, 0] += (v_cmd[0] - omega * y) * T / 2 + k * (v_meas[0] - v_cmd[0] - (omega_meas - omega) * y)
+    expected[:, 1] += (v_cmd[1] + omega * x) * T / 2 + k * (v_meas[1] - v_cmd[1] + (omega_meas - omega) * x)
     np.testing.assert_allclose(td, expected, atol=1e-15)
 
 
 def test_raibert_offset_is_bounded():
-    td = raibert_touchdown(NOMINAL, np.array([3.0, 0.0, 0.0]), 0.0, np.array([5.0, 0.0, 0.0]), 0.2, 0.05, 0.12)
+    td = raibert_touchdown(NOMINAL, np.array([3.0, 0.0, 0.0]), 0.0, np.array([5.0, 0.0, 0.0]), 0.0, 0.2, 0.05, 0.12)
     np.testing.assert_allclose(np.linalg.norm((td - NOMINAL)[:, :2], axis=1), 0.12)

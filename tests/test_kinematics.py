@@ -6,7 +6,7 @@ import pytest
 
 from legsim.core.config import RobotConfig
 from legsim.core.layout import JOINT_NAMES, LEGS
-from legsim.core.rotations import rot_x
+from scipy.spatial.transform import Rotation
 from legsim.physics.build import build_quadruped_spec
 from legsim.physics.terrain import PlaneTerrain
 from legsim.robots.quadruped import describe_quadruped
@@ -76,7 +76,7 @@ def test_outside_the_workspace_ik_clamps_to_the_boundary_without_nan(geo):
         dist = np.hypot(p[0], leg_len)
         scale = d_max[i] / dist
         abad = np.arctan2(p[2], p[1]) - np.arctan2(-leg_len, y0[i])
-        expected = rot_x(abad) @ np.array([p[0] * scale, y0[i], -leg_len * scale])
+        expected = Rotation.from_euler("x", abad).as_matrix() @ np.array([p[0] * scale, y0[i], -leg_len * scale])
         np.testing.assert_allclose(leg_fk(q, geo)[i], expected, atol=1e-7)
 
 

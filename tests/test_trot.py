@@ -21,7 +21,8 @@ def test_default_scenario_trots_forward_at_the_commanded_speed(default_trot):
     assert s["status"] == "ok" and not s["fell"]
     assert s["sim_time_s"] == pytest.approx(10.0)
     assert s["distance_m"] >= 4.0
-    assert abs(s["mean_speed_mps"] - s["commanded_speed_mps"]) <= 0.15 * s["commanded_speed_mps"]
+    assert abs(s["mean_speed_mps"] - 0.5) <= 0.15 * 0.5
+    assert s["commanded_speed_mps"] == pytest.approx(0.5 * (1 - 0.05), rel=0.01)  # 1 s ramp of 10 s
     assert s["roll_max_deg"] < 10.0 and s["pitch_max_deg"] < 10.0
 
 
@@ -29,7 +30,7 @@ def test_default_trot_goes_straight_and_uses_its_feet(default_trot):
     """Heading held (|yaw| small, lateral drift small), diagonal pairs alternate in contact."""
     c = default_trot.columns
     assert np.max(np.abs(c["base_yaw_rad"])) < np.deg2rad(10.0)
-    assert abs(c["base_pos_y_m"][-1]) < 0.3
+    assert abs(c["base_pos_w_y_m"][-1]) < 0.3
     late = c["time_s"] > 2.0
     fl, fr = c["FL_contact"][late] > 0, c["FR_contact"][late] > 0
     assert 0.3 < fl.mean() < 0.8 and 0.3 < fr.mean() < 0.8  # each foot is on the ground part of the time
@@ -45,10 +46,25 @@ def test_summary_physics_is_consistent(default_trot):
 
 
 def test_standing_still_drifts_less_than_5_cm():
+    """command.vx = 0: the trot in place ends less than 5 cm from where it started."""
     _, cfg = load_config("default", ["command.vx=0"], None, None)
     summary = run(cfg, np.random.default_rng(0)).summary
     assert summary["status"] == "ok"
-    assert summary["distance_m"] < 0.05
+    assert summary["displacement_m"] < 0.05
+    assert summary["cost_of_transport"] is None  # no speed commanded: CoT is undefined
+
+
+def test_turning_run_measures_its_path_not_its_displacement():
+    """0.5 m/s with 0.5 rad/s of yaw goes round a 1 m circle: the path is ≈ v·t (minus the ramp),
+    the start-to-end displacement a chord of it."""
+    _, cfg = load_config("default", ["command.yaw_rate=0.5"], None, None)
+    outcome = run(cfg, np.random.default_rng(0))
+    s, c = outcome.summary, outcome.columns
+    assert s["status"] == "ok"
+    assert s["distance_m"] > 4.0 and s["displacement_m"] < 2.5
+    yaw = np.unwrap(c["base_yaw_rad"])
+    late = c["time_s"] > 2.0
+    assert np.polyfit(c["time_s"][late], yaw[late], 1)[0] == pytest.approx(0.5, rel=0.1)
 
 
 def test_same_seed_gives_identical_summaries():

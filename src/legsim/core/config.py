@@ -8,9 +8,9 @@ A scenario TOML file and ``--set dotted.key=value`` overrides are validated into
 
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, Strict, model_validator
+from pydantic import AllowInfNan, BaseModel, ConfigDict, Field, Strict, model_validator
 
-Num = Annotated[float, Strict()]  # accepts int and float, rejects strings and bools
+Num = Annotated[float, Strict(), AllowInfNan(False)]  # int or float, finite; no strings or bools
 Int = Annotated[int, Strict()]
 Bool = Annotated[bool, Strict()]
 Range = tuple[Num, Num]
@@ -54,8 +54,7 @@ class SimConfig(Section):
         _check_multiple("sim.control_dt", self.control_dt, "sim.physics_dt", self.physics_dt)
         _check_multiple("sim.planner_dt", self.planner_dt, "sim.control_dt", self.control_dt)
         _check_multiple("sim.log_dt", self.log_dt, "sim.physics_dt", self.physics_dt)
-        if self.duration_s < self.planner_dt:
-            raise ValueError(f"sim.duration_s = {self.duration_s:g} s must be at least sim.planner_dt")
+        _check_multiple("sim.duration_s", self.duration_s, "sim.physics_dt", self.physics_dt)
         return self
 
 
@@ -67,12 +66,12 @@ class RobotConfig(Section):
     abad_link_length: Num = field(0.08, "m", "lateral offset from abad axis to hip pitch axis", gt=0, le=1)
     thigh_length: Num = field(0.20, "m", "hip pitch axis to knee axis", gt=0, le=2)
     shank_length: Num = field(0.20, "m", "knee axis to foot centre", gt=0, le=2)
-    abad_link_mass: Num = field(0.55, "kg", "abad link (hip motor housing) mass, cylinder", gt=0, le=50)
-    thigh_mass: Num = field(0.70, "kg", "thigh mass, capsule", gt=0, le=50)
-    shank_mass: Num = field(0.15, "kg", "shank mass, capsule (foot included)", gt=0, le=50)
+    abad_link_mass: Num = field(0.55, "kg", "abad link (hip motor housing) mass, cylinder inertia", gt=0, le=50)
+    thigh_mass: Num = field(0.70, "kg", "thigh mass, cylinder inertia (drawn as a capsule)", gt=0, le=50)
+    shank_mass: Num = field(0.15, "kg", "shank mass incl. foot, cylinder inertia (drawn as a capsule)", gt=0, le=50)
     abad_link_radius: Num = field(0.04, "m", "abad link cylinder radius", gt=0, le=0.5)
-    thigh_radius: Num = field(0.022, "m", "thigh capsule radius", gt=0, le=0.5)
-    shank_radius: Num = field(0.012, "m", "shank capsule radius", gt=0, le=0.5)
+    thigh_radius: Num = field(0.022, "m", "thigh radius", gt=0, le=0.5)
+    shank_radius: Num = field(0.012, "m", "shank radius", gt=0, le=0.5)
     foot_radius: Num = field(0.02, "m", "spherical foot radius (contact point)", gt=0, le=0.2)
     abad_range_rad: Range = field((-0.8, 0.8), "rad", "abad joint range; + moves the foot to +y")
     hip_range_rad: Range = field((-1.6, 2.6), "rad", "hip pitch range; + swings the foot backwards")
@@ -129,7 +128,7 @@ class PidConfig(Section):
     kd: Num | tuple[Num, Num, Num] = field(1.5, "N*m*s/rad", "derivative gain (scalar or per joint kind)")
     derivative_filter_hz: Num = field(100.0, "Hz", "first-order filter cutoff on the measured rate", gt=0)
     integral_limit: Num = field(5.0, "N*m", "bound on the integral term", ge=0)
-    torque_limit: Num = field(31.5, "N*m", "output saturation (default Kt*gear*I_max)", gt=0)
+    torque_limit: Num | None = field(None, "N*m", "output saturation; unset: the motors' Kt*gear*I_max", gt=0)
     anti_windup: Literal["clamping", "back_calculation"] = field("clamping", "-", "integrator anti-windup")
     back_calculation_gain: Num = field(10.0, "1/s", "tracking gain for back-calculation", gt=0)
 
@@ -162,14 +161,15 @@ class GaitConfig(Section):
 
 
 class CommandConfig(Section):
-    vx: Num = field(0.5, "m/s", "forward velocity command (body frame)", ge=-3, le=3)
-    vy: Num = field(0.0, "m/s", "lateral velocity command (body frame)", ge=-3, le=3)
+    vx: Num = field(0.5, "m/s", "forward velocity command (heading frame)", ge=-3, le=3)
+    vy: Num = field(0.0, "m/s", "lateral velocity command (heading frame)", ge=-3, le=3)
     yaw_rate: Num = field(0.0, "rad/s", "yaw rate command", ge=-5, le=5)
     ramp_s: Num = field(1.0, "s", "time to ramp the command up from zero", ge=0, le=60)
 
 
 class FallConfig(Section):
-    tilt_deg: Num = field(45.0, "deg", "roll or pitch beyond this counts as a fall", gt=0, le=180)
+    enabled: Bool = field(True, "-", "stop the run when the robot falls")
+    tilt_deg: Num = field(45.0, "deg", "trunk tilt from the ground normal beyond this counts as a fall", gt=0, le=180)
     min_height: Num = field(0.10, "m", "trunk centre below this height above ground counts as a fall", ge=0)
 
 

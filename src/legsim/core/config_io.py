@@ -120,6 +120,8 @@ def _allowed(kind: str, ctx: dict, unit: str) -> str:
         return f"expected a {'whole ' if kind.startswith('int') else ''}number{unit}"
     if kind == "literal_error":
         return f"allowed values are {ctx.get('expected')}"
+    if kind == "finite_number":
+        return f"must be a finite number{unit}"
     if kind == "number_or_list":
         return f"expected a number or a list of 3 numbers (abad, hip, knee){unit}"
     if kind in ("tuple_type", "too_short", "too_long"):
@@ -157,8 +159,11 @@ def _emit_table(section: BaseModel, path: list[str], lines: list[str]) -> None:
         unit = extra.get("unit", "-")
         comment = f"[{unit}] {info.description}" if unit != "-" else info.description
         value = getattr(section, name)
+        if value is None:  # TOML has no null: an unset optional key is shown commented out
+            lines.append(f"# {name} = (unset)  # {comment}")
+            continue
         if value != info.default:
-            comment += f" (default {_toml_value(info.default)})"
+            comment += f" (default {_toml_value(info.default) if info.default is not None else 'unset'})"
         lines.append(f"{name} = {_toml_value(value)}  # {comment}")
     for name in subsections:
         _emit_table(getattr(section, name), path + [name], lines)

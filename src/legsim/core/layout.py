@@ -9,7 +9,6 @@ import numpy as np
 LEGS = ("FL", "FR", "RL", "RR")
 JOINT_KINDS = ("abad", "hip", "knee")
 N_LEGS = len(LEGS)
-N_JOINTS = N_LEGS * len(JOINT_KINDS)
 JOINT_NAMES = tuple(f"{leg}_{kind}" for leg in LEGS for kind in JOINT_KINDS)
 
 # +1 for legs on the left (+y) side, -1 for the right side: (4,)

@@ -80,12 +80,6 @@ class MotorBank:
     def reset(self) -> None:
         self.current[:] = 0.0
 
-    def driver_voltage(self, torque_cmd: np.ndarray, joint_speed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """torque_cmd, joint_speed: (n,) [N·m], [rad/s] -> voltage (n,) [V], saturated (n,) bool."""
-        voltage, saturated = np.zeros(len(torque_cmd)), np.zeros(len(torque_cmd), dtype=np.bool_)
-        _driver(np.asarray(torque_cmd, float), np.asarray(joint_speed, float), self._constants, voltage, saturated)
-        return voltage, saturated
-
     def apply_voltage(self, voltage: np.ndarray, joint_speed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Advance the currents one step; voltage, joint_speed: (n,) -> (torque [N·m], mean current [A])."""
         torque, mean = np.zeros(len(voltage)), np.zeros(len(voltage))

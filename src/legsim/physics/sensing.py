@@ -7,7 +7,7 @@ here as a non-finite or huge (> MAX_STATE) position or velocity."""
 import numpy as np
 from numba import njit
 
-from legsim.core.rotations import quat_to_rpy_kernel
+from legsim.core.rotations import quat_to_rpy
 from legsim.physics.contact_dynamics import contact_geometry
 
 MAX_STATE = 1e8  # |qpos| [m, rad] or |qvel| [m/s, rad/s] beyond this is a divergence
@@ -27,7 +27,7 @@ def sense(
     if floating:
         base_pos[:], base_quat[:] = qpos[0:3], qpos[3:7]
         base_linvel[:], base_angvel[:] = qvel[0:3], qvel[3:6]
-        base_rpy[:] = quat_to_rpy_kernel(base_quat)
+        base_rpy[:] = quat_to_rpy(base_quat)
     bias[:] = qfrc_bias
     for i in range(site_ids.shape[0]):
         foot_pos[i] = site_xpos[site_ids[i]]

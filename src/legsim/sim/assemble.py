@@ -41,7 +41,7 @@ def assemble(cfg: Config) -> Rig:
         [f"{leg}_foot" for leg in LEGS],
         np.full(len(LEGS), desc.legs.foot_radius),
         list(JOINT_NAMES),
-        MotorParams(**cfg.motor.model_dump(), gear_ratio=cfg.robot.gear_ratio),
+        motor_params(cfg),
     )
     return Rig(cfg, desc, plant, make_planner(cfg, desc), make_pid(cfg))
 
@@ -59,7 +59,12 @@ def make_planner(cfg: Config, desc: QuadrupedDescription) -> TrotPlanner:
     return TrotPlanner(params, desc.legs, cfg.sim.planner_dt)
 
 
+def motor_params(cfg: Config) -> MotorParams:
+    return MotorParams(**cfg.motor.model_dump(), gear_ratio=cfg.robot.gear_ratio)
+
+
 def make_pid(cfg: Config) -> JointPid:
+    """The joint PID; without an explicit torque_limit it saturates at the motors' peak torque."""
     p = cfg.control.pid
     gains = PidGains(
         kp=per_joint_kind(p.kp),
@@ -67,7 +72,7 @@ def make_pid(cfg: Config) -> JointPid:
         kd=per_joint_kind(p.kd),
         derivative_cutoff_hz=p.derivative_filter_hz,
         integral_limit=p.integral_limit,
-        torque_limit=p.torque_limit,
+        torque_limit=p.torque_limit if p.torque_limit is not None else motor_params(cfg).peak_torque,
         anti_windup=p.anti_windup,
         back_calculation_gain=p.back_calculation_gain,
     )

@@ -21,7 +21,7 @@ import numpy as np
 from legsim.control.feedforward import gravity_feedforward
 from legsim.core.config import Config
 from legsim.core.errors import SimulationDiverged
-from legsim.core.rotations import rot_z
+from legsim.core.rotations import body_z_axis, rot_z, world_yaw_rate
 from legsim.core.state import RobotState
 from legsim.sim.assemble import Rig, assemble, standing_pose
 from legsim.sim.metrics import Accumulators, summarize
@@ -57,12 +57,10 @@ def run(cfg: Config, rng: np.random.Generator, progress: ProgressCallback | None
     wall_s = time.perf_counter() - wall_start
     loop.collect_totals(loop.steps_done)
     columns = loop.recorder.columns()
-    command = cfg.command
     summary = summarize(
         columns,
         loop.acc,
         total_mass=loop.rig.desc.total_mass,
-        commanded_speed=float(np.hypot(command.vx, command.vy)),
         status=status,
         fell_at_s=loop.fell_at_s,
         seed=cfg.sim.seed,
@@ -85,11 +83,12 @@ class Loop:
         self.planner_every = round(s.planner_dt / s.physics_dt)
         self.log_every = round(s.log_dt / s.physics_dt)
         self.n_steps = round(s.duration_s / s.physics_dt)
-        self.recorder = Recorder(self.n_steps // self.log_every + 1)
+        self.recorder = Recorder(self.n_steps // self.log_every + 2)  # + the final row
         self.acc = Accumulators()
         self.fell_at_s: float | None = None
         self.steps_done = 0
-        self.max_tilt_rad = float(np.deg2rad(cfg.fall.tilt_deg))
+        self.min_cos_tilt = float(np.cos(np.deg2rad(cfg.fall.tilt_deg)))
+        self.fall_check = cfg.fall.enabled
         self.gravity_feedforward = cfg.control.feedforward == "gravity"
         self.mass, self.dofs = rig.desc.total_mass, rig.plant.dof_idx
         self.no_feedforward = np.zeros(len(rig.plant.dof_idx))
@@ -132,14 +131,17 @@ class Loop:
         self.steps_done = k + 1
         if k % self.log_every == 0:
             self._record(t)
-        return k % self.planner_every == 0 and self._fallen(t)
+        return self.fall_check and k % self.planner_every == 0 and self._fallen(t)
 
     def _control(self, k: int, t: float) -> None:
         state, pid = self.state, self.rig.pid
         if k % self.planner_every == 0:
             v_heading = rot_z(self.rpy[2]).T @ state.base_linvel_w
             self.command = self._command(t)
-            self.plan = self.rig.planner.update(t, self.rpy[:2], v_heading, self.command)
+            self.acc.commanded_speed_sum += float(np.hypot(self.command[0], self.command[1]))
+            self.acc.command_samples += 1
+            yaw_rate = world_yaw_rate(state.base_quat, state.base_angvel_b)
+            self.plan = self.rig.planner.update(t, v_heading, yaw_rate, self.command)
         plan = self.plan
         self.q_ref = plan.q_ref + plan.qd_ref * (t - plan.time_s)
         feedforward = self.no_feedforward
@@ -164,10 +166,12 @@ class Loop:
         acc.foot_slip_m = plant.slip_m
 
     def _fallen(self, t: float) -> bool:
-        fall = self.rig.cfg.fall
-        height = float(self.rig.plant.terrain.signed_distance(self.state.base_pos_w))
-        roll, pitch, _ = self.rpy.tolist()
-        if max(abs(roll), abs(pitch)) > self.max_tilt_rad or height < fall.min_height:
+        """Fell: the trunk's z axis tilted more than fall.tilt_deg from the ground normal, or its
+        centre lower than fall.min_height above the ground."""
+        terrain = self.rig.plant.terrain
+        height = float(terrain.signed_distance(self.state.base_pos_w))
+        cos_tilt = float(body_z_axis(self.state.base_quat) @ terrain.normal_w)
+        if cos_tilt < self.min_cos_tilt or height < self.rig.cfg.fall.min_height:
             self.fell_at_s = t
             return True
         return False
@@ -175,8 +179,8 @@ class Loop:
     def _record(self, t: float) -> None:
         plant = self.rig.plant
         self.recorder.record(
-            t, self.state, self.rpy, self.q_ref, self.command, plant.last_motor, plant.contact_force_w,
-            plant.contact.mode, self.plan.stance,
+            t, self.state, self.q_ref, self.torque_cmd, self.command, plant.last_motor, plant.contact_force_w,
+            plant.normal_w, plant.contact.mode, self.plan.stance,
         )
 
     def _record_final(self) -> None:

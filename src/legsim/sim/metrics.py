@@ -5,16 +5,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from legsim import __version__
-
 from legsim.core.constants import GRAVITY
-MIN_DISTANCE_FOR_COT = 1e-3  # [m]; below this the cost of transport is undefined (null)
+
+MIN_DISTANCE_FOR_COT = 0.05  # [m]; below this (or without a speed command) the cost of transport is null
+MIN_COMMAND_FOR_COT = 0.01  # [m/s]
 
 
 @dataclass
 class Accumulators:
     """Quantities summed at the physics rate: electrical energy drawn [J] (positive power only,
     no regeneration credited), voltage-saturated samples and all samples [count], sliding distance
-    of feet in contact [m], squared joint tracking error [rad²] and its sample count."""
+    of feet in contact [m], squared joint tracking error [rad²] and its sample count, and the
+    commanded planar speed summed over planner ticks [m/s] with its tick count."""
 
     energy_J: float = 0.0
     saturated_samples: int = 0
@@ -22,24 +24,33 @@ class Accumulators:
     foot_slip_m: float = 0.0
     tracking_sq_sum: float = 0.0
     tracking_samples: int = 0
+    commanded_speed_sum: float = 0.0
+    command_samples: int = 0
 
 
-def summarize(columns, acc: Accumulators, *, total_mass, commanded_speed, status, fell_at_s, seed, wall_s):
-    """summary.json content. columns: recorded signals (see recorder.column_names)."""
+def summarize(columns, acc: Accumulators, *, total_mass, status, fell_at_s, seed, wall_s):
+    """summary.json content. columns: recorded signals (see recorder.column_names).
+
+    distance_m is the path length of the trunk's horizontal track over the logged samples,
+    displacement_m the straight line from start to end; mean_speed_mps = distance / time and
+    commanded_speed_mps is the time average of the (ramped) commanded planar speed."""
     t = columns["time_s"]
     sim_time = float(t[-1]) if len(t) else 0.0
-    dx = columns["base_pos_x_m"][-1] - columns["base_pos_x_m"][0] if len(t) else 0.0
-    dy = columns["base_pos_y_m"][-1] - columns["base_pos_y_m"][0] if len(t) else 0.0
-    distance = float(np.hypot(dx, dy))
+    x, y = columns["base_pos_w_x_m"], columns["base_pos_w_y_m"]
+    distance = float(np.hypot(np.diff(x), np.diff(y)).sum())
+    displacement = float(np.hypot(x[-1] - x[0], y[-1] - y[0])) if len(t) else 0.0
+    commanded = acc.commanded_speed_sum / max(acc.command_samples, 1)
     roll = np.rad2deg(columns["base_roll_rad"])
     pitch = np.rad2deg(columns["base_pitch_rad"])
-    cot = acc.energy_J / (total_mass * GRAVITY * distance) if distance > MIN_DISTANCE_FOR_COT else None
+    moving = distance >= MIN_DISTANCE_FOR_COT and commanded >= MIN_COMMAND_FOR_COT
+    cot = acc.energy_J / (total_mass * GRAVITY * distance) if moving else None
     return {
         "status": status,
         "sim_time_s": sim_time,
         "distance_m": distance,
+        "displacement_m": displacement,
         "mean_speed_mps": distance / sim_time if sim_time > 0 else 0.0,
-        "commanded_speed_mps": float(commanded_speed),
+        "commanded_speed_mps": commanded,
         "roll_rms_deg": _rms(roll),
         "pitch_rms_deg": _rms(pitch),
         "roll_max_deg": _max_abs(roll),

@@ -23,32 +23,12 @@ class GaitParams:
     phase_offset: np.ndarray = field(default_factory=TROT_PHASE_OFFSET.copy)
 
     @property
-    def period_s(self) -> float:
-        return 1.0 / self.step_frequency_hz
-
-    @property
     def stance_duration_s(self) -> float:
         return self.duty_factor / self.step_frequency_hz
 
     @property
     def swing_duration_s(self) -> float:
         return (1.0 - self.duty_factor) / self.step_frequency_hz
-
-
-def leg_phases(phase: float, params: GaitParams) -> np.ndarray:
-    """Global phase [cycles] -> (4,) leg phases in [0, 1)."""
-    return np.array([leg_phase(phase, offset) for offset in params.phase_offset])
-
-
-def in_stance(leg_phase_: np.ndarray, params: GaitParams) -> np.ndarray:
-    """(4,) leg phases -> (4,) bool, True in stance."""
-    return np.array([is_stance(x, params.duty_factor) for x in leg_phase_])
-
-
-def swing_progress(leg_phase_: np.ndarray, params: GaitParams) -> np.ndarray:
-    """(n,) leg phases -> (n,) swing progress s in [0, 1] (0 at lift-off, 1 at touch-down);
-    meaningless for stance legs."""
-    return np.array([swing_progress_of(x, params.duty_factor) for x in leg_phase_])
 
 
 @njit(cache=True)

@@ -20,6 +20,7 @@ from numba import njit
 from legsim.core.leg_geometry import LegGeometry
 
 REACH_MARGIN = 1e-9  # keeps acos strictly inside its domain [m]
+MIN_LEG_PLANE_SQ = 1e-18  # smallest squared leg length in the abad plane [m²] (REACH_MARGIN²)
 
 
 def leg_fk(q: np.ndarray, geo: LegGeometry) -> np.ndarray:
@@ -50,14 +51,14 @@ def reach_limits(geo: LegGeometry) -> tuple[np.ndarray, np.ndarray]:
     return d_min, d_max
 
 
-def leg_ik(p: np.ndarray, geo: LegGeometry, limits=None) -> tuple[np.ndarray, np.ndarray]:
+def leg_ik(p: np.ndarray, geo: LegGeometry) -> tuple[np.ndarray, np.ndarray]:
     """p: (4k, 3) foot-centre targets relative to the abad axis origins, trunk frame [m], for k
-    sets of the four legs (k = 1 usually); limits: ``reach_limits(geo)`` if already computed.
+    sets of the four legs (k = 1 usually).
 
     Returns q: (4k, 3) joint angles [rad] (knee bent backwards) and reachable: (4k,) bool, False
     where the target had to be clamped onto the workspace boundary.
     """
-    d_min, d_max = reach_limits(geo) if limits is None else limits
+    d_min, d_max = reach_limits(geo)
     p = np.ascontiguousarray(p, dtype=float)
     sets = len(p) // len(geo.side)
     y0 = np.tile(geo.side * geo.abad_offset, sets)
@@ -71,8 +72,8 @@ def leg_ik_rows(p, y0, l1, l2, d_min, d_max):
     limits [m]. Returns q (m, 3) [rad] and reachable (m,)."""
     px, py, pz = p[:, 0], p[:, 1], p[:, 2]
     leg_sq = py * py + pz * pz - y0 * y0
-    reachable = leg_sq > REACH_MARGIN
-    leg_len = np.sqrt(np.maximum(leg_sq, REACH_MARGIN))
+    reachable = leg_sq > MIN_LEG_PLANE_SQ
+    leg_len = np.sqrt(np.maximum(leg_sq, MIN_LEG_PLANE_SQ))
     abad = np.arctan2(pz, py) - np.arctan2(-leg_len, y0)
     abad = (abad + np.pi) % (2 * np.pi) - np.pi
 

@@ -1,9 +1,8 @@
 """Trot planner: gait clock, stance and swing foot targets, foot placement and leg IK.
 
 Targets are planned in the heading frame H (origin at the trunk centre, z up, x along the trunk's
-heading) with the ground assumed ``body_height`` below the trunk centre, then turned into the
-trunk frame (see :func:`attitude_correction`); by default they are used as trunk-frame targets,
-so the stance legs hold the trunk level. Stance feet move backwards at the commanded velocity; swing
+heading) with the ground assumed ``body_height`` below the trunk centre, and handed to the IK as
+trunk-frame targets, so the stance legs hold the trunk parallel to that ground. Stance feet move backwards at the commanded velocity; swing
 feet follow the cycloid of :mod:`legsim.task.swing` from their lift-off point to the Raibert
 touch-down point with zero velocity relative to the ground at both ends.
 
@@ -17,10 +16,9 @@ import numpy as np
 from numba import njit
 
 from legsim.core.leg_geometry import LegGeometry
-from legsim.core.rotations import rot_x, rot_y
 from legsim.task.gait import GaitParams, is_stance, leg_phase, swing_progress_of
 from legsim.task.kinematics import leg_ik_rows, reach_limits
-from legsim.task.placement import raibert_kernel, yaw_velocity
+from legsim.task.placement import raibert_touchdown, yaw_velocity
 from legsim.task.swing import swing_point
 
 
@@ -35,7 +33,6 @@ class PlannerParams:
     stance_width: float
     raibert_gain: float
     max_step_length: float
-    attitude_gain: float = 0.0
 
 
 @dataclass
@@ -65,76 +62,83 @@ class TrotPlanner:
     def reset(self, foot_h: np.ndarray | None = None) -> None:
         """Restart the gait with all feet in stance at ``foot_h`` (4, 3) [m] (default: nominal)."""
         start = self.nominal_h if foot_h is None else np.asarray(foot_h, dtype=float)
-        self.phase = 0.0  # [cycles]
+        self.tick = 0  # planner ticks since the start
         self.stance = np.ones(4, dtype=bool)
         self.stance_pos_h = start.copy()
         self.liftoff_h = start.copy()
         self.touchdown_h = start.copy()
 
-    def update(self, time_s: float, roll_pitch: np.ndarray, v_heading: np.ndarray, command: np.ndarray) -> Plan:
-        """roll_pitch: (2,) measured trunk roll, pitch [rad]; v_heading: (3,) measured trunk
-        velocity in the heading frame [m/s]; command: (3,) vx, vy [m/s], yaw rate [rad/s]."""
+    def update(self, time_s: float, v_heading: np.ndarray, yaw_rate: float, command: np.ndarray) -> Plan:
+        """v_heading: (3,) measured trunk velocity in the heading frame [m/s]; yaw_rate: measured
+        [rad/s]; command: (3,) vx, vy [m/s], yaw rate [rad/s]."""
         p, gait = self.params, self.params.gait
         feet, stance = np.empty((8, 3)), np.empty(4, dtype=np.bool_)
+        # the phase from an integer tick count: accumulating f·dt drifts and makes uneven steps
+        phase = round(self.tick * gait.step_frequency_hz * self.dt, 9)
         _plan_tick(
-            self.phase, gait.phase_offset, gait.step_frequency_hz, gait.duty_factor, self.dt,
+            phase, gait.phase_offset, gait.step_frequency_hz, gait.duty_factor, gait.stance_duration_s,
+            gait.swing_duration_s, self.dt,
             np.array([command[0], command[1], 0.0]), float(command[2]), np.asarray(v_heading, dtype=float),
+            float(yaw_rate),
             self.nominal_h, p.raibert_gain, p.max_step_length, p.step_height,
             self.stance, self.stance_pos_h, self.liftoff_h, self.touchdown_h, feet, stance,
         )
-        self.stance, self.phase = stance, self.phase + gait.step_frequency_hz * self.dt
-        q = self.joint_targets(feet, roll_pitch)
+        self.stance, self.tick = stance, self.tick + 1
+        q = self.joint_targets(feet)
+        if _roll_compensation(feet, q, stance, self.geo.foot_radius):  # the stance feet roll
+            self.stance_pos_h[stance] = feet[4:][stance]
+            q = self.joint_targets(feet)
         return Plan(time_s, q[:4].reshape(-1), ((q[4:] - q[:4]) / self.dt).reshape(-1), stance, feet[:4])
 
-    def joint_targets(self, foot_h: np.ndarray, roll_pitch: np.ndarray) -> np.ndarray:
-        """(8, 3) heading-frame foot targets (the four legs now and one tick later) -> (8, 3) joint
-        angles within the joint limits [rad]."""
-        foot_b = foot_h if self.params.attitude_gain == 0.0 else foot_h @ attitude_correction(
-            roll_pitch, self.params.attitude_gain
-        ).T
-        q, _ = leg_ik_rows(foot_b - self._hip8, *self._ik8)
+    def joint_targets(self, foot_h: np.ndarray) -> np.ndarray:
+        """(8, 3) foot targets (the four legs now and one tick later), used as trunk-frame targets
+        -> (8, 3) joint angles within the joint limits [rad]."""
+        q, _ = leg_ik_rows(foot_h - self._hip8, *self._ik8)
         return np.minimum(np.maximum(q, self._q_lower8), self._q_upper8)
 
 
 @njit(cache=True)
 def _plan_tick(
-    phase, phase_offset, frequency, duty, dt, v_cmd, yaw_rate, v_measured, nominal, raibert_gain, max_step,
-    step_height, stance_prev, stance_pos, liftoff, touchdown, feet, stance,
+    phase, phase_offset, frequency, duty, stance_s, swing_s, dt, v_cmd, yaw_rate, v_measured, yaw_measured,
+    nominal, raibert_gain, max_step, step_height, stance_prev, stance_pos, liftoff, touchdown, feet, stance,
 ):
     """One planner tick on the per-leg state (stance_pos, liftoff, touchdown (4, 3), updated in
     place): writes stance (4,) and feet (8, 3), the targets now (rows 0-3) and one tick later."""
-    stance_s, swing_s = duty / frequency, (1.0 - duty) / frequency
     for i in range(4):
         stance[i] = is_stance(leg_phase(phase, phase_offset[i]), duty)
         if stance_prev[i] and not stance[i]:
             liftoff[i] = stance_pos[i]
         elif stance[i] and not stance_prev[i]:
             stance_pos[i] = touchdown[i]
-    touchdown[:] = raibert_kernel(nominal, v_cmd, yaw_rate, v_measured, stance_s, raibert_gain, max_step)
+    touchdown[:] = raibert_touchdown(
+        nominal, v_cmd, yaw_rate, v_measured, yaw_measured, stance_s, raibert_gain, max_step
+    )
     for i in range(4):
         if stance[i]:  # moving back under the trunk at the commanded velocity
             feet[i] = stance_pos[i]
             feet[i + 4] = stance_pos[i] - (v_cmd + yaw_velocity(stance_pos[i], yaw_rate)) * dt
             stance_pos[i] = feet[i + 4]
             continue
+        land_vel = -(v_cmd + yaw_velocity(touchdown[i], yaw_rate))  # at rest on the ground on landing
         for row, ahead in ((i, 0.0), (i + 4, frequency * dt)):
             progress = swing_progress_of(leg_phase(phase, phase_offset[i]) + ahead, duty)
-            feet[row] = swing_point(liftoff[i], touchdown[i], progress, step_height, -v_cmd, swing_s)
+            feet[row] = swing_point(liftoff[i], touchdown[i], progress, step_height, land_vel, swing_s)
 
 
-def attitude_correction(roll_pitch: np.ndarray, gain: float) -> np.ndarray:
-    """(3, 3) rotation applied to heading-frame targets to get trunk-frame targets.
-
-    gain = 0: the targets are used in the trunk frame as they are, so the stance legs hold the
-    trunk parallel to the ground plane they assume (attitude is stiffly controlled). gain = 1:
-    targets are rotated by the measured roll/pitch into the trunk frame (p_b = R_rpᵀ p_H), which
-    places feet correctly in the world but leaves the attitude uncontrolled. In between, the
-    trunk is levelled with a fraction (1 - gain) of the leg stiffness.
-    """
-    if gain == 0.0:
-        return np.eye(3)
-    roll, pitch = gain * np.asarray(roll_pitch)
-    return (rot_y(pitch) @ rot_x(roll)).T
+@njit(cache=True)
+def _roll_compensation(feet, q, stance, radius):
+    """A spherical foot of radius r that rolls without slipping carries its centre along the
+    ground by r·(rotation of the shank): v_x = r·(θ̇_hip + θ̇_knee) for rotation about y and
+    v_y = -r·θ̇_abad about x (trunk level). Shift the stance feet's next-tick targets (rows 4-7)
+    by that much so the trunk moves at the commanded velocity, not faster. q: (8, 3) joint
+    angles of the uncorrected targets. Returns whether any foot was shifted."""
+    shifted = False
+    for i in range(4):
+        if stance[i]:
+            feet[i + 4, 0] += radius * ((q[i + 4, 1] + q[i + 4, 2]) - (q[i, 1] + q[i, 2]))
+            feet[i + 4, 1] -= radius * (q[i + 4, 0] - q[i, 0])
+            shifted = True
+    return shifted
 
 
 def nominal_footholds(params: PlannerParams, geo: LegGeometry) -> np.ndarray:
