@@ -20,3 +20,29 @@ def test_the_check_can_fail():
     code = "import sys, legsim.physics.plant; print('mujoco' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "True"
+
+
+LOWER_LAYERS = {"core": (), "robots": ("core",), "control": ("core",), "task": ("core",),
+                "physics": ("core", "robots"), "sim": ("core", "robots", "control", "task", "physics")}
+
+
+@pytest.mark.parametrize("package", sorted(LOWER_LAYERS))
+def test_imports_point_one_way(package):
+    """app -> sim -> {task, control, physics} -> {robots, core}: every `legsim.X` a module of this
+    package imports is itself or one of the layers below it."""
+    import ast
+    from pathlib import Path
+
+    import legsim
+
+    allowed = {package, *LOWER_LAYERS[package]}
+    root = Path(legsim.__file__).parent / package
+    for path in root.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else []
+            if isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module]
+            for name in names:
+                parts = name.split(".")
+                if parts[0] == "legsim" and len(parts) > 1:
+                    assert parts[1] in allowed, f"{path.name} imports {name}"

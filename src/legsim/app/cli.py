@@ -4,6 +4,7 @@ Bad input (a LegsimInputError or a usage error such as an unknown option) prints
 ``legsim: error: <message>`` on stderr, exits 2 and writes nothing. A run exits 0 for status ok or
 fell and 1 for diverged or error; its run folder path is the last line on stdout."""
 
+import os
 import sys
 import traceback
 from contextlib import contextmanager
@@ -59,6 +60,7 @@ def run_command(
     """Simulate a scenario and write a run folder; its path is the last line printed."""
     seed_n, duration_s = _number("--seed", seed, int), _number("--duration", duration, float)
     name, cfg = load_config(scenario, sets or [], seed_n, duration_s)
+    _check_out_dir(out)
     from legsim.app.rundir import save_run  # heavy (mujoco, matplotlib, pyarrow): only once input is valid
 
     outcome, traceback_text = _simulate(cfg)
@@ -81,6 +83,15 @@ def scenarios_command() -> None:
 def config_command(scenario: ScenarioArg = "default", sets: SetOpt = None) -> None:
     """Print the fully resolved config as TOML (every key, its value and unit)."""
     typer.echo(to_toml(load_config(scenario, sets or [], None, None)[1]), nl=False)
+
+
+def _check_out_dir(out: Path) -> None:
+    """The run folder's parent must be (or become) a writable folder: say so before simulating."""
+    existing = next((p for p in (out, *out.parents) if p.exists()), Path("."))
+    if existing.exists() and not existing.is_dir():
+        raise LegsimInputError(f"--out {str(out)!r}: {str(existing)!r} is a file, not a folder")
+    if not os.access(existing, os.W_OK):
+        raise LegsimInputError(f"--out {str(out)!r}: {str(existing)!r} is not writable")
 
 
 def _stop_reason(message: str, folder: Path, traceback_text: str | None) -> str:

@@ -177,9 +177,10 @@ class Loop:
         return False
 
     def _record(self, t: float) -> None:
-        plant = self.rig.plant
+        plant, pos = self.rig.plant, self.state.base_pos_w
+        height = float(pos[2] - plant.terrain.height(pos[:2]))
         self.recorder.record(
-            t, self.state, self.q_ref, self.torque_cmd, self.command, plant.last_motor, plant.contact_force_w,
+            t, self.state, height, self.q_ref, self.torque_cmd, self.command, plant.last_motor, plant.contact_force_w,
             plant.normal_w, plant.contact.mode, self.plan.stance,
         )
 

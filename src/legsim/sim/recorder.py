@@ -24,6 +24,7 @@ def column_groups() -> dict[str, list[str]]:
     return {
         "time": ["time_s"],
         "base": [f"base_pos_w_{a}_m" for a in AXES]
+        + ["base_height_m"]
         + [f"base_quat_q{c}" for c in "wxyz"]
         + ["base_roll_rad", "base_pitch_rad", "base_yaw_rad"]
         + [f"base_vel_w_{a}_mps" for a in AXES]
@@ -51,8 +52,11 @@ class Recorder:
             self._slices[group] = slice(start, start + len(names))
             start += len(names)
 
-    def record(self, time_s, state, q_ref, tau_cmd, command, motor, foot_force_w, normal_w, contact_mode, stance):
-        """time_s [s]; state: RobotState; q_ref, tau_cmd: (12,) [rad], [N·m]; command: (3,) vx,
+    def record(
+        self, time_s, state, height, q_ref, tau_cmd, command, motor, foot_force_w, normal_w, contact_mode, stance
+    ):
+        """time_s [s]; state: RobotState; height: trunk centre above the ground under it (vertical)
+        [m]; q_ref, tau_cmd: (12,) [rad], [N·m]; command: (3,) vx,
         vy [m/s], yaw rate [rad/s]; motor: MotorOutput (torque, current, voltage (12,));
         foot_force_w: (4, 3) [N]; normal_w: (3,) ground normal; contact_mode: (4,) 0 none /
         1 stick / 2 slip; stance: (4,) planned support legs."""
@@ -61,8 +65,8 @@ class Recorder:
         row, cut = self.rows[self.count], self._slices
         row[0] = time_s
         base = row[cut["base"]]
-        base[0:3], base[3:7], base[7:10] = state.base_pos_w, state.base_quat, state.base_rpy
-        base[10:13], base[13:16] = state.base_linvel_w, state.base_angvel_b
+        base[0:3], base[3], base[4:8] = state.base_pos_w, height, state.base_quat
+        base[8:11], base[11:14], base[14:17] = state.base_rpy, state.base_linvel_w, state.base_angvel_b
         row[cut["command"]] = command
         joints = row[cut["joints"]].reshape(len(JOINT_SIGNALS), -1)
         joints[0], joints[1], joints[2], joints[3] = state.q, state.qd, q_ref, tau_cmd
