@@ -38,6 +38,8 @@ class PidGains:
 class JointPid:
     """State: integrator (n,) [N·m], filtered rate (n,) [rad/s], last measurement (n,) [rad]."""
 
+    uses_mass_matrix = False  # the loop computes M(q) only for controllers that read it
+
     def __init__(self, gains: PidGains, dt: float):
         self.gains, self.dt = gains, dt
         n = len(gains.kp)

@@ -102,9 +102,13 @@ class Plant:
         if bad_qvel >= 0 or bad_qpos >= 0:
             raise SimulationDiverged(self.state.time_s, self._describe_bad(bad_qvel, bad_qpos), DIVERGENCE_HINT)
 
-    def observe(self) -> RobotState:
-        """The state at the start of this step (after ``begin_step``), with M(q) filled in."""
-        mujoco.mj_fullM(self.model, self.data, self.state.mass_matrix)
+    def observe(self, mass_matrix: bool = True) -> RobotState:
+        """The state at the start of this step (after ``begin_step``); M(q) is filled in when
+        ``mass_matrix`` (a dense mj_fullM costs a few µs per step), else it holds NaN."""
+        if mass_matrix:
+            mujoco.mj_fullM(self.model, self.data, self.state.mass_matrix)
+        else:
+            self.state.mass_matrix[0, 0] = np.nan
         return self.state
 
     def finish_step(self, torque_cmd: np.ndarray | None = None) -> None:

@@ -31,6 +31,14 @@ class PlaneTerrain:
         """xy: (..., 2) world [m] -> (...,) ground height [m]."""
         return np.asarray(xy)[..., 0] * np.tan(self.slope_rad)
 
+    def height_at(self, x: float, y: float) -> float:
+        """Ground height [m] at one point (x, y) world [m] (scalar fast path of ``height``)."""
+        return x * self.tan_slope
+
+    @property
+    def tan_slope(self) -> float:
+        return float(np.tan(self.slope_rad))
+
     def normal(self, xy: np.ndarray) -> np.ndarray:
         """xy: (..., 2) world [m] -> (..., 3) outward unit normals."""
         return np.broadcast_to(self.normal_w, np.asarray(xy).shape[:-1] + (3,))

@@ -89,6 +89,7 @@ class Loop:
         self.steps_done = 0
         self.min_cos_tilt = float(np.cos(np.deg2rad(cfg.fall.tilt_deg)))
         self.fall_check = cfg.fall.enabled
+        self.needs_mass_matrix = rig.pid.uses_mass_matrix
         self.gravity_feedforward = cfg.control.feedforward == "gravity"
         self.mass, self.dofs = rig.desc.total_mass, rig.plant.dof_idx
         self.no_feedforward = np.zeros(len(rig.plant.dof_idx))
@@ -123,7 +124,7 @@ class Loop:
         plant.begin_step()
         observe = k % self.control_every == 0 or k % self.log_every == 0
         if observe:
-            self.state = plant.observe()
+            self.state = plant.observe(self.needs_mass_matrix)
             self.rpy = self.state.base_rpy
         if k % self.control_every == 0:
             self._control(k, t)
@@ -178,7 +179,7 @@ class Loop:
 
     def _record(self, t: float) -> None:
         plant, pos = self.rig.plant, self.state.base_pos_w
-        height = float(pos[2] - plant.terrain.height(pos[:2]))
+        height = pos[2] - plant.terrain.height_at(pos[0], pos[1])
         self.recorder.record(
             t, self.state, height, self.q_ref, self.torque_cmd, self.command, plant.last_motor, plant.contact_force_w,
             plant.normal_w, plant.contact.mode, self.plan.stance,

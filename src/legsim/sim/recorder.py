@@ -7,6 +7,7 @@ references and command in force at t, and the actuation and contact forces appli
 """
 
 import numpy as np
+from numba import njit
 
 from legsim.core.layout import JOINT_NAMES, LEGS
 
@@ -47,36 +48,46 @@ class Recorder:
         self.names = column_names()
         self.rows = np.full((capacity, len(self.names)), np.nan)
         self.count = 0
-        self._slices, start = {}, 0
-        for group, names in column_groups().items():
-            self._slices[group] = slice(start, start + len(names))
-            start += len(names)
 
     def record(
         self, time_s, state, height, q_ref, tau_cmd, command, motor, foot_force_w, normal_w, contact_mode, stance
     ):
         """time_s [s]; state: RobotState; height: trunk centre above the ground under it (vertical)
-        [m]; q_ref, tau_cmd: (12,) [rad], [N·m]; command: (3,) vx,
-        vy [m/s], yaw rate [rad/s]; motor: MotorOutput (torque, current, voltage (12,));
-        foot_force_w: (4, 3) [N]; normal_w: (3,) ground normal; contact_mode: (4,) 0 none /
-        1 stick / 2 slip; stance: (4,) planned support legs."""
+        [m]; q_ref, tau_cmd: (12,) [rad], [N·m]; command: (3,) vx, vy [m/s], yaw rate [rad/s];
+        motor: MotorOutput (torque, current, voltage (12,)); foot_force_w: (4, 3) [N]; normal_w:
+        (3,) ground normal; contact_mode: (4,) 0 none / 1 stick / 2 slip; stance: (4,) planned
+        support legs."""
         if self.count >= len(self.rows):
             raise IndexError(f"recorder full ({len(self.rows)} rows)")
-        row, cut = self.rows[self.count], self._slices
-        row[0] = time_s
-        base = row[cut["base"]]
-        base[0:3], base[3], base[4:8] = state.base_pos_w, height, state.base_quat
-        base[8:11], base[11:14], base[14:17] = state.base_rpy, state.base_linvel_w, state.base_angvel_b
-        row[cut["command"]] = command
-        joints = row[cut["joints"]].reshape(len(JOINT_SIGNALS), -1)
-        joints[0], joints[1], joints[2], joints[3] = state.q, state.qd, q_ref, tau_cmd
-        joints[4], joints[5], joints[6] = motor.torque, motor.current, motor.voltage
-        feet = row[cut["feet"]].reshape(len(LEGS), len(FOOT_SIGNALS))
-        feet[:, 0:3], feet[:, 3:6], feet[:, 6] = state.foot_pos_w, foot_force_w, foot_force_w @ normal_w
-        feet[:, 7], feet[:, 8] = contact_mode, stance
+        _write_row(
+            self.rows[self.count], time_s, state.base_pos_w, height, state.base_quat, state.base_rpy,
+            state.base_linvel_w, state.base_angvel_b, command, state.q, state.qd, q_ref, tau_cmd, motor.torque,
+            motor.current, motor.voltage, state.foot_pos_w, foot_force_w, normal_w, contact_mode, stance,
+        )
         self.count += 1
 
     def columns(self) -> dict[str, np.ndarray]:
         """The recorded rows as named columns (copies)."""
         used = self.rows[: self.count]
         return {name: used[:, i].copy() for i, name in enumerate(self.names)}
+
+
+@njit(cache=True)
+def _write_row(
+    row, time_s, base_pos, height, quat, rpy, linvel, angvel, command, q, qd, q_ref, tau_cmd, torque, current,
+    voltage, foot_pos, foot_force, normal, mode, stance,
+):
+    """Fill one row in column_groups() order (compiled: ~20 slice copies per row in Python cost
+    more than the rest of a physics step)."""
+    row[0] = time_s
+    row[1:4], row[4], row[5:9], row[9:12] = base_pos, height, quat, rpy
+    row[12:15], row[15:18], row[18:21] = linvel, angvel, command
+    n, start = q.shape[0], 21
+    for signal in (q, qd, q_ref, tau_cmd, torque, current, voltage):
+        row[start : start + n] = signal
+        start += n
+    for leg in range(foot_pos.shape[0]):
+        row[start : start + 3], row[start + 3 : start + 6] = foot_pos[leg], foot_force[leg]
+        row[start + 6] = foot_force[leg] @ normal
+        row[start + 7], row[start + 8] = mode[leg], stance[leg]
+        start += 9
