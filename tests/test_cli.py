@@ -25,7 +25,7 @@ REQUIRED_SUMMARY_KEYS = {
     "distance_m", "mean_speed_mps", "commanded_speed_mps", "roll_rms_deg", "pitch_rms_deg",
     "roll_max_deg", "pitch_max_deg", "fell", "fell_at_s", "energy_J", "cost_of_transport",
     "joint_rmse_rad", "voltage_saturation_frac", "foot_slip_m", "realtime_factor", "status", "seed",
-    "legsim_version",
+    "legsim_version", "displacement_m",
 }  # fmt: skip
 
 
@@ -68,6 +68,9 @@ BAD_INPUTS = [
     ("value-for-table", ["run", "--set", "contact=3"], ["contact", "table"]),
     ("config-bad-set", ["config", "--set", "gait.duty=0.5"], ["gait.duty", "gait.duty_factor"]),
     ("unknown-command", ["fly"], ["fly"]),
+    ("non-finite", ["run", "--set", "contact.stiffness=inf"], ["contact.stiffness", "finite"]),
+    ("duration-not-a-step-multiple", ["run", "--duration", "0.0105"], ["sim.duration_s", "physics_dt"]),
+    ("union-wrong-length", ["run", "--set", "control.pid.kp=[1, 2]"], ["control.pid.kp", "list of 3"]),
 ]
 
 
@@ -85,6 +88,15 @@ def test_bad_input_exits_2_with_one_line_and_writes_nothing(args, expected, scen
         assert text in lines[0]
     assert result.stdout == ""
     assert list(tmp_path.iterdir()) == []  # no run folder, no temporary folder, no ./runs
+
+
+def test_out_pointing_at_a_file_is_refused_before_simulating(tmp_path):
+    blocker = tmp_path / "results"
+    blocker.write_text("not a folder")
+    result = legsim("run", "--out", str(blocker / "runs"), cwd=tmp_path)
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines() == [f"legsim: error: --out '{blocker / 'runs'}': '{blocker}' is a file, not a folder"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]
 
 
 @pytest.fixture(scope="module")
