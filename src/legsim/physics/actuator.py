@@ -27,11 +27,6 @@ class MotorParams:
     gear_ratio: float
 
     @property
-    def stall_torque(self) -> float:
-        """Joint torque at full voltage and zero speed, ignoring the current limit [N·m]."""
-        return self.kt * self.supply_voltage / self.resistance * self.gear_ratio
-
-    @property
     def no_load_speed(self) -> float:
         """Joint speed at full voltage and zero torque [rad/s]."""
         return self.supply_voltage / (self.ke * self.gear_ratio)

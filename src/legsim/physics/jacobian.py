@@ -9,7 +9,6 @@ which is what mj_jac computes; doing it in one numba kernel for all contact poin
 Python -> C round trip per point every physics step.
 """
 
-import numpy as np
 from numba import njit
 
 

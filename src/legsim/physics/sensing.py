@@ -4,7 +4,6 @@ copy of the state into the RobotState arrays, with a check that the state is sti
 MuJoCo's automatic reset on bad states is switched off (see physics/build.py), so a blow-up shows
 here as a non-finite or huge (> MAX_STATE) position or velocity."""
 
-import numpy as np
 from numba import njit
 
 from legsim.core.rotations import quat_to_rpy

@@ -4,7 +4,6 @@ Hand-written scalar loops compiled by numba: at these sizes they beat a LAPACK c
 overhead several times and allocate nothing but the result.
 """
 
-import numpy as np
 from numba import njit
 
 
