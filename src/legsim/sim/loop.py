@@ -2,11 +2,11 @@
 
 Every physics step (``sim.physics_dt``, default 1 ms):
 
-1. plant.begin_step()            MuJoCo kinematics, M(q), bias, contact geometry
-2. on planner ticks (100 Hz)     planner.update(attitude, velocity, command) -> joint references
+1. plant.begin_step()            MuJoCo kinematics, M(q), bias, contact geometry, sensed state
+2. on planner ticks (100 Hz)     planner.update(velocity, yaw rate, command) -> joint references
 3. on control ticks (1 kHz)      references interpolated to now; feed-forward + joint PID -> τ_cmd
 4. plant.finish_step(τ_cmd)      drivers/motors, implicit contact solve, MuJoCo integration
-5. accumulators, fall check, and on log ticks a row of the time series
+5. on log ticks a row of the time series; on planner ticks the fall check
 
 Logic uses simulation time only; the wall clock is read for the real-time factor and nothing else.
 """
