@@ -22,11 +22,12 @@ import pytest
 from scipy.optimize import brentq
 
 from legsim.core.config import ContactConfig
-from legsim.physics.build import new_spec
+from legsim.physics.build import add_inertial, new_spec
 from legsim.physics.contact import SLIP, STICK, ContactParams
 from legsim.physics.plant import Plant
 from legsim.physics.terrain import PlaneTerrain
 from legsim.robots.inertia import box_inertia
+from legsim.robots.quadruped import LinkMass
 
 G = 9.81  # [m/s²], as in new_spec
 DT = 1e-3  # [s], the default physics step
@@ -49,11 +50,7 @@ def block_on_slope(slope_deg: float, v_down: float = 0.0) -> tuple[Plant, np.nda
     spec = new_spec(DT, terrain)
     body = spec.worldbody.add_body(name="block")
     body.add_freejoint(name="root")
-    body.explicitinertial = True
-    body.mass = BLOCK_MASS
-    body.ipos = [0.0, 0.0, 0.0]
-    body.iquat = [1.0, 0.0, 0.0, 0.0]
-    body.inertia = box_inertia(BLOCK_MASS, BLOCK_SIZE)
+    add_inertial(body, LinkMass(BLOCK_MASS, np.zeros(3), box_inertia(BLOCK_MASS, BLOCK_SIZE)))
     hx, hy, hz = BLOCK_SIZE / 2
     names = []
     for i, (sx, sy) in enumerate(CORNERS):
@@ -189,11 +186,7 @@ def drop():
     spec = new_spec(DT, terrain)
     body = spec.worldbody.add_body(name="ball")
     body.add_freejoint(name="root")
-    body.explicitinertial = True
-    body.mass = BALL_MASS
-    body.ipos = [0.0, 0.0, 0.0]
-    body.iquat = [1.0, 0.0, 0.0, 0.0]
-    body.inertia = np.full(3, 0.4 * BALL_MASS * BALL_RADIUS**2)
+    add_inertial(body, LinkMass(BALL_MASS, np.zeros(3), np.full(3, 0.4 * BALL_MASS * BALL_RADIUS**2)))
     body.add_site(name="centre")
     plant = Plant(spec.compile(), terrain, ["centre"], np.array([BALL_RADIUS]))
     plant.set_state(np.array([0.0, 0.0, BALL_RADIUS + DROP_HEIGHT, 1.0, 0.0, 0.0, 0.0]))

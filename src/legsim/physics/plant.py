@@ -53,7 +53,6 @@ class Plant:
         self.radius = np.asarray(contact_radius, dtype=float)
         self.contact = ContactLayer(terrain.material, n)
         self.floating = model.njnt > 0 and model.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
-        self.joints = list(joints)
         self.qpos_idx = np.array([model.jnt_qposadr[model.joint(j).id] for j in joints], dtype=np.int64)
         self.dof_idx = np.array([model.jnt_dofadr[model.joint(j).id] for j in joints], dtype=np.int64)
         self.actuator_ids = np.array([model.actuator(j).id for j in joints], dtype=np.int64)

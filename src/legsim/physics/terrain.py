@@ -7,6 +7,7 @@ height(x, y) = x·tan(θ), normal n = (-sin θ, 0, cos θ).
 """
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -29,14 +30,15 @@ class PlaneTerrain:
 
     def height(self, xy: np.ndarray) -> np.ndarray:
         """xy: (..., 2) world [m] -> (...,) ground height [m]."""
-        return np.asarray(xy)[..., 0] * np.tan(self.slope_rad)
+        return np.asarray(xy)[..., 0] * self.tan_slope
 
     def height_at(self, x: float, y: float) -> float:
         """Ground height [m] at one point (x, y) world [m] (scalar fast path of ``height``)."""
         return x * self.tan_slope
 
-    @property
+    @cached_property
     def tan_slope(self) -> float:
+        """tan θ: rise of the ground per metre along +x [-]."""
         return float(np.tan(self.slope_rad))
 
     def normal(self, xy: np.ndarray) -> np.ndarray:

@@ -98,7 +98,6 @@ class Loop:
         self.command = np.zeros(3)
         self.plan: Plan | None = None
         self.state: RobotState | None = None
-        self.rpy = np.zeros(3)
         qpos, feet_h = standing_pose(rig)
         rig.plant.set_state(qpos)
         rig.planner.reset(feet_h)
@@ -125,7 +124,6 @@ class Loop:
         observe = k % self.control_every == 0 or k % self.log_every == 0
         if observe:
             self.state = plant.observe(self.needs_mass_matrix)
-            self.rpy = self.state.base_rpy
         if k % self.control_every == 0:
             self._control(k, t)
         plant.finish_step(self.torque_cmd)
@@ -137,7 +135,7 @@ class Loop:
     def _control(self, k: int, t: float) -> None:
         state, pid = self.state, self.rig.pid
         if k % self.planner_every == 0:
-            v_heading = rot_z(self.rpy[2]).T @ state.base_linvel_w
+            v_heading = rot_z(state.base_rpy[2]).T @ state.base_linvel_w
             self.command = self._command(t)
             self.acc.commanded_speed_sum += float(np.hypot(self.command[0], self.command[1]))
             self.acc.command_samples += 1
@@ -189,6 +187,5 @@ class Loop:
         """A last row at the end time (mj_step1 only computes derived quantities: no step)."""
         plant = self.rig.plant
         plant.begin_step()
-        self.state = plant.observe()
-        self.rpy = self.state.base_rpy
+        self.state = plant.observe(self.needs_mass_matrix)
         self._record(self.n_steps * self.dt)
