@@ -44,10 +44,24 @@ def test_swing_starts_and_ends_on_its_points_with_the_end_velocity():
         np.testing.assert_allclose(swing(s_end, h, v_end, T, derivative=True), np.tile(v_end, (2, 1)), atol=1e-12)
 
 
-def test_swing_apex_is_step_height_above_the_chord_midpoint():
-    """At s = 1/2: c = 1/2, s - c = 0, lift = h, so p = (p0 + p1)/2 + h ẑ."""
-    apex = swing(0.5, 0.06, np.array([-0.5, 0.0, 0.0]), 0.2)
-    np.testing.assert_allclose(apex, (P0 + P1) / 2 + [0.0, 0.0, 0.06], atol=1e-15)
+def test_swing_apex_is_step_height_above_the_higher_end():
+    """At s = 1/2: c = 1/2, s - c = 0, the height change is complete (u = 1 stepping up) or not
+    begun (u = 0 stepping down), lift = h: p_xy = (p0 + p1)_xy / 2, z = max(z0, z1) + h."""
+    h, v_end = 0.06, np.array([-0.5, 0.0, 0.0])
+    for p0, p1 in ((P0, P1), (P1, P0)):  # foot 0 steps up 3 cm, then down; foot 1 stays level
+        apex = np.array([swing_point(p0[i], p1[i], 0.5, h, v_end, 0.2) for i in range(2)])
+        np.testing.assert_allclose(apex[:, :2], (p0 + p1)[:, :2] / 2, atol=1e-15)
+        np.testing.assert_allclose(apex[:, 2], np.maximum(p0[:, 2], p1[:, 2]) + h, atol=1e-15)
+
+
+def test_a_step_up_is_climbed_in_the_first_half_of_the_swing():
+    """Stepping up by Δz: z(s) ≥ z1 + h (1 - cos 2πs)/2 - (errors of the v_end term, zero here)
+    from s = 1/2 on, and the foot never dips below z0 (1 - cos ≥ 0, c(u) ≥ 0)."""
+    h, s = 0.06, np.linspace(0.0, 1.0, 201)
+    z = np.array([swing_point(P0[0], P1[0], si, h, np.zeros(3), 0.2)[2] for si in s])
+    assert z.min() >= P0[0, 2] - 1e-15
+    late = s >= 0.5
+    np.testing.assert_array_less(P1[0, 2] + h * (1 - np.cos(2 * np.pi * s[late])) / 2 - 1e-12, z[late] + 1e-15)
 
 
 def test_swing_velocity_is_the_derivative_of_the_position():

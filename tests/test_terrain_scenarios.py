@@ -43,17 +43,13 @@ def test_walks_up_and_down_a_10_degree_slope(azimuth_deg, sign):
     assert z[-1] - z[0] == pytest.approx(climb, abs=0.03)
 
 
-IDEAL_ROBOT = (  # the `ideal` scenario's switches: perfect sensing and actuation
-    "sensors.encoder.enabled=false", "sensors.imu.enabled=false", "sensors.calibration.enabled=false",
-    "buses.enabled=false", 'estimation.estimator="ground_truth"', "actuator.driver.enabled=false",
-    "actuator.friction.enabled=false", "actuator.hysteresis.enabled=false", "actuator.thermal.enabled=false",
-)
-
-
-def test_climbs_five_stairs():
-    """The ideal robot climbs the flight (with all realism on the trot reaches the landing only at
-    some seeds: a known limit, README)."""
-    cfg, x, z = _walk("stairs", *IDEAL_ROBOT)
+@pytest.mark.parametrize("seed", [0, 1])
+def test_climbs_five_stairs(seed):
+    """With all realism on (the built-in scenario as it is), at two seeds: it ends on the landing."""
+    _, cfg = load_config("stairs", [], seed, None)
+    outcome = run(cfg, np.random.default_rng(seed))
+    assert outcome.status == "ok", outcome.message
+    x, z = outcome.columns["base_pos_w_x_m"], outcome.columns["base_pos_w_z_m"]
     s = cfg.terrain.stairs
     assert (s.count, s.rise) == (5, 0.05)
     top = s.start_x + (s.count - 1) * s.run

@@ -10,9 +10,10 @@ Perception (optional, ``ground_height``: a perfect terrain map, world xy -> grou
 ground is then not a plane ``body_height`` below the trunk but the terrain itself. The planner
 keeps a reference ground height h_ref under the trunk (the mean ground height under the four
 hips, low-passed with ``GROUND_FILTER_S``) and the trunk ``body_height`` above it; each touch-down
-point lands at the terrain height under it (h(td) − h_ref relative to that plane), and when h_ref
-changes the stance and lift-off points move with the trunk's new reference. Flat ground at
-h = 0 gives exactly the blind planner.
+point is moved along the heading off any terrain edge (:mod:`legsim.task.foothold`) and lands
+at the terrain height under it (h(td) − h_ref relative to that plane), and when h_ref changes the
+stance and lift-off points move with the trunk's new reference. Flat ground at h = 0 gives
+exactly the blind planner.
 
 Each update returns the joint references at this tick and at the next one, so the controller
 can interpolate between planner ticks (q_ref(t) = q_ref + qd_ref·(t - t_plan)).
@@ -25,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from legsim.core.leg_geometry import LegGeometry
+from legsim.task.foothold import FootholdSelector
 from legsim.task.gait import GaitParams, is_stance, leg_phase, swing_progress_of
 from legsim.task.kinematics import leg_ik_rows, reach_limits
 from legsim.task.placement import raibert_touchdown, yaw_velocity
@@ -68,7 +70,8 @@ class TrotPlanner:
         """ground_height: perception, world xy (k, 2) [m] -> ground heights (k,) [m]; None: blind."""
         self.params, self.geo, self.dt = params, geo, dt
         self.ground_height = ground_height
-        self._probe_xy = np.zeros((8, 2))  # world xy of the hips (rows 0-3) and touch-downs [m]
+        self._probe_xy = np.zeros((8, 2))  # world xy of the hips (rows 0-3) and raw touch-downs [m]
+        self._footholds = FootholdSelector(geo.foot_radius)
         self.nominal_h = nominal_footholds(params, geo)
         d_min, d_max = reach_limits(geo)
         twice = lambda a: np.concatenate([a, a])  # noqa: E731 - rows for 'now' and 'next tick'
@@ -86,6 +89,7 @@ class TrotPlanner:
         self.touchdown_h = start.copy()
         self.ground_ref = None  # h_ref [m], set by the first perceiving update
         self.touchdown_dz = np.zeros(4)  # touch-down ground height relative to h_ref [m]
+        self.touchdown_shift = np.zeros(4)  # foothold shift along the heading off terrain edges [m]
 
     def update(
         self, time_s: float, v_heading: np.ndarray, yaw_rate: float, command: np.ndarray,
@@ -94,18 +98,19 @@ class TrotPlanner:
         """v_heading: (3,) measured trunk velocity in the heading frame [m/s]; yaw_rate: measured
         [rad/s]; command: (3,) vx, vy [m/s], yaw rate [rad/s]; base_pos_w (3,) [m] and yaw [rad]:
         the trunk's pose, used with ``ground_height`` (ignored without it)."""
-        if self.ground_height is not None and base_pos_w is not None:
-            self._perceive(np.asarray(base_pos_w, dtype=float), float(yaw))
         p, gait = self.params, self.params.gait
-        feet, stance = np.empty((8, 3)), np.empty(4, dtype=np.bool_)
         # the phase from an integer tick count: accumulating f·dt drifts and makes uneven steps
         phase = round(self.tick * gait.step_frequency_hz * self.dt, 9)
+        if self.ground_height is not None and base_pos_w is not None:
+            travel_h = np.outer(self._time_to_touchdown(phase), [command[0], command[1]])
+            self._perceive(np.asarray(base_pos_w, dtype=float), float(yaw), travel_h)
+        feet, stance = np.empty((8, 3)), np.empty(4, dtype=np.bool_)
         _plan_tick(
             phase, gait.phase_offset, gait.step_frequency_hz, gait.duty_factor, gait.stance_duration_s,
             gait.swing_duration_s, self.dt,
             np.array([command[0], command[1], 0.0]), float(command[2]), np.asarray(v_heading, dtype=float),
             float(yaw_rate),
-            self.nominal_h, p.raibert_gain, p.max_step_length, p.step_height, self.touchdown_dz,
+            self.nominal_h, p.raibert_gain, p.max_step_length, p.step_height, self.touchdown_dz, self.touchdown_shift,
             self.stance, self.stance_pos_h, self.liftoff_h, self.touchdown_h, feet, stance,
         )
         self.stance, self.tick = stance, self.tick + 1
@@ -115,11 +120,30 @@ class TrotPlanner:
             q = self.joint_targets(feet)
         return Plan(time_s, q[:4].reshape(-1), ((q[4:] - q[:4]) / self.dt).reshape(-1), stance, feet[:4])
 
-    def _perceive(self, base_pos_w: np.ndarray, yaw: float) -> None:
+    def _time_to_touchdown(self, phase: float) -> np.ndarray:
+        """(4,) time left until each swing leg touches down (0 in stance) [s]."""
+        gait = self.params.gait
+        left = [
+            0.0 if is_stance(leg_phase(phase, off), gait.duty_factor)
+            else (1.0 - swing_progress_of(leg_phase(phase, off), gait.duty_factor)) * gait.swing_duration_s
+            for off in gait.phase_offset
+        ]
+        return np.array(left)
+
+    def _perceive(self, base_pos_w: np.ndarray, yaw: float, travel_h: np.ndarray) -> None:
         """Update h_ref from the ground under the hips, shift the stance and lift-off points by
-        its change, and look up the ground under the (last tick's) touch-down points."""
-        _perception_points(base_pos_w, yaw, self.nominal_h, self.touchdown_h, self._probe_xy)
-        heights = self.ground_height(self._probe_xy)
+        its change, move the (last tick's) raw touch-down points off terrain edges and look up
+        the ground under the chosen footholds. travel_h (4, 2): how far the trunk will have moved
+        (heading frame, at the commanded velocity) when each leg touches down [m], so the probes
+        are where the foot will land in the world, not where its target is now."""
+        raw_touchdown_h = self.touchdown_h.copy()
+        raw_touchdown_h[:, 0] -= self.touchdown_shift
+        raw_touchdown_h[:, :2] += travel_h
+        _perception_points(base_pos_w, yaw, self.nominal_h, raw_touchdown_h, self._probe_xy)
+        lines_xy = self._footholds.probe_points(self._probe_xy[4:], yaw)
+        probed = self.ground_height(np.concatenate([self._probe_xy[:4], lines_xy]))
+        self.touchdown_shift, foothold_heights = self._footholds.choose(probed[4:])
+        heights = np.concatenate([probed[:4], foothold_heights])
         if self.ground_ref is None:
             self.ground_ref = float(np.mean(heights[:4]))
         self.ground_ref = _apply_ground(
@@ -137,12 +161,13 @@ class TrotPlanner:
 @njit(cache=True)
 def _plan_tick(
     phase, phase_offset, frequency, duty, stance_s, swing_s, dt, v_cmd, yaw_rate, v_measured, yaw_measured,
-    nominal, raibert_gain, max_step, step_height, touchdown_dz, stance_prev, stance_pos, liftoff, touchdown, feet,
-    stance,
+    nominal, raibert_gain, max_step, step_height, touchdown_dz, touchdown_shift, stance_prev, stance_pos, liftoff,
+    touchdown, feet, stance,
 ):
     """One planner tick on the per-leg state (stance_pos, liftoff, touchdown (4, 3), updated in
     place): writes stance (4,) and feet (8, 3), the targets now (rows 0-3) and one tick later.
-    touchdown_dz (4,): ground height at each touch-down point relative to the planning plane [m]."""
+    touchdown_dz (4,): ground height at each touch-down point relative to the planning plane [m];
+    touchdown_shift (4,): foothold shift along the heading frame's x [m]."""
     for i in range(4):
         stance[i] = is_stance(leg_phase(phase, phase_offset[i]), duty)
         if stance_prev[i] and not stance[i]:
@@ -152,6 +177,7 @@ def _plan_tick(
     touchdown[:] = raibert_touchdown(
         nominal, v_cmd, yaw_rate, v_measured, yaw_measured, stance_s, raibert_gain, max_step
     )
+    touchdown[:, 0] += touchdown_shift
     touchdown[:, 2] += touchdown_dz
     for i in range(4):
         if stance[i]:  # moving back under the trunk at the commanded velocity
