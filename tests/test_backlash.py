@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from legsim.control.backlash import backlash_offset
 from legsim.physics.actuator import ActuatorExtras, MotorBank, MotorParams
 from legsim.physics.backlash import BacklashParams
 
@@ -146,3 +147,37 @@ def test_without_backlash_prepare_changes_nothing():
     bank.drive(np.array([0.5]), rig.data.qvel, rig.idx, rig.data.ctrl, rig.idx, rig.data.qfrc_passive,
                rig.data.qfrc_bias, rig.smooth)
     assert rig.data.ctrl[0] == bank.output.motor_torque[0] != 0.0
+
+
+def _track_triangle(compensate: bool):
+    """The rotor loop of the reversal test on a link with 0.5 N·m of friction (the load: the
+    teeth transmit |τ| ≈ 0.5 N·m, tanh(0.5/0.2) = 0.987), with or without the compensation of
+    control/backlash.py on its reference. Returns per step: link error q − r, rotor error
+    θ − θ_ref, the engaged side s and the link speed."""
+    rig = GearedHinge(link_friction=0.5)
+    n = 1500
+    reference = 0.005 * (2 / np.pi) * np.arcsin(np.sin(2 * np.pi * DT * np.arange(n) / 1.0))
+    link_err, rotor_err, side, speed = (np.zeros(n) for _ in range(4))
+    torque, offset = np.zeros(1), np.zeros(1)
+    for k in range(n):
+        rig.begin()
+        theta_ref = reference[k] + (backlash_offset(torque, WIDTH, offset)[0] if compensate else 0.0)
+        rotor = rig.bank.rotor_angle[0]
+        link_err[k], rotor_err[k] = rig.data.qpos[0] - reference[k], rotor - theta_ref
+        side[k], speed[k] = rig.bank.gear_side[0], rig.data.qvel[0]
+        torque[0] = 200.0 * (theta_ref - rotor) - 2.0 * rig.bank.rotor_speed[0]
+        rig.finish(torque[0])
+    return link_err, rotor_err, side, speed
+
+
+def test_compensation_puts_the_link_where_the_rotor_loop_is_told():
+    """Engaged on side s the link sits at q = θ − s·b/2. A rotor loop tracking θ_ref = r leaves the
+    link error q − r = (θ − θ_ref) − s·b/2; with θ_ref = r + (b/2)·tanh(τ/τ_t) the gear's offset
+    cancels up to (b/2)·(1 − tanh(|τ|/τ_t)) = 1.3 % of b/2 here (plus the one-step lag of τ).
+    The loop (kp 200 N·m/rad) keeps the offset's feedback gain kp·b/(2τ_t) = 0.7 below 1."""
+    for compensate, expected_shift in ((False, 1.0), (True, 0.0)):
+        link_err, rotor_err, side, speed = _track_triangle(compensate)
+        moving = (np.abs(speed) > 1e-3) & (side != 0)
+        assert moving.sum() > 300
+        gear_offset = (rotor_err - link_err)[moving] / (side[moving] * WIDTH / 2)  # in units of s·b/2
+        np.testing.assert_allclose(np.median(gear_offset), expected_shift, atol=0.03)

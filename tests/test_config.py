@@ -258,3 +258,14 @@ def test_per_joint_kind_expands_scalar_and_triple_leg_major():
         assert got == values[JOINT_KINDS.index(name.split("_")[1])], name
     np.testing.assert_array_equal(triple, [1, 2, 3] * 4)
     assert JOINT_NAMES[:4] == ("FL_abad", "FL_hip", "FL_knee", "FR_abad")
+
+
+@pytest.mark.parametrize("raw", [
+    {"control": {"backlash_compensation": True}},  # no backlash
+    {"control": {"backlash_compensation": True}, "actuator": {"backlash": {"enabled": True}}},  # link-side
+])
+def test_backlash_compensation_needs_backlash_and_motor_side_encoders(raw):
+    assert "control.backlash_compensation" in error_of(raw)
+    ok = {"control": {"backlash_compensation": True}, "actuator": {"backlash": {"enabled": True}},
+          "sensors": {"encoder": {"side": "motor"}}}
+    assert Config.model_validate(ok).control.backlash_compensation

@@ -45,9 +45,15 @@ int16 count of 1e-4 rad is 0.1 rad/s) and, with the delay, sets the margin. Torq
   k1 (50, 50, 80): damping 2.3 / 1.17, stiffness 63 / 50 N·m/rad, knee 4.9 dB, 28° (the PID's
   5.1 dB, 24°), hip 9.2 dB, 45°; roll 1.9°, rmse 0.017 rad, tv 836. Softer (k1 (30, 30, 50)) rolls
   11° with rmse 0.06 rad. φ (0.5 or 2 rad/s) changes nothing measurable: M·k2 ≈ 0.1 N·m.
-* TaskSmc Λ_x 80, k1 120 (damping M·210): roll 8.0°, tv 4300, 17 kJ. Λ_x 80, k1 70 (M·160,
-  critically damped at the stiffness M·6400): roll 4.3°, rmse 0.023 rad, tv 1130; k1 60 rolls
-  8.5° (rmse 0.049), Λ_x 100 rings (8–11 kJ, tv 3000–3500).
+* TaskSmc Λ_x 80, k1 120 (damping M·210): roll 8.0°, tv 4300, 17 kJ. Λ_x 80, k1 70 (M·150,
+  critically damped at the stiffness M·5600) trotted with the buses alone (roll 4.3°, rmse
+  0.023 rad, tv 1130) but rings once the driver's 0.5 ms current-loop lag joins them (6 s trot:
+  4.5 kJ, tv 2540, 3.9 % of samples at the torque limit), as does Λ_x 90, k1 60 (4.3 kJ) and
+  Λ_x 80, k1 65 (3.0 kJ). Λ_x 80, k1 60 (the default, damping M·140) does not ring: 10 s trot
+  1.48 kJ, tv 1040, rmse 0.052 rad, roll 9.5° (a 6 s trot 0.83 kJ; Λ_x 70, k1 65 rolls 10.3°).
+  The structure forbids what the PID does here: its poles −Λ_x and −k1 are real, so the damping
+  M·(Λ_x + k1) is at least 2·√(stiffness·M), while the hip PID (kp 80, kd 2, J ≈ 0.02 kg·m²,
+  ζ ≈ 0.8) is stiffer with less damping; the delay bounds the damping, and so the stiffness.
 """
 
 import math

@@ -196,7 +196,7 @@ class SmcConfig(Section):
 
 class TaskSmcConfig(Section):
     lam: Num = field(80.0, "1/s", "foot-space sliding surface s = de + lam*e", ge=0)
-    k1: Num = field(70.0, "1/s", "linear reaching gain", ge=0)
+    k1: Num = field(60.0, "1/s", "linear reaching gain", ge=0)
     k2: Num = field(0.5, "m/s^2", "switching gain", ge=0)
     boundary_layer: Num = field(0.05, "m/s", "phi in sat(s/phi); 0: sign(s)", ge=0)
     switching_rate_limit: Num = field(50.0, "N/s", "slope bound on the switching force", gt=0)
@@ -289,6 +289,9 @@ class ControlConfig(Section):
     torque_limit: Num | None = field(None, "N*m", "output saturation; unset: the motors' Kt*gear*I_max", gt=0)
     predict_delay_s: Num = field(
         0.0, "s", "delay compensation: controllers see q + qd*this (constant-velocity prediction); 0: off", ge=0, le=0.1
+    )
+    backlash_compensation: Bool = field(
+        False, "-", "offset q_ref by (b/2)*tanh(tau/0.2 N*m) toward the loaded tooth (motor-side encoders, backlash on)"
     )
     pid: PidConfig = PidConfig()
     smc: SmcConfig = SmcConfig()
@@ -386,5 +389,16 @@ class Config(Section):
             raise ValueError(
                 f"gait.body_height = {self.gait.body_height:g} m must be below the leg reach "
                 f"{leg_reach + self.robot.foot_radius:g} m (thigh + shank + foot radius)"
+            )
+        return self
+
+    @model_validator(mode="after")
+    def _backlash_compensation_needs_its_gear(self):
+        if self.control.backlash_compensation and not (
+            self.actuator.backlash.enabled and self.sensors.encoder.enabled and self.sensors.encoder.side == "motor"
+        ):
+            raise ValueError(
+                "control.backlash_compensation = true needs actuator.backlash.enabled = true and motor-side "
+                'encoders (sensors.encoder.enabled = true, sensors.encoder.side = "motor")'
             )
         return self

@@ -49,7 +49,7 @@ class JointFrictionConfig(Section):
 
 class BacklashConfig(Section):
     enabled: Bool = field(
-        False, "-", "gear dead band between rotor and link; the rotor becomes its own body (off: needs motor-side encoders)"
+        False, "-", "gear dead band between rotor and link; the rotor moves on its own while the gear is free"
     )
     width_rad: Num = field(math.radians(0.08), "rad", "total dead band (0.08°, seed 003 §6.4)", gt=0, le=0.2)
 

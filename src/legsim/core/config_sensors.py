@@ -10,6 +10,7 @@ field).
 """
 
 import math
+from typing import Literal
 
 from pydantic import model_validator
 
@@ -38,6 +39,9 @@ class EncoderConfig(Section):
     )
     noise_std_rad: Num = field(_deg(0.01)[0], "rad", "white noise added before quantising (0.01°, seed 003 §6.1)",
                                ge=0)
+    side: Literal["link", "motor"] = field(
+        "link", "-", "what the encoders read: the link angle, or the rotor's (joint units; differs with backlash)"
+    )
 
 
 class GyroConfig(Section):

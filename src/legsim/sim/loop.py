@@ -24,6 +24,7 @@ from typing import Callable
 
 import numpy as np
 
+from legsim.control.backlash import backlash_offset
 from legsim.control.base import JointFeedback, JointReference
 from legsim.control.feedforward import gravity_feedforward
 from legsim.control.supervisor import HybridController, SafetyMonitor
@@ -130,6 +131,8 @@ class Loop:
         self.torque_totals = np.zeros(3)  # Σ|Δτ| [N·m], peak |τ| [N·m], saturated samples
         self.inv_control_dt = 1.0 / s.control_dt
         self.predict_s = cfg.control.predict_delay_s
+        self.backlash_width = cfg.actuator.backlash.width_rad if cfg.control.backlash_compensation else 0.0
+        self._backlash_offset = np.zeros(n)
         self.saturation_level = rig.joint_model.torque_limit * (1.0 - 1e-9)
         self.ref, self.fb = JointReference.zeros(n), JointFeedback.zeros(n)
         self.q_prev = np.zeros(n)
@@ -142,7 +145,7 @@ class Loop:
         q0 = qpos[rig.plant.qpos_idx]
         rig.plant.set_state(qpos)
         self.truth: RobotState = rig.plant.state
-        self.robot = RobotSide(cfg, self.truth, rig.desc.legs, q0, rng)
+        self.robot = RobotSide(cfg, self.truth, rig.desc.legs, q0, rng, _encoder_angles(cfg, rig.plant))
         self.state: RobotState = self.robot.view  # what planner and controller see
         self.posture = PosturePlanner(self.feet_h, rig.desc.legs, s.planner_dt)
         self.walk_from_s = self.robot.calibration_s if cfg.gait.kind == "trot" else np.inf
@@ -274,6 +277,8 @@ class Loop:
     def _update_reference(self, t: float) -> None:
         plan, ref = self.plan, self.ref
         interpolate_reference(plan.q_ref, plan.qd_ref, t - plan.time_s, ref.q, ref.qd)
+        if self.backlash_width:  # the rotor's reference: toward the tooth the last torque loads
+            ref.q += backlash_offset(self.torque_cmd, self.backlash_width, self._backlash_offset)
         if self.leg_kinematics:
             geo = self.rig.desc.legs
             q_legs = ref.q.reshape(-1, 3)
@@ -364,6 +369,14 @@ class Loop:
         plant.observe(self.needs_mass_matrix)
         self.robot.sense(self.n_steps, self.truth, self.plan.stance)
         self._record(self.n_steps * self.dt)
+
+
+def _encoder_angles(cfg: Config, plant) -> np.ndarray | None:
+    """The rotor angles (n,) [rad, joint units] for motor-side encoders on a gear with backlash;
+    None (the link angles) otherwise: without a dead band the two are the same."""
+    if cfg.sensors.encoder.side == "motor" and cfg.actuator.backlash.enabled:
+        return plant.motors.rotor_angle
+    return None
 
 
 def _find_wrapped(controller, kind):

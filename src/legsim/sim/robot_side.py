@@ -32,10 +32,16 @@ SENSING_FAULTS = ("imu_failure", "sensor_freeze", "encoder_dropout", "can_loss",
 class RobotSide:
     """Sensors, buses, calibration and estimator of one run; ``view`` is what the robot knows."""
 
-    def __init__(self, cfg: Config, truth: RobotState, geo, q0: np.ndarray, rng: np.random.Generator):
+    def __init__(
+        self, cfg: Config, truth: RobotState, geo, q0: np.ndarray, rng: np.random.Generator,
+        encoder_angles: np.ndarray | None = None,
+    ):
+        """encoder_angles (n,): the angles the encoders read, updated in place by the plant
+        (motor-side encoders: the rotor angles); None: the link angles ``truth.q``."""
         n, dt = len(q0), cfg.sim.physics_dt
         sensor_rng, imu_rng, joint_rng, command_rng, fault_rng = rng.spawn(5)
         self.geo, self.dt = geo, dt
+        self.encoder_angles = truth.q if encoder_angles is None else encoder_angles
         self.sensors = SensorSuite(cfg.sensors, n, dt, sensor_rng)
         rest = np.array([0.0, 0.0, 0.0, 0.0, 0.0, GRAVITY])  # gyro, specific force at rest, level
         self.imu_bus = BusChannel.from_config(cfg.buses, "imu", 6, imu_rng, initial=rest)
@@ -111,7 +117,7 @@ class RobotSide:
 
     # -- internals ---------------------------------------------------------------------------------
     def _sample(self, k: int, truth: RobotState) -> SensorReadings:
-        readings = self.sensors.step(k, truth.q, truth.base_quat, truth.base_angvel_b, truth.base_linvel_w)
+        readings = self.sensors.step(k, self.encoder_angles, truth.base_quat, truth.base_angvel_b, truth.base_linvel_w)
         if self.imu_failed:
             readings.gyro_b[:] = self.fault_rng.normal(0.0, IMU_FAILURE_NOISE_RAD_S, 3)
         if self.any_dropped:
