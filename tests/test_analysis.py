@@ -219,3 +219,20 @@ def test_seed_001_fopid_overshoots_less_than_the_pid_of_the_same_bandwidth(seed_
     assert worst["fopid"] <= worst["pid_same_bandwidth"]
     spread = {label: np.ptp([c["phase_margin_deg"] for c in scan[label]]) for label in ("fopid", "pid_same_bandwidth")}
     assert spread["fopid"] < spread["pid_same_bandwidth"]  # iso-damping: the margin moves less
+
+
+@pytest.mark.parametrize("tau_d_s", [0.0005, 0.005])
+def test_driver_lag_costs_its_phase_at_the_crossover(tau_d_s):
+    """The driver's current loop 1/(τ_d s + 1) multiplies L by a gain 1/√(1 + (ωτ_d)²) and a phase
+    −atan(ωτ_d). At the new crossover ω_c', PM' = PM₀(ω_c') − atan(ω_c' τ_d), PM₀(ω) = ∠L₀(jω) + 180°
+    of the lag-free loop (up to the ZOH of the product vs the product of ZOHs: < 0.2° here)."""
+    controller = pid(60.0, 0.0, 1.5)
+    plants = [tuple(joint_plant(j, 0.0, DT, DAMPING, 0, lag) for j in INERTIA) for lag in (0.0, tau_d_s)]
+    free, lagged = (JointLoop(controller, INERTIA, p, 0, DT) for p in plants)
+    omega = frequency_grid(DT)
+    m = loop_margins(lagged.response, omega)
+    w_c = np.array([m.crossover_rad_s])
+    pm_free_at_wc = float(np.remainder(np.angle(free.response(w_c), deg=True), 360.0)[0] - 180.0)
+    expected = pm_free_at_wc - math.degrees(math.atan(m.crossover_rad_s * tau_d_s))
+    assert m.phase_margin_deg == pytest.approx(expected, abs=0.2)
+    assert m.phase_margin_deg < loop_margins(free.response, omega).phase_margin_deg

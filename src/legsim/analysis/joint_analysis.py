@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from legsim.analysis.fopid_tuning import integer_order_pid, tune_fopid
-from legsim.analysis.joint_loop import JointLoop, build_joint_loop, joint_index
+from legsim.analysis.joint_loop import JointLoop, build_joint_loop, driver_lag_s, joint_index
 from legsim.analysis.margins import Margins, frequency_grid, loop_margins
 from legsim.analysis.plots import write_bode, write_step
 from legsim.analysis.step_response import DEFAULT_HORIZON_S, StepResponse, simulate_step
@@ -100,7 +100,8 @@ def joint_analysis(
 
     header = {
         "controller": controller_kind, "joint": JOINT_NAMES[joint], "inertia_kgm2": float(model.inertia[joint]),
-        "motor_tau_e_s": cfg.motor.inductance / cfg.motor.resistance, "delay_steps": delay_steps,
+        "motor_tau_e_s": cfg.motor.inductance / cfg.motor.resistance, "driver_lag_s": driver_lag_s(cfg),
+        "delay_steps": delay_steps,
         "control_dt_s": cfg.sim.control_dt, "step_rad": step_rad, "horizon_s": DEFAULT_HORIZON_S,
     }
     if tune_pm is None:

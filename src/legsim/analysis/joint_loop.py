@@ -2,13 +2,14 @@
 
 Plant of a joint, torque command u [N·m] -> joint angle q [rad]:
 
-    P(s) = 1/(J s² + b s) · 1/(τ_e s + 1)
+    P(s) = 1/(J s² + b s) · 1/(τ_e s + 1) · 1/(τ_d s + 1)
 
 J [kg·m²] the joint's nominal inertia (JointModel.inertia: the diagonal of M at the standing pose,
 link inertia plus the rotor inertia reflected through the gearing), b [N·m·s/rad] viscous friction
 (0 by default), τ_e = L/R [s] the motor's electrical lag: the driver commands the current with
 back-EMF compensation (physics/actuator.py), so the delivered torque follows the command through
-1/(τ_e s + 1). τ_e = 0 leaves the lag out. Left out as nonlinear: the torque limit Kt·N·I_max
+1/(τ_e s + 1); τ_d the driver's current-loop lag (actuator.driver.current_lag_s, 0 when the
+driver model is off). A zero time constant leaves its lag out. Left out as nonlinear: the torque limit Kt·N·I_max
 (step_response.py reports when it is hit), the supply-voltage limit, contact and gravity.
 
 The loop samples q at tick k and holds the torque over [k dt, (k+1) dt), so P is discretised
@@ -33,13 +34,15 @@ from legsim.core.layout import JOINT_KINDS, JOINT_NAMES, LEGS
 
 
 def joint_plant(
-    inertia_kgm2: float, tau_e_s: float, dt_s: float, damping_nms_rad: float = 0.0, delay_steps: int = 0
+    inertia_kgm2: float, tau_e_s: float, dt_s: float, damping_nms_rad: float = 0.0, delay_steps: int = 0,
+    tau_d_s: float = 0.0,
 ) -> control.StateSpace:
-    """P_d(z): the ZOH discretisation of 1/(J s² + b s)·1/(τ_e s + 1) at period dt_s [s], times
-    z^(−delay_steps); a SISO discrete StateSpace, input torque [N·m], output angle [rad]."""
+    """P_d(z): the ZOH discretisation of 1/(J s² + b s)·1/(τ_e s + 1)·1/(τ_d s + 1) at period dt_s
+    [s], times z^(−delay_steps); a SISO discrete StateSpace, input torque [N·m], output angle [rad]."""
     continuous = control.tf([1.0], [inertia_kgm2, damping_nms_rad, 0.0])
-    if tau_e_s > 0.0:
-        continuous = continuous * control.tf([1.0], [tau_e_s, 1.0])
+    for lag_s in (tau_e_s, tau_d_s):
+        if lag_s > 0.0:
+            continuous = continuous * control.tf([1.0], [lag_s, 1.0])
     discrete = control.c2d(control.ss(continuous), dt_s, method="zoh")
     if delay_steps:
         discrete = discrete * control.ss(control.tf([1.0], [1.0] + [0.0] * delay_steps, dt_s))
@@ -96,13 +99,18 @@ class JointLoop:
         return self.controller_response(omega_rad_s) * self.plant_response(omega_rad_s)
 
 
+def driver_lag_s(cfg: Config) -> float:
+    """τ_d [s]: the driver's current-loop lag, 0 with the driver model off."""
+    return cfg.actuator.driver.current_lag_s if cfg.actuator.driver.enabled else 0.0
+
+
 def build_joint_loop(
     cfg: Config, inertia_kgm2: np.ndarray, controller: JointController, joint: int,
     delay_steps: int = 0, damping_nms_rad: float = 0.0,
 ) -> JointLoop:
     """The loop of ``controller`` around one plant per joint with inertias (n,) [kg·m²], the motor's
-    τ_e = motor.inductance / motor.resistance and the control period sim.control_dt."""
-    tau_e_s = cfg.motor.inductance / cfg.motor.resistance
+    τ_e = motor.inductance / motor.resistance, the driver's lag and the control period sim.control_dt."""
+    tau_e_s, tau_d_s = cfg.motor.inductance / cfg.motor.resistance, driver_lag_s(cfg)
     dt_s = cfg.sim.control_dt
-    plants = tuple(joint_plant(j, tau_e_s, dt_s, damping_nms_rad, delay_steps) for j in inertia_kgm2)
+    plants = tuple(joint_plant(j, tau_e_s, dt_s, damping_nms_rad, delay_steps, tau_d_s) for j in inertia_kgm2)
     return JointLoop(controller, np.asarray(inertia_kgm2, dtype=float), plants, joint, dt_s)
