@@ -18,8 +18,10 @@ import pytest
 from pydantic import ValidationError
 from scipy import stats
 
+from legsim.app.scenarios import load_config
 from legsim.core.config import MotorConfig, RobotConfig
-from legsim.core.config_bus import BusesConfig, check_periods
+from legsim.core.config_bus import BusesConfig
+from legsim.core.errors import LegsimInputError
 from legsim.realism.bus import BLOCK, BusChannel, gilbert_elliott_transitions
 from legsim.realism.payload import INT16_MAX, encode_into, encoding_code
 
@@ -376,8 +378,9 @@ def test_from_config_builds_the_configured_or_an_ideal_channel():
 # -- multi-rate -------------------------------------------------------------------------------
 def test_periods_must_be_whole_multiples_of_the_physics_step():
     """Seed 001 §6.2: controller 1 kHz, estimator 200 Hz, planner 100 Hz, each on the 1 ms step."""
-    periods = {"sim.control_dt": 1e-3, "estimation.estimator_dt": 5e-3, "sim.planner_dt": 0.01}
-    check_periods("sim.physics_dt", 1e-3, periods)
+    _, cfg = load_config("default", [], None, None)
+    assert (cfg.sim.physics_dt, cfg.sim.control_dt, cfg.estimation.estimator_dt, cfg.sim.planner_dt) == (
+        1e-3, 1e-3, 5e-3, 0.01)
     message = r"estimation\.estimator_dt = 0\.0025 s must be a whole multiple of sim\.physics_dt = 0\.001 s"
-    with pytest.raises(ValueError, match=message):
-        check_periods("sim.physics_dt", 1e-3, periods | {"estimation.estimator_dt": 2.5e-3})
+    with pytest.raises(LegsimInputError, match=message):
+        load_config("default", ["estimation.estimator_dt=0.0025"], None, None)

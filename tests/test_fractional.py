@@ -15,6 +15,7 @@ import pytest
 import scipy.signal
 import scipy.special
 
+from legsim.control.filters import sos_channel_free_response, sos_channel_push
 from legsim.control.fractional import (
     GrunwaldLetnikov,
     OustaloupOperator,
@@ -22,8 +23,6 @@ from legsim.control.fractional import (
     gl_weights,
     oustaloup_zpk,
     short_memory_error_bound,
-    sos_channel_free_response,
-    sos_channel_push,
 )
 
 ALPHA = 0.85

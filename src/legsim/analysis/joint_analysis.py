@@ -19,7 +19,12 @@ from pathlib import Path
 import numpy as np
 
 from legsim.analysis.fopid_tuning import integer_order_pid, tune_fopid
-from legsim.analysis.joint_loop import JointLoop, build_joint_loop, driver_lag_s, joint_index
+from legsim.analysis.joint_loop import (
+    JointLoop,
+    build_joint_loop,
+    driver_lag_s,
+    joint_index,
+)
 from legsim.analysis.margins import Margins, frequency_grid, loop_margins
 from legsim.analysis.plots import write_bode, write_step
 from legsim.analysis.step_response import DEFAULT_HORIZON_S, StepResponse, simulate_step

@@ -30,7 +30,7 @@ class SosFilter:
 
     def step(self, x: np.ndarray) -> np.ndarray:
         """x (n,) -> filtered (n,) (this filter's ``output`` buffer, overwritten by the next step)."""
-        _sos_step(self.sos, self.state, x, self.output)
+        sos_step(self.sos, self.state, x, self.output)
         return self.output
 
     def frequency_response(self, omega_rad_s: np.ndarray, dt: float) -> np.ndarray:
@@ -61,12 +61,27 @@ def _check_below_nyquist(name: str, freq_hz: float, dt: float) -> None:
 
 
 @njit(cache=True)
-def _sos_step(sos, state, x, out):
+def sos_channel_push(sos, state, j, x) -> float:
+    """Kernel: feeds x into channel j of the sections (direct form II transposed); returns y."""
+    for s in range(sos.shape[0]):
+        y = sos[s, 0] * x + state[s, 0, j]
+        state[s, 0, j] = sos[s, 1] * x - sos[s, 4] * y + state[s, 1, j]
+        state[s, 1, j] = sos[s, 2] * x - sos[s, 5] * y
+        x = y
+    return x
+
+
+@njit(cache=True)
+def sos_channel_free_response(sos, state, j) -> float:
+    """Kernel: channel j's next output for a zero input, state unchanged."""
+    y = 0.0
+    for s in range(sos.shape[0]):
+        y = sos[s, 0] * y + state[s, 0, j]
+    return y
+
+
+@njit(cache=True)
+def sos_step(sos, state, x, out):
+    """Kernel: every channel of x (n,) through the sections; out (n,)."""
     for j in range(x.shape[0]):
-        v = x[j]
-        for s in range(sos.shape[0]):
-            y = sos[s, 0] * v + state[s, 0, j]
-            state[s, 0, j] = sos[s, 1] * v - sos[s, 4] * y + state[s, 1, j]
-            state[s, 1, j] = sos[s, 2] * v - sos[s, 5] * y
-            v = y
-        out[j] = v
+        out[j] = sos_channel_push(sos, state, j, x[j])

@@ -29,13 +29,12 @@ import numpy as np
 from numba import njit
 
 from legsim.control.base import JointController, JointFeedback, JointReference
+from legsim.control.filters import sos_channel_free_response, sos_channel_push
 from legsim.control.fractional import (
     GrunwaldLetnikov,
     OustaloupOperator,
     gl_advance,
     gl_sum,
-    sos_channel_free_response,
-    sos_channel_push,
 )
 
 METHODS = ("grunwald_letnikov", "oustaloup")

@@ -43,6 +43,8 @@ import scipy.signal
 import scipy.special
 from numba import njit
 
+from legsim.control.filters import sos_step
+
 
 def gl_weights(alpha: float, n_terms: int) -> np.ndarray:
     """Grünwald-Letnikov weights (n_terms,) of order alpha: w_0 = 1, w_k = w_(k−1)·(1 − (α+1)/k)."""
@@ -161,7 +163,7 @@ class OustaloupOperator:
 
     def step(self, x: np.ndarray) -> np.ndarray:
         """x (n,) -> ≈ D^α x (n,) [unit of x · s^(−α)] (``output``, overwritten next step)."""
-        _sos_step(x, self.sos, self.state, self.output)
+        sos_step(self.sos, self.state, x, self.output)
         return self.output
 
     def frequency_response(self, omega_rad_s: np.ndarray) -> np.ndarray:
@@ -175,29 +177,3 @@ def _tustin_rate_hz(dt: float, prewarp_rad_s: float | None) -> float:
     if prewarp_rad_s is None:
         return 1.0 / dt
     return prewarp_rad_s / (2.0 * math.tan(prewarp_rad_s * dt / 2.0))
-
-
-@njit(cache=True)
-def sos_channel_push(sos, state, j, x) -> float:
-    """Kernel: feeds x into channel j of the sections (direct form II transposed); returns y."""
-    for s in range(sos.shape[0]):
-        y = sos[s, 0] * x + state[s, 0, j]
-        state[s, 0, j] = sos[s, 1] * x - sos[s, 4] * y + state[s, 1, j]
-        state[s, 1, j] = sos[s, 2] * x - sos[s, 5] * y
-        x = y
-    return x
-
-
-@njit(cache=True)
-def sos_channel_free_response(sos, state, j) -> float:
-    """Kernel: channel j's next output for a zero input, state unchanged."""
-    y = 0.0
-    for s in range(sos.shape[0]):
-        y = sos[s, 0] * y + state[s, 0, j]
-    return y
-
-
-@njit(cache=True)
-def _sos_step(x, sos, state, out):
-    for j in range(x.shape[0]):
-        out[j] = sos_channel_push(sos, state, j, x[j])

@@ -15,7 +15,7 @@ from typing import ClassVar, Literal
 
 from pydantic import model_validator
 
-from legsim.core.config_base import Bool, Num, Section, check_multiple, field
+from legsim.core.config_base import Bool, Num, Section, field
 
 
 class BusConfig(Section):
@@ -98,12 +98,3 @@ class BusesConfig(Section):
     imu: ImuBusConfig = ImuBusConfig()
     joint_state: JointStateBusConfig = JointStateBusConfig()
     command: CommandBusConfig = CommandBusConfig()
-
-
-def check_periods(base_name: str, base_dt: float, periods: dict[str, float]) -> None:
-    """Each period [s] (by its dotted key) a whole multiple of base_dt [s], else a ValueError with
-    check_multiple's one-line message for the first that is not. Multi-rate parts (estimator,
-    planner, controller: seed 001 §6.2, 200 Hz / 100 Hz / 1 kHz) tick independently, each on
-    its own multiple of the physics step, and hold their output between ticks."""
-    for name, period_s in periods.items():
-        check_multiple(name, period_s, base_name, base_dt)
