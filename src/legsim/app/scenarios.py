@@ -1,5 +1,6 @@
 """Scenarios: the built-in TOML overlays shipped in ``legsim/scenarios/`` or a user's TOML file, and
-the resolved run config: defaults <- scenario <- ``--set`` overrides <- ``--seed`` <- ``--duration``."""
+the resolved run config: defaults <- robot (``robot.source``: sim/robot_source.py) <- scenario <-
+``--set`` overrides <- ``--seed`` <- ``--duration``."""
 
 import os
 from importlib.resources import files
@@ -14,6 +15,7 @@ from legsim.core.config_io import (
     parse_toml,
 )
 from legsim.core.errors import LegsimInputError
+from legsim.sim.robot_source import robot_defaults
 
 BUILTIN_DIR = files("legsim") / "scenarios"
 
@@ -39,7 +41,15 @@ def load_config(
         apply_override(raw, "sim.seed", seed)
     if duration is not None:
         apply_override(raw, "sim.duration_s", duration)
-    return name, build_config(raw)
+    return name, build_config(merge_tables(robot_defaults(raw), raw))
+
+
+def merge_tables(base: dict, over: dict) -> dict:
+    """``over`` laid on ``base``, table by table (values of ``over`` win)."""
+    out = dict(base)
+    for key, value in over.items():
+        out[key] = merge_tables(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+    return out
 
 
 def read_scenario(scenario: str) -> tuple[str, dict]:

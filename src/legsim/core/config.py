@@ -25,6 +25,7 @@ from legsim.core.config_base import (
 from legsim.core.config_bus import BusesConfig
 from legsim.core.config_estimator import EstimationConfig, check_estimator_rate
 from legsim.core.config_faults import FaultConfig
+from legsim.core.config_robot_file import RobotFileConfig
 from legsim.core.config_sensors import SensorsConfig, check_sensor_rates
 from legsim.core.config_terrain import TerrainConfig, merge_material
 
@@ -47,6 +48,7 @@ class SimConfig(Section):
 
 
 class RobotConfig(Section):
+    source: str = field("builtin:quadruped", "-", "robot: builtin:<name> (legsim robots) or a .urdf/.xml path")
     body_mass: Num = field(6.5, "kg", "trunk mass (box inertia)", gt=0, le=500)
     body_size: tuple[Num, Num, Num] = field((0.40, 0.20, 0.10), "m", "trunk box length, width, height")
     hip_offset_x: Num = field(0.19, "m", "abad axis position from trunk centre along x", gt=0, le=2)
@@ -334,6 +336,7 @@ class Config(Section):
     description: str = field("", "-", "one-line description of the scenario")
     sim: SimConfig = SimConfig()
     robot: RobotConfig = RobotConfig()
+    robot_file: RobotFileConfig = RobotFileConfig()
     contact: ContactConfig = ContactConfig()
     terrain: TerrainConfig = TerrainConfig()
     motor: MotorConfig = MotorConfig()

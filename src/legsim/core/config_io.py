@@ -192,6 +192,8 @@ def _toml_value(value: Any) -> str:
         return repr(value)
     if isinstance(value, str):  # a TOML basic string: JSON escapes, but no surrogate pairs, and DEL escaped
         return json.dumps(value, ensure_ascii=False).replace("\x7f", "\\u007f")
+    if isinstance(value, dict):  # a table of names (robot_file.joint_map ...): an inline table
+        return "{ " + ", ".join(f"{json.dumps(k)} = {_toml_value(v)}" for k, v in value.items()) + " }" if value else "{}"
     if isinstance(value, BaseModel):  # an element of a list of tables: an inline table, unset keys left out
         items = (f"{k} = {_toml_value(v)}" for k, v in value.model_dump().items() if v is not None)
         return "{ " + ", ".join(items) + " }"

@@ -27,14 +27,20 @@ def new_spec(physics_dt: float, terrain: Terrain) -> mujoco.MjSpec:
     """An empty world with gravity, the Euler integrator at ``physics_dt`` [s] and the ground."""
     spec = mujoco.MjSpec()
     spec.compiler.degree = False  # joint ranges are in radians
+    new_spec_options(spec, physics_dt)
+    add_ground(spec, terrain, GROUND_CONTYPE, GROUND_CONAFFINITY)
+    return spec
+
+
+def new_spec_options(spec: mujoco.MjSpec, physics_dt: float) -> None:
+    """Our solver options on any spec (also an imported robot's): Euler at ``physics_dt`` [s],
+    gravity, no silent auto-reset; and a light."""
     spec.option.timestep = physics_dt
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
     spec.option.gravity = [0.0, 0.0, -GRAVITY]
     # a blow-up must stop the run with a message, not restart it silently from the initial pose
     spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
-    add_ground(spec, terrain, GROUND_CONTYPE, GROUND_CONAFFINITY)
     spec.worldbody.add_light(pos=[0.0, 0.0, 3.0], dir=[0.0, 0.0, -1.0])
-    return spec
 
 
 def add_inertial(body, link: LinkMass, mirror_y: bool = False) -> None:

@@ -10,12 +10,12 @@ from legsim.core.constants import GRAVITY
 from legsim.core.layout import JOINT_NAMES, LEGS
 from legsim.physics.actuator import MotorParams
 from legsim.physics.actuator_params import actuator_extras, friction_params
-from legsim.physics.build import build_quadruped_spec
 from legsim.physics.contact import ContactParams
 from legsim.physics.plant import Plant
 from legsim.physics.terrain import make_terrain
-from legsim.robots.quadruped import QuadrupedDescription, describe_quadruped
+from legsim.robots.quadruped import QuadrupedDescription
 from legsim.sim.controllers import JointModel, make_controller
+from legsim.sim.robot_source import build_robot
 from legsim.task.gait import GaitParams
 from legsim.task.kinematics import leg_ik
 from legsim.task.planner import PlannerParams, TrotPlanner
@@ -35,9 +35,9 @@ class Rig:
 
 def assemble(cfg: Config) -> Rig:
     """Build model, plant, planner and joint controller for ``cfg``."""
-    desc = describe_quadruped(cfg.robot)
     terrain = make_terrain(cfg.terrain, ContactParams(**cfg.contact.model_dump()))
-    model = build_quadruped_spec(desc, cfg.sim.physics_dt, terrain).compile()
+    desc, spec = build_robot(cfg, terrain)  # robot.source: sim/robot_source.py
+    model = spec.compile()
     plant = Plant(
         model,
         terrain,

@@ -1,0 +1,75 @@
+"""An imported robot as the loop and the task layer see it (numpy only): the leg geometry
+measured from the file at q = 0, and the config defaults derived from its size and motors.
+
+Analytic legs: the leg matches the abad-hip-knee structure of core/leg_geometry.py when, in the
+trunk frame at q = 0, the abad axis is +x, the hip and knee axes are +y, the hip axis sits
+straight out from the abad axis (only a y offset), the knee straight below the hip and the foot
+straight below the knee, with the same lengths on all four legs (to ``STRUCTURE_TOL_M``). The
+link offsets are then the measured ones.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from legsim.core.leg_geometry import LegGeometry
+from legsim.core.layout import N_LEGS
+
+STRUCTURE_TOL_M = 1e-6  # [m] and [-] for unit axes
+
+
+@dataclass(frozen=True)
+class ImportedDescription:
+    """legs: the analytic leg geometry; total_mass [kg]; armature: reflected rotor inertia per
+    joint [kg·m²]; label: the file; mapping: our joint -> file joint; feet: leg -> foot link;
+    link_mass: link -> [kg]; repairs: warnings about what the import changed; effort_nm and
+    velocity_rad_s: (12,) file limits (nan where the file gives none); anchor_b, axis_b (12, 3)
+    and foot_b (4, 3): the legs at q = 0 in the trunk frame [m] (for the numeric IK)."""
+
+    legs: LegGeometry
+    total_mass: float
+    armature: float
+    label: str
+    mapping: dict[str, str]
+    feet: dict[str, str]
+    link_mass: dict[str, float]
+    repairs: list[str] = field(default_factory=list)
+    effort_nm: np.ndarray = field(default_factory=lambda: np.full(12, np.nan))
+    velocity_rad_s: np.ndarray = field(default_factory=lambda: np.full(12, np.nan))
+    anchor_b: np.ndarray = field(default_factory=lambda: np.zeros((12, 3)))
+    axis_b: np.ndarray = field(default_factory=lambda: np.zeros((12, 3)))
+    foot_b: np.ndarray = field(default_factory=lambda: np.zeros((4, 3)))
+
+
+def fit_leg_geometry(anchor_b: np.ndarray, axis_b: np.ndarray, foot_b: np.ndarray, foot_radius: np.ndarray,
+                     q_lower: np.ndarray, q_upper: np.ndarray) -> tuple[LegGeometry | None, str]:
+    """(LegGeometry, '') when the legs match the analytic structure (module docstring), else
+    (None, why not). anchor_b, axis_b: (12, 3) [m]; foot_b: (4, 3) [m]; foot_radius (4,) [m];
+    q_lower, q_upper (12,) [rad]."""
+    anchors, axes = anchor_b.reshape(N_LEGS, 3, 3), axis_b.reshape(N_LEGS, 3, 3)
+    want = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 1.0, 0.0]])
+    if np.abs(axes - want).max() > STRUCTURE_TOL_M:
+        return None, "joint axes at q = 0 are not abad +x, hip +y, knee +y"
+    abad_to_hip = anchors[:, 1] - anchors[:, 0]
+    hip_to_knee = anchors[:, 2] - anchors[:, 1]
+    knee_to_foot = foot_b - anchors[:, 2]
+    side = np.sign(anchors[:, 0, 1])
+    offsets = np.abs(abad_to_hip[:, 1])
+    l1, l2 = -hip_to_knee[:, 2], -knee_to_foot[:, 2]
+    checks = (
+        (np.abs(abad_to_hip[:, [0, 2]]).max(), "the hip axis is not straight out (y) from the abad axis"),
+        (np.abs(side * abad_to_hip[:, 1] - offsets).max(), "a hip axis sits inward of its abad axis"),
+        (np.abs(hip_to_knee[:, :2]).max(), "the knee is not straight below the hip at q = 0"),
+        (np.abs(knee_to_foot[:, :2]).max(), "the foot is not straight below the knee at q = 0"),
+        (np.ptp(offsets) + np.ptp(l1) + np.ptp(l2) + np.ptp(foot_radius), "the four legs differ in their lengths"),
+    )
+    for error, why in checks:
+        if error > STRUCTURE_TOL_M:
+            return None, why
+    if np.any(side == 0) or min(l1.min(), l2.min()) <= 0:
+        return None, "a hip lies on the trunk's centre plane or a link points up"
+    return LegGeometry(
+        hip_pos_b=anchors[:, 0].copy(), side=side, abad_offset=float(offsets.mean()), thigh_length=float(l1.mean()),
+        shank_length=float(l2.mean()), foot_radius=float(foot_radius.mean()),
+        q_lower=q_lower.reshape(N_LEGS, 3).copy(), q_upper=q_upper.reshape(N_LEGS, 3).copy(),
+    ), ""

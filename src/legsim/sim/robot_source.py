@@ -1,0 +1,136 @@
+"""``robot.source``: which robot a run simulates, and the config defaults it brings.
+
+A small registry: ``builtin:<name>`` entries (the parametric quadruped and the zoo packs in
+``legsim/robots/*.toml``; other robot families register themselves with :func:`register_robot`)
+and robot files (``.urdf`` / ``.xml``, imported by physics/model_import.py). Each entry gives
+
+- ``defaults(raw)``: config tables the robot brings, laid under the scenario (defaults <- robot
+  <- scenario <- --set), so that a zoo robot or an imported file walks without hand tuning;
+- ``build(cfg, terrain)``: (description, MjSpec) of the robot on the terrain; the description
+  has ``legs`` (LegGeometry), ``total_mass`` [kg] and ``armature`` [kg·m²] and the spec names
+  its joints, actuators and foot sites after core/layout.py.
+"""
+
+import tomllib
+from dataclasses import dataclass
+from functools import lru_cache
+from importlib.resources import files
+from pathlib import Path
+from typing import Any, Callable
+
+from pydantic import ValidationError
+
+from legsim.core.config import Config
+from legsim.core.config_robot_file import RobotFileConfig
+from legsim.core.errors import LegsimInputError
+
+DEFAULT_SOURCE = "builtin:quadruped"
+PACK_DIR = files("legsim") / "robots"
+
+
+@dataclass(frozen=True)
+class RobotKind:
+    """description: one line for ``legsim robots``; defaults: raw config -> config tables;
+    build: (cfg, terrain) -> (description, MjSpec)."""
+
+    description: str
+    defaults: Callable[[dict], dict]
+    build: Callable[[Config, Any], tuple[Any, Any]]
+
+
+BUILTIN_ROBOTS: dict[str, RobotKind] = {}
+
+
+def register_robot(name: str, kind: RobotKind) -> None:
+    """Make ``builtin:<name>`` selectable."""
+    BUILTIN_ROBOTS[name] = kind
+
+
+def robot_kind(source: str) -> RobotKind:
+    """The registry entry of a ``robot.source`` value; LegsimInputError for an unknown one."""
+    if source.startswith("builtin:"):
+        name = source.removeprefix("builtin:")
+        if name not in BUILTIN_ROBOTS:
+            raise LegsimInputError(
+                f"robot.source {source!r}: unknown built-in robot; built-in robots are "
+                f"{', '.join('builtin:' + n for n in BUILTIN_ROBOTS)}, or give a .urdf/.xml path"
+            )
+        return BUILTIN_ROBOTS[name]
+    return FILE_ROBOT
+
+
+def robot_defaults(raw: dict) -> dict:
+    """The config tables the robot named in a raw (unvalidated) config brings."""
+    robot = raw.get("robot", {})
+    source = robot.get("source", DEFAULT_SOURCE) if isinstance(robot, dict) else DEFAULT_SOURCE
+    if not isinstance(source, str):
+        return {}  # build_config reports the bad type
+    return robot_kind(source).defaults(raw)
+
+
+def build_robot(cfg: Config, terrain) -> tuple[Any, Any]:
+    """(description, MjSpec) of ``cfg.robot.source`` on ``terrain``."""
+    return robot_kind(cfg.robot.source).build(cfg, terrain)
+
+
+# -- the parametric quadruped and the zoo packs --------------------------------------------------
+def _build_quadruped(cfg: Config, terrain) -> tuple[Any, Any]:
+    from legsim.physics.build import build_quadruped_spec
+    from legsim.robots.quadruped import describe_quadruped
+
+    desc = describe_quadruped(cfg.robot)
+    return desc, build_quadruped_spec(desc, cfg.sim.physics_dt, terrain)
+
+
+def read_pack(name: str) -> dict:
+    """A zoo pack's TOML (``legsim/robots/<name>.toml``): [pack] metadata plus config tables."""
+    return tomllib.loads((PACK_DIR / f"{name}.toml").read_text(encoding="utf-8"))
+
+
+def _register_packs() -> None:
+    for entry in sorted(PACK_DIR.iterdir(), key=lambda e: e.name):
+        if not entry.name.endswith(".toml"):
+            continue
+        name = entry.name.removesuffix(".toml")
+        pack = read_pack(name)
+        tables = {k: v for k, v in pack.items() if k != "pack"}
+        register_robot(name, RobotKind(pack["pack"]["description"], lambda raw, t=tables: t, _build_quadruped))
+
+
+_register_packs()
+
+
+# -- robot files -----------------------------------------------------------------------------------
+def _file_defaults(raw: dict) -> dict:
+    try:
+        options = RobotFileConfig.model_validate(raw.get("robot_file", {}))
+    except ValidationError:
+        return {}  # build_config reports it
+    return import_robot(raw["robot"]["source"], options).defaults
+
+
+def _build_file(cfg: Config, terrain) -> tuple[Any, Any]:
+    from legsim.physics.model_import import build_imported_spec
+
+    robot = import_robot(cfg.robot.source, cfg.robot_file)
+    desc = robot.description(cfg.robot.rotor_inertia * cfg.robot.gear_ratio**2)
+    spec, _ = build_imported_spec(robot.file, desc.mapping, desc.feet, cfg.sim.physics_dt, terrain, desc.armature,
+                                  robot.default_radius)
+    return desc, spec
+
+
+FILE_ROBOT = RobotKind("a URDF or MJCF file", _file_defaults, _build_file)
+
+
+def import_robot(source: str, options: RobotFileConfig):
+    """The imported robot (sim/robot_import.py), cached per file version and options."""
+    path = Path(source)
+    stamp = path.stat().st_mtime_ns if path.is_file() else 0
+    return _import_cached(source, stamp, options.model_dump_json())
+
+
+@lru_cache(maxsize=16)
+def _import_cached(source: str, stamp: int, options_json: str):
+    from legsim.sim.robot_import import import_robot_file
+
+    return import_robot_file(source, RobotFileConfig.model_validate_json(options_json))
