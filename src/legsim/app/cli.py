@@ -17,6 +17,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from legsim import __version__
+from legsim.app.cli_robots import PackagePathOpt, RobotOpt, check_model_command, robot_sets, robots_command
 from legsim.app.report import summary_table
 from legsim.app.scenarios import builtin_scenarios, load_config
 from legsim.core.config import Config
@@ -56,10 +57,12 @@ def run_command(
     seed: SeedOpt = None,
     duration: DurationOpt = None,
     out: OutOpt = Path("runs"),
+    robot: RobotOpt = None,
+    package_path: PackagePathOpt = None,
 ) -> int:
     """Simulate a scenario and write a run folder; its path is the last line printed."""
     seed_n, duration_s = _number("--seed", seed, int), _number("--duration", duration, float)
-    name, cfg = load_config(scenario, sets or [], seed_n, duration_s)
+    name, cfg = load_config(scenario, [*robot_sets(robot, package_path), *(sets or [])], seed_n, duration_s)
     _check_out_dir(out)
     from legsim.app.rundir import (
         save_run,  # heavy (mujoco, matplotlib, pyarrow): only once input is valid
@@ -84,13 +87,17 @@ def compare_command(
     seed: SeedOpt = None,
     duration: DurationOpt = None,
     out: OutOpt = Path("runs"),
+    robot: RobotOpt = None,
+    package_path: PackagePathOpt = None,
 ) -> int:
     """Run one scenario and seed with each controller; write a comparison folder (last line printed)."""
     from legsim.app.compare import parse_controllers
 
     seed_n, duration_s = _number("--seed", seed, int), _number("--duration", duration, float)
     names = parse_controllers(controllers)
-    configs = {c: load_config(scenario, [*(sets or []), f"control.joint={c}"], seed_n, duration_s) for c in names}
+    robot_args = robot_sets(robot, package_path)
+    configs = {c: load_config(scenario, [*robot_args, *(sets or []), f"control.joint={c}"], seed_n, duration_s)
+               for c in names}
     _check_out_dir(out)
     from legsim.app.compare import ControllerRun, header, save_comparison, table_rows
 
@@ -164,6 +171,10 @@ def scenarios_command() -> None:
 def config_command(scenario: ScenarioArg = "default", sets: SetOpt = None) -> None:
     """Print the fully resolved config as TOML (every key, its value and unit)."""
     typer.echo(to_toml(load_config(scenario, sets or [], None, None)[1]), nl=False)
+
+
+app.command("robots")(robots_command)
+app.command("check-model")(check_model_command)
 
 
 def _rich_table(title: str, header: list[str], rows: list[list[str]]):
