@@ -17,7 +17,14 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from legsim import __version__
-from legsim.app.cli_robots import PackagePathOpt, RobotOpt, check_model_command, robot_sets, robots_command
+from legsim.app.cli_robots import (
+    PackagePathOpt,
+    RobotOpt,
+    check_model_command,
+    robot_sets,
+    robots_command,
+    warn_robot_repairs,
+)
 from legsim.app.report import summary_table
 from legsim.app.scenarios import builtin_scenarios, load_config
 from legsim.core.config import Config
@@ -63,6 +70,7 @@ def run_command(
     """Simulate a scenario and write a run folder; its path is the last line printed."""
     seed_n, duration_s = _number("--seed", seed, int), _number("--duration", duration, float)
     name, cfg = load_config(scenario, [*robot_sets(robot, package_path), *(sets or [])], seed_n, duration_s)
+    warn_robot_repairs(cfg)
     _check_out_dir(out)
     from legsim.app.rundir import (
         save_run,  # heavy (mujoco, matplotlib, pyarrow): only once input is valid
@@ -98,6 +106,7 @@ def compare_command(
     robot_args = robot_sets(robot, package_path)
     configs = {c: load_config(scenario, [*robot_args, *(sets or []), f"control.joint={c}"], seed_n, duration_s)
                for c in names}
+    warn_robot_repairs(next(iter(configs.values()))[1])
     _check_out_dir(out)
     from legsim.app.compare import ControllerRun, header, save_comparison, table_rows
 

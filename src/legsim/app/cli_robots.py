@@ -61,3 +61,13 @@ def check_model_command(
     else:
         typer.echo("\n".join(summary_lines(result.report)))
     return 0 if result.ok else 1
+
+
+def warn_robot_repairs(cfg) -> None:
+    """One ``legsim: warning:`` line on stderr per link an imported robot file had repaired."""
+    if cfg.robot.source.startswith("builtin:"):
+        return
+    from legsim.sim.robot_source import import_robot
+
+    for repair in import_robot(cfg.robot.source, cfg.robot_file).desc.repairs:
+        typer.echo(f"legsim: warning: {cfg.robot.source}: {repair}", err=True)

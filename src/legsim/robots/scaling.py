@@ -4,7 +4,8 @@ Gait (dynamic similarity, Froude number v²/(g L) kept): with L the leg length (
 and L0, m0 the default robot's, the trunk stands ``foot radius − hip z + 0.625 L`` high (the
 default's 0.27 m on 0.4 m legs), steps 0.15 L high and at most 0.4 L long, at 2.5 Hz·√(L0/L),
 with the Raibert gain 0.03 s·√(L/L0) (time scales as √(L/g)).
-Gains: joint torques scale as m g L, so kp scales as s = (m L)/(m0 L0) and kd as s·√(L/L0).
+Gains: joint torques scale as m g L, so kp scales as s = (m L)/(m0 L0) and kd as s·√(L/L0);
+the joint friction torques and the hysteresis width (with the default motor's Kt·N) scale as s.
 Motors: legsim's DC motor (motor.*, robot.gear_ratio defaults) with the current limit that gives
 the file's smallest effort limit, τ = Kt·N·I_max, and the supply voltage that gives its smallest
 velocity limit as the no-load speed, ω0 = V/(Ke·N): one motor model for all twelve joints,
@@ -16,6 +17,7 @@ import math
 import numpy as np
 
 from legsim.core.config import MotorConfig, PidConfig, RobotConfig
+from legsim.core.config_actuator import HysteresisConfig, JointFrictionConfig
 from legsim.core.layout import N_LEGS
 
 DEFAULT_BODY_HEIGHT_RATIO = 0.625  # (trunk height − foot radius) / leg length on the default robot
@@ -34,7 +36,7 @@ def scaled_defaults(mass_kg: float, leg_m: float, foot_radius_m: float, hip_z_m:
     (thigh + shank) [m], foot radius [m] and hip height above the trunk origin [m]."""
     m0, l0 = default_size()
     s, time_scale = mass_kg * leg_m / (m0 * l0), math.sqrt(leg_m / l0)
-    pid = PidConfig()
+    pid, friction = PidConfig(), JointFrictionConfig()
     return {
         "gait": {
             "body_height": round(foot_radius_m - hip_z_m + DEFAULT_BODY_HEIGHT_RATIO * leg_m, 4),
@@ -47,6 +49,14 @@ def scaled_defaults(mass_kg: float, leg_m: float, foot_radius_m: float, hip_z_m:
             "kp": _scaled(pid.kp, s),
             "kd": _scaled(pid.kd, s * time_scale),
         }},
+        "actuator": {
+            "friction": {
+                "static_torque": _scaled(friction.static_torque, s),
+                "coulomb_torque": _scaled(friction.coulomb_torque, s),
+                "viscous": _scaled(friction.viscous, s * time_scale),
+            },
+            "hysteresis": {"width_a": _scaled(HysteresisConfig().width_a, s)},
+        },
     }
 
 
@@ -64,5 +74,10 @@ def motor_defaults(effort_nm: np.ndarray, velocity_rad_s: np.ndarray) -> dict:
 
 def _scaled(value, factor: float):
     if isinstance(value, tuple):
-        return [round(v * factor, 4) for v in value]
-    return round(value * factor, 4)
+        return [_round(v * factor) for v in value]
+    return _round(value * factor)
+
+
+def _round(value: float) -> float:
+    """Four significant digits (small robots have small gains)."""
+    return float(f"{value:.4g}")
