@@ -29,7 +29,7 @@ def robot_sets(robot: str | None, package_paths: list[str] | None) -> list[str]:
         name, sep, folder = item.partition("=")
         if not sep or not name.strip() or not folder.strip() or "." in name:
             raise LegsimInputError(f"--package-path {item!r}: expected NAME=DIR, e.g. a1_description=/opt/a1")
-        sets.append(f"robot_file.package_paths.{json.dumps(name.strip())}={json.dumps(folder.strip())}")
+        sets.append(f"robot_file.package_paths.{name.strip()}={json.dumps(folder.strip())}")
     return sets
 
 

@@ -1,6 +1,6 @@
 """Read a robot file (URDF or MJCF) into the XML text MuJoCo compiles, with every problem found
 up front as one clear line: a file that is missing, not XML, not a robot, or that names a mesh
-that is not there.
+that is not there (URDF meshes and MJCF <mesh file=...> assets).
 
 URDF meshes resolve relative to the file; ``package://NAME/rest`` resolves to ``DIR/rest`` through
 ``package_paths`` (NAME -> DIR). The rewritten URDF carries a ``<mujoco><compiler/></mujoco>``
@@ -52,7 +52,23 @@ def read_robot_file(source: str, package_paths: dict[str, str]) -> RobotFile:
         return _read_urdf(source, path, root, package_paths)
     if root.tag != "mujoco":
         raise LegsimInputError(f"{source}: an .xml robot must be MJCF (root element <mujoco>), found <{root.tag}>")
+    _check_mjcf_meshes(source, path, root)
     return RobotFile(source, "mjcf", path, text, *_mjcf_limits(root))
+
+
+def _check_mjcf_meshes(source: str, path: Path, root: ET.Element) -> None:
+    """Every <mesh file=...> of an MJCF must exist (relative to meshdir, else assetdir, else the
+    file's folder, as MuJoCo resolves it)."""
+    compiler = root.find("compiler")
+    folder = "" if compiler is None else compiler.get("meshdir", compiler.get("assetdir", ""))
+    for mesh in root.iter("mesh"):
+        name = mesh.get("file")
+        if name is None:
+            continue
+        resolved = path.parent / folder / name
+        if not resolved.is_file():
+            raise LegsimInputError(f"{source}: mesh {mesh.get('name', '?')!r}: file {name!r} not found "
+                                   f"(looked for {resolved})")
 
 
 def _read_urdf(source: str, path: Path, root: ET.Element, package_paths: dict[str, str]) -> RobotFile:

@@ -1,0 +1,63 @@
+"""Generate small quadruped URDFs for the import tests (no file is checked in)."""
+
+from pathlib import Path
+
+KINDS = ("hip", "thigh", "calf")  # Unitree's names for abad, hip, knee
+SIGN = {"FL": (1, 1), "FR": (1, -1), "RL": (-1, 1), "RR": (-1, -1)}
+
+
+def _inertial(mass: float, moments: tuple[float, float, float]) -> str:
+    ixx, iyy, izz = moments
+    return (f'<inertial><origin xyz="0 0 0"/><mass value="{mass}"/>'
+            f'<inertia ixx="{ixx}" ixy="0" ixz="0" iyy="{iyy}" iyz="0" izz="{izz}"/></inertial>')
+
+
+def quadruped_urdf(
+    legs=("FL", "FR", "RL", "RR"),
+    joint_name="{leg}_{kind}_joint",
+    thigh_inertia=(2e-3, 2e-3, 3e-4),
+    calf_mass=0.12,
+    trunk_mesh: str | None = None,
+    knee_type="revolute",
+    knee_axis="0 1 0",
+    effort=25.0,
+) -> str:
+    """A 7 kg quadruped with 0.18 + 0.18 m legs (A1-like layout) as URDF text."""
+    trunk_geom = f'<mesh filename="{trunk_mesh}"/>' if trunk_mesh else '<box size="0.3 0.2 0.1"/>'
+    parts = [f'<robot name="gen"><link name="base"><collision><geometry>{trunk_geom}</geometry></collision>'
+             f'{_inertial(4.0, (0.02, 0.05, 0.06))}</link>']
+    count = 0
+    for leg in legs:
+        fx, sy = SIGN[leg]
+        names = []
+        for kind in KINDS:
+            count += 1
+            names.append(joint_name.format(leg=leg, kind=kind, n=count))
+        links = [f"{leg}_hip", f"{leg}_thigh", f"{leg}_calf", f"{leg}_foot"]
+        origins = (f"{fx * 0.15} {sy * 0.05} 0", f"0 {sy * 0.06} 0", "0 0 -0.18")
+        axes = ("1 0 0", "0 1 0", knee_axis)
+        types = ("revolute", "revolute", knee_type)
+        inertials = (_inertial(0.4, (3e-4, 4e-4, 3e-4)), _inertial(0.6, thigh_inertia),
+                     _inertial(calf_mass, (5e-4, 5e-4, 2e-5)) if calf_mass else "")
+        parents = ["base", *links[:2]]
+        for name, parent, child, origin, axis, kind, inertial in zip(names, parents, links, origins, axes, types,
+                                                                       inertials):
+            limits = {"hip": "-0.8 0.8", "thigh": "-1.0 3.5", "calf": "-2.6 -0.6"}[child.split("_")[1]]
+            lower, upper = limits.split()
+            parts.append(f'<joint name="{name}" type="{kind}"><origin xyz="{origin}"/><parent link="{parent}"/>'
+                         f'<child link="{child}"/><axis xyz="{axis}"/>'
+                         f'<limit effort="{effort}" lower="{lower}" upper="{upper}" velocity="25"/></joint>')
+            parts.append(f'<link name="{child}"><collision><origin xyz="0 0 -0.09"/><geometry>'
+                         f'<box size="0.02 0.02 0.14"/></geometry></collision>{inertial}</link>')
+        parts.append(f'<joint name="{leg}_foot_fixed" type="fixed"><origin xyz="0 0 -0.18"/>'
+                     f'<parent link="{leg}_calf"/><child link="{leg}_foot"/></joint>')
+        parts.append(f'<link name="{leg}_foot"><collision><geometry><sphere radius="0.02"/></geometry></collision>'
+                     f'{_inertial(0.03, (1e-5, 1e-5, 1e-5))}</link>')
+    parts.append("</robot>")
+    return "\n".join(parts)
+
+
+def write(folder: Path, name: str, text: str) -> Path:
+    path = folder / name
+    path.write_text(text, encoding="utf-8")
+    return path

@@ -1,0 +1,189 @@
+"""Robot files (URDF/MJCF) through robot.source: what the import measures, what it repairs, and
+one clear line (exit 2) for every file it cannot simulate. Test robots are generated here
+(tests/robot_files.py); the Unitree A1 comes from the pybullet wheel (test-only dependency)."""
+
+import json
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pybullet_data
+import pytest
+
+from legsim.app import cli
+from legsim.core.config_robot_file import RobotFileConfig
+from legsim.physics.model_file import read_robot_file
+from legsim.physics.model_import import balanced_moments
+from legsim.robots.leg_mapping import leg_of
+from legsim.sim.robot_source import import_robot
+from robot_files import quadruped_urdf, write
+
+A1 = Path(pybullet_data.getDataPath()) / "a1" / "a1.urdf"
+CUBE_OBJ = "\n".join(
+    [f"v {x} {y} {z}" for x in (-0.1, 0.1) for y in (-0.1, 0.1) for z in (-0.05, 0.05)]
+    + ["f 1 2 4 3", "f 5 7 8 6", "f 1 5 6 2", "f 3 4 8 7", "f 1 3 7 5", "f 2 6 8 4"]
+)
+
+
+def legsim(capsys, *args: str) -> tuple[int, str, str]:
+    """Run the CLI in-process: (exit code, stdout, stderr)."""
+    with pytest.raises(SystemExit) as stop:
+        cli.main([str(a) for a in args])
+    out = capsys.readouterr()
+    return stop.value.code, out.out, out.err
+
+
+def test_a1_measured_as_written_in_its_urdf():
+    """Masses, leg offsets and limits as the URDF states them (read here with ElementTree)."""
+    root = ET.parse(A1).getroot()
+    urdf_mass = sum(float(m.get("value")) for m in root.iter("mass"))
+    origin = {j.get("name"): np.array(j.find("origin").get("xyz").split(), float) for j in root.findall("joint")}
+    robot = import_robot(str(A1), RobotFileConfig())
+    desc, geo = robot.desc, robot.desc.legs
+    assert desc.total_mass == pytest.approx(urdf_mass, rel=1e-12)
+    assert desc.mapping["FR_abad"] == "FR_hip_joint" and desc.mapping["RL_knee"] == "RL_lower_joint"
+    assert desc.feet == {leg: f"{leg}_toe" for leg in ("FL", "FR", "RL", "RR")}
+    np.testing.assert_allclose(geo.hip_pos_b[1], origin["FR_hip_joint"], atol=1e-12)
+    assert geo.abad_offset == pytest.approx(-origin["FR_upper_joint"][1])
+    assert geo.thigh_length == pytest.approx(-origin["FR_lower_joint"][2])
+    assert geo.shank_length == pytest.approx(-origin["FR_toe_fixed"][2])
+    assert geo.foot_radius == pytest.approx(0.02)  # the toe's collision sphere
+    # one DC motor for all joints, never above the weakest effort limit (20 N·m, the abad joints)
+    motor = robot.defaults["motor"]
+    assert 0.125 * 9.0 * motor["current_limit"] == pytest.approx(20.0, rel=1e-4)
+    assert motor["supply_voltage"] / (0.125 * 9.0) == pytest.approx(28.6, rel=1e-4)
+
+
+def test_a1_passes_check_model(capsys):
+    code, out, _ = legsim(capsys, "check-model", A1, "--json")
+    report = json.loads(out)
+    assert code == 0 and report["ok"]
+    assert report["standing"]["torque_margin"] > 1
+    assert report["mass_matrix"]["spd"] and report["mass_matrix"]["postures"] == 27
+    assert report["inertia_repairs"] == []
+
+
+def test_default_robot_check_model_reports_cond_and_margin(capsys):
+    """Margin = Kt·N·I_max / max |τ_stand| = 0.125·9·28 / max |τ|; cond(M) of the joint block."""
+    code, out, _ = legsim(capsys, "check-model", "builtin:quadruped", "--json")
+    report = json.loads(out)
+    standing = report["standing"]
+    assert code == 0
+    assert standing["torque_margin"] == pytest.approx(0.125 * 9 * 28 / standing["max_torque_nm"])
+    assert 1 < report["mass_matrix"]["cond_joint_min"] <= report["mass_matrix"]["cond_joint_max"] < 100
+
+
+def test_too_weak_robot_fails_check_model(capsys):
+    """2 A instead of 28 A: 2.25 N·m of stall torque, below the ~4.5 N·m the knees need."""
+    code, out, _ = legsim(capsys, "check-model", "builtin:quadruped", "--set", "motor.current_limit=2", "--json")
+    report = json.loads(out)
+    assert code == 1 and not report["ok"]
+    assert report["standing"]["torque_margin"] < 1
+    assert "too weak to stand" in report["problems"][0]
+
+
+def test_mjcf_of_the_a1_loads_the_same(tmp_path, capsys):
+    """The A1 written out as MJCF by MuJoCo itself: same mass and legs through the MJCF path."""
+    text = mujoco.MjSpec.from_string(read_robot_file(str(A1), {}).text).to_xml()
+    path = write(tmp_path, "a1.xml", text)
+    robot = import_robot(str(path), RobotFileConfig())
+    reference = import_robot(str(A1), RobotFileConfig())
+    assert robot.desc.total_mass == pytest.approx(reference.desc.total_mass, rel=1e-9)
+    np.testing.assert_allclose(robot.desc.legs.hip_pos_b, reference.desc.legs.hip_pos_b, atol=1e-9)
+    code, _, _ = legsim(capsys, "check-model", path)
+    assert code == 0
+
+
+def test_triangle_inequality_inertia_is_repaired_with_a_warning(tmp_path, capsys):
+    """MuJoCo rejects I = (1, 1, 5)e-3 (1 + 1 < 5); the repair raises the two small moments by
+    half the deficit each: (2.5, 2.5, 5)e-3, so that I1 + I2 = I3."""
+    path = write(tmp_path, "tri.urdf", quadruped_urdf(thigh_inertia=(1e-3, 1e-3, 5e-3)))
+    with pytest.raises(ValueError, match="A \\+ B >= C"):
+        mujoco.MjSpec.from_string(read_robot_file(str(path), {}).text).compile()
+    code, out, _ = legsim(capsys, "check-model", path)
+    assert code == 0
+    assert "link 'FL_thigh'" in out and "triangle inequality" in out
+    fixed = balanced_moments(np.array([1e-3, 1e-3, 5e-3]))
+    assert fixed[2] == 5e-3 and fixed[0] == fixed[1] and fixed[0] + fixed[1] == pytest.approx(5e-3, rel=1e-8)
+
+
+def test_zero_mass_link_is_repaired_with_a_warning(tmp_path, capsys):
+    path = write(tmp_path, "massless.urdf", quadruped_urdf(calf_mass=0))
+    code, out, _ = legsim(capsys, "check-model", path)
+    assert code == 0 and "link 'RR_calf': zero mass" in out
+
+
+def test_package_paths_resolve_meshes(tmp_path, capsys):
+    mesh_dir = tmp_path / "gen_description" / "meshes"
+    mesh_dir.mkdir(parents=True)
+    (mesh_dir / "trunk.obj").write_text(CUBE_OBJ)
+    path = write(tmp_path, "pkg.urdf", quadruped_urdf(trunk_mesh="package://gen_description/meshes/trunk.obj"))
+    code, _, err = legsim(capsys, "check-model", path, "--package-path", f"gen_description={tmp_path / 'gen_description'}")
+    assert code == 0, err
+
+
+def test_joint_map_table_maps_any_names(tmp_path, capsys):
+    """joint1..joint12 cannot be told apart by name; robot_file.joint_map maps them."""
+    path = write(tmp_path, "numbered.urdf", quadruped_urdf(joint_name="joint{n}"))
+    legs = ("FL", "FR", "RL", "RR")
+    sets = [f'robot_file.joint_map.{leg}_{kind}="joint{3 * i + k + 1}"'
+            for i, leg in enumerate(legs) for k, kind in enumerate(("abad", "hip", "knee"))]
+    code, out, err = legsim(capsys, "check-model", path, *[a for s in sets for a in ("--set", s)], "--json")
+    assert code == 0, err
+    assert json.loads(out)["joints"][3]["file_joint"] == "joint4"
+
+
+@pytest.mark.parametrize("name, leg", [
+    ("FR_hip_joint", "FR"), ("FL_thigh_joint", "FL"), ("lf_haa", "FL"), ("RH_KFE", "RR"), ("lh_hfe", "RL"),
+    ("front_left_knee", "FL"), ("hind_right_hip", "RR"), ("rear_left_abad", "RL"), ("joint3", None), ("hip", None),
+])
+def test_leg_names_in_common_conventions(name, leg):
+    assert leg_of(name) == leg
+
+
+# (case, file name, file text or None (not written), extra CLI args, words of the one-line error)
+BAD_FILES = [
+    ("missing-mesh", "mesh.urdf", quadruped_urdf(trunk_mesh="meshes/trunk.stl"), [],
+     ["link 'base'", "mesh file 'meshes/trunk.stl' not found"]),
+    ("package-without-path", "pkg.urdf", quadruped_urdf(trunk_mesh="package://gen/meshes/trunk.obj"), [],
+     ["package 'gen'", "--package-path gen=DIR"]),
+    ("malformed-xml", "broken.urdf", quadruped_urdf()[:-40], [], ["broken.urdf", "malformed XML"]),
+    ("malformed-mjcf", "broken.xml", "<mujoco><worldbody><body></mujoco>", [], ["broken.xml", "malformed XML"]),
+    ("three-legs", "three.urdf", quadruped_urdf(legs=("FL", "FR", "RL")), [],
+     ["found 3 legs (FL, FR, RL), missing RR", "FR_calf_joint"]),
+    ("unmappable-names", "numbered.urdf", quadruped_urdf(joint_name="joint{n}"), [],
+     ["cannot tell which leg", "joint1", "robot_file.joint_map"]),
+    ("prismatic-knee", "slide.urdf", quadruped_urdf(knee_type="prismatic"), [], ["FL_calf_joint", "not revolute"]),
+    ("knee-about-x", "twisted.urdf", quadruped_urdf(knee_axis="1 0 0"), [], ["not abad-hip-knee", "joint axes"]),
+    ("not-a-urdf", "sdf.urdf", "<sdf version='1.6'/>", [], ["root element <robot>", "<sdf>"]),
+    ("missing-file", "absent.urdf", None, [], ["absent.urdf", "file not found"]),
+    ("wrong-kind", "robot.sdf", "<sdf/>", [], ["robot.sdf", "builtin:<name>", ".urdf"]),
+    ("joint-map-unknown", "gen.urdf", quadruped_urdf(), ["--set", 'robot_file.joint_map.FL_abad="nope"'],
+     ["joint_map", "nope", "FR_hip_joint"]),
+    ("mjcf-missing-mesh", "mesh.xml",
+     '<mujoco><asset><mesh name="m" file="gone.stl"/></asset><worldbody><body name="b"><freejoint/>'
+     '<geom type="mesh" mesh="m"/></body></worldbody></mujoco>', [], ["mesh.xml", "gone.stl"]),
+]
+
+
+@pytest.mark.parametrize("case, name, text, extra, words", BAD_FILES, ids=[c[0] for c in BAD_FILES])
+def test_bad_robot_file_is_one_clear_line(tmp_path, capsys, case, name, text, extra, words):
+    path = tmp_path / name if text is None else write(tmp_path, name, text)
+    code, out, err = legsim(capsys, "check-model", path, *extra)
+    lines = err.strip().splitlines()
+    assert code == 2 and out == ""
+    assert len(lines) == 1 and lines[0].startswith("legsim: error: ")
+    for word in words:
+        assert word in lines[0]
+
+
+def test_bad_robot_file_in_run_writes_nothing(tmp_path, capsys):
+    path = write(tmp_path, "three.urdf", quadruped_urdf(legs=("FL", "FR", "RL")))
+    code, _, err = legsim(capsys, "run", "--robot", path, "--out", tmp_path / "runs")
+    assert code == 2 and "found 3 legs" in err and not (tmp_path / "runs").exists()
+
+
+def test_unknown_builtin_robot(capsys):
+    code, _, err = legsim(capsys, "run", "--robot", "builtin:dog", "--duration", "0.1")
+    assert code == 2 and "unknown built-in robot" in err and "builtin:quadruped" in err
