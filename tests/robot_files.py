@@ -21,6 +21,7 @@ def quadruped_urdf(
     knee_type="revolute",
     knee_axis="0 1 0",
     effort=25.0,
+    knee_xyz="0 0 -0.18",
 ) -> str:
     """A 7 kg quadruped with 0.18 + 0.18 m legs (A1-like layout) as URDF text."""
     trunk_geom = f'<mesh filename="{trunk_mesh}"/>' if trunk_mesh else '<box size="0.3 0.2 0.1"/>'
@@ -34,7 +35,7 @@ def quadruped_urdf(
             count += 1
             names.append(joint_name.format(leg=leg, kind=kind, n=count))
         links = [f"{leg}_hip", f"{leg}_thigh", f"{leg}_calf", f"{leg}_foot"]
-        origins = (f"{fx * 0.15} {sy * 0.05} 0", f"0 {sy * 0.06} 0", "0 0 -0.18")
+        origins = (f"{fx * 0.15} {sy * 0.05} 0", f"0 {sy * 0.06} 0", knee_xyz)
         axes = ("1 0 0", "0 1 0", knee_axis)
         types = ("revolute", "revolute", knee_type)
         inertials = (_inertial(0.4, (3e-4, 4e-4, 3e-4)), _inertial(0.6, thigh_inertia),

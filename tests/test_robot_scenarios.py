@@ -11,6 +11,9 @@ import pytest
 
 from legsim.app.scenarios import load_config
 from legsim.sim.loop import run
+from legsim.sim.robot_source import import_robot
+from legsim.task import chain_ik
+from robot_files import quadruped_urdf, write
 
 A1 = str(Path(pybullet_data.getDataPath()) / "a1" / "a1.urdf")
 STAND_S, TROT_S, ZOO_S = 5.0, 10.0, 5.0  # [s] simulated
@@ -63,3 +66,25 @@ def test_zoo_robot_trots_its_default_scenario(robot):
     assert outcome.status == "ok" and not s["fell"], outcome.message
     assert s["mean_speed_mps"] > 0.7 * s["commanded_speed_mps"]
     assert s["total_mass_kg"] == pytest.approx({"small": 2.0, "large": 30.8}[robot])
+
+
+def test_robot_of_another_leg_layout_trots_on_the_numeric_ik(tmp_path, monkeypatch):
+    """The knee 4 cm in front of the hip at q = 0 (thigh slanted): not the analytic abad-hip-knee
+    leg, so FK, Jacobians and IK run on the measured chain (damped least squares). During a 3 s
+    trot every IK call, warm-started from the last solution, converges in at most 20 steps."""
+    path = write(tmp_path, "slanted.urdf", quadruped_urdf(knee_xyz="0.04 0 -0.175"))
+    steps = []
+    solve = chain_ik.chain_ik
+
+    def counted(*args, **kwargs):
+        q, ok, n = solve(*args, **kwargs)
+        steps.append(n if ok else np.inf)
+        return q, ok, n
+
+    monkeypatch.setattr(chain_ik, "chain_ik", counted)
+    cfg, outcome = simulate(f"robot.source={str(path)!r}", "command.vx=0.4", "sim.duration_s=3.0")
+    assert not import_robot(str(path), cfg.robot_file).desc.legs.analytic
+    assert outcome.status == "ok" and not outcome.summary["fell"]
+    assert outcome.summary["mean_speed_mps"] > 0.8 * outcome.summary["commanded_speed_mps"]
+    assert len(steps) > 3000 and max(steps) <= 20
+    print(f"numeric IK: {len(steps)} solves, worst {max(steps)} steps, mean {np.mean(steps):.2f}")

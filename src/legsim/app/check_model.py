@@ -67,7 +67,8 @@ def check_model(cfg: Config) -> CheckResult:
         "motor": {"peak_torque_nm": motor.peak_torque, "stall_torque_nm": stall_nm,
                   "no_load_speed_rad_s": motor.no_load_speed, "gear_ratio": motor.gear_ratio},
         "legs": _legs(desc, pose),
-        "ik": "analytic abad-hip-knee",
+        "ik": "analytic abad-hip-knee" if desc.legs.analytic else
+              f"numeric (damped least squares): {getattr(desc, 'ik_note', '')}",
         "standing": {
             "height_m": cfg.gait.body_height,
             "torque_nm": dict(zip(JOINT_NAMES, np.round(standing, 4).tolist())),

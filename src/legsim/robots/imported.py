@@ -39,6 +39,7 @@ class ImportedDescription:
     anchor_b: np.ndarray = field(default_factory=lambda: np.zeros((12, 3)))
     axis_b: np.ndarray = field(default_factory=lambda: np.zeros((12, 3)))
     foot_b: np.ndarray = field(default_factory=lambda: np.zeros((4, 3)))
+    ik_note: str = ""  # why the legs are not analytic (their IK is then numeric); '' when they are
 
 
 def fit_leg_geometry(anchor_b: np.ndarray, axis_b: np.ndarray, foot_b: np.ndarray, foot_radius: np.ndarray,
@@ -73,3 +74,22 @@ def fit_leg_geometry(anchor_b: np.ndarray, axis_b: np.ndarray, foot_b: np.ndarra
         shank_length=float(l2.mean()), foot_radius=float(foot_radius.mean()),
         q_lower=q_lower.reshape(N_LEGS, 3).copy(), q_upper=q_upper.reshape(N_LEGS, 3).copy(),
     ), ""
+
+
+def chain_leg_geometry(anchor_b: np.ndarray, axis_b: np.ndarray, foot_b: np.ndarray, foot_radius: np.ndarray,
+                       q_lower: np.ndarray, q_upper: np.ndarray) -> LegGeometry:
+    """Legs of any 3-joint layout, for the numeric IK: the chain at q = 0 (same arguments as
+    fit_leg_geometry), with the scalar lengths measured at q = 0 for foot placement and reach:
+    abad offset = lateral distance from the abad anchor to the foot, thigh = |knee − hip|,
+    shank = |foot − knee| (each the mean over the legs)."""
+    anchors, axes = anchor_b.reshape(N_LEGS, 3, 3), axis_b.reshape(N_LEGS, 3, 3)
+    side = np.sign(anchors[:, 0, 1])
+    return LegGeometry(
+        hip_pos_b=anchors[:, 0].copy(), side=side,
+        abad_offset=float(np.abs(foot_b[:, 1] - anchors[:, 0, 1]).mean()),
+        thigh_length=float(np.linalg.norm(anchors[:, 2] - anchors[:, 1], axis=1).mean()),
+        shank_length=float(np.linalg.norm(foot_b - anchors[:, 2], axis=1).mean()),
+        foot_radius=float(foot_radius.mean()),
+        q_lower=q_lower.reshape(N_LEGS, 3).copy(), q_upper=q_upper.reshape(N_LEGS, 3).copy(),
+        chain_anchor_b=anchors.copy(), chain_axis_b=axes.copy(), chain_foot_b=foot_b.copy(),
+    )

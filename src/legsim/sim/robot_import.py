@@ -1,5 +1,6 @@
 """Import a robot file once: read and check it, map its legs, build and measure it at q = 0,
-fit the analytic leg geometry and derive the config defaults it brings (robots/scaling.py)."""
+fit the analytic leg geometry (else keep the measured chain for the numeric IK) and derive the
+config defaults it brings (robots/scaling.py)."""
 
 from dataclasses import dataclass, replace
 
@@ -7,7 +8,6 @@ import numpy as np
 
 from legsim.core.config import RobotConfig
 from legsim.core.config_robot_file import RobotFileConfig
-from legsim.core.errors import LegsimInputError
 from legsim.core.layout import JOINT_NAMES, LEGS
 from legsim.physics.model_file import RobotFile, read_robot_file
 from legsim.physics.model_import import (
@@ -20,7 +20,7 @@ from legsim.physics.model_import import (
     zero_pose,
 )
 from legsim.physics.terrain import PlaneTerrain
-from legsim.robots.imported import ImportedDescription, fit_leg_geometry
+from legsim.robots.imported import ImportedDescription, chain_leg_geometry, fit_leg_geometry
 from legsim.robots.leg_mapping import map_legs
 from legsim.robots.scaling import motor_defaults, scaled_defaults
 
@@ -28,8 +28,9 @@ from legsim.robots.scaling import motor_defaults, scaled_defaults
 @dataclass(frozen=True)
 class ImportedRobot:
     """file: the checked file; desc: its description (armature 0: set per run); pose: the legs at
-    q = 0; structure: '' when the legs are analytic abad-hip-knee legs, else why not; defaults:
-    the config tables it brings; default_radius: foot radius where a foot has no sphere [m]."""
+    q = 0; defaults: the config tables it brings; default_radius: foot radius where a foot has no
+    sphere [m]; structure: '' when the legs are analytic abad-hip-knee legs, else why not (their
+    IK is then numeric)."""
 
     file: RobotFile
     desc: ImportedDescription
@@ -37,10 +38,15 @@ class ImportedRobot:
     foot_radius: np.ndarray
     defaults: dict
     default_radius: float
+    structure: str = ""
 
     def description(self, armature: float) -> ImportedDescription:
-        """The description with the run's reflected rotor inertia [kg·m²]."""
-        return replace(self.desc, armature=armature)
+        """The description with the run's reflected rotor inertia [kg·m²] and, for numeric legs, a
+        fresh IK warm start (every run starts from the same guess: runs stay deterministic)."""
+        legs = self.desc.legs
+        if not legs.analytic:
+            legs = replace(legs, chain_q_last=np.tile([0.0, 0.7, -1.4], (len(LEGS), 1)))
+        return replace(self.desc, armature=armature, legs=legs)
 
 
 def import_robot_file(source: str, options: RobotFileConfig) -> ImportedRobot:
@@ -55,19 +61,16 @@ def import_robot_file(source: str, options: RobotFileConfig) -> ImportedRobot:
     built, radii = build_imported_spec(robot, mapping, feet, 0.001, PlaneTerrain(), 0.0, default_radius)
     pose = zero_pose(compile_spec(built, robot.label))
     legs, why = fit_leg_geometry(pose.anchor_b, pose.axis_b, pose.foot_b, radii, pose.q_lower, pose.q_upper)
-    if legs is None:
-        raise LegsimInputError(
-            f"{robot.label}: the legs are not abad-hip-knee legs that legsim can walk ({why}); "
-            f"joints mapped: {', '.join(f'{k}={v}' for k, v in mapping.items())}"
-        )
+    if legs is None:  # another layout: the numeric IK on the measured chain
+        legs = chain_leg_geometry(pose.anchor_b, pose.axis_b, pose.foot_b, radii, pose.q_lower, pose.q_upper)
     effort = np.array([robot.effort_nm.get(mapping[j], np.nan) for j in JOINT_NAMES])
     velocity = np.array([robot.velocity_rad_s.get(mapping[j], np.nan) for j in JOINT_NAMES])
     desc = ImportedDescription(
         legs=legs, total_mass=pose.total_mass, armature=0.0, label=robot.label, mapping=mapping, feet=feet,
         link_mass=pose.link_mass, repairs=repairs, effort_nm=effort, velocity_rad_s=velocity,
-        anchor_b=pose.anchor_b, axis_b=pose.axis_b, foot_b=pose.foot_b,
+        anchor_b=pose.anchor_b, axis_b=pose.axis_b, foot_b=pose.foot_b, ik_note=why,
     )
-    return ImportedRobot(robot, desc, pose, radii, _defaults(desc), default_radius)
+    return ImportedRobot(robot, desc, pose, radii, _defaults(desc), default_radius, why)
 
 
 def _defaults(desc: ImportedDescription) -> dict:

@@ -12,12 +12,16 @@ Inverse: the leg's length in its sagittal plane L = sqrt(py² + pz² - y0²), th
 hip pitch axis in the leg plane (z' = -L < 0), knee bent backwards. Targets the leg cannot reach
 are clamped to the reachable shell (radius between the knee-limited minimum and maximum) along
 the same direction from the hip pitch axis, so the result never contains NaN.
+
+Legs of another layout (LegGeometry.analytic False) go through the numeric chain of
+task/chain_ik.py instead, with the same signatures.
 """
 
 import numpy as np
 from numba import njit
 
 from legsim.core.leg_geometry import LegGeometry
+from legsim.task import chain_ik
 
 REACH_MARGIN = 1e-9  # keeps acos strictly inside its domain [m]
 MIN_LEG_PLANE_SQ = 1e-18  # smallest squared leg length in the abad plane [m²] (REACH_MARGIN²)
@@ -27,7 +31,27 @@ def leg_fk(q: np.ndarray, geo: LegGeometry) -> np.ndarray:
     """q: (4, 3) joint angles (abad, hip, knee) [rad] -> (4, 3) foot centres relative to the
     abad axis origins, trunk frame [m]."""
     q = np.asarray(q, dtype=float)
+    if not geo.analytic:
+        return np.stack([chain_ik.chain_fk(_chain(geo, i), q[i])[0] for i in range(len(q))]) - geo.hip_pos_b
     return _leg_fk(q, geo.side * geo.abad_offset, geo.thigh_length, geo.shank_length)
+
+
+def _chain(geo: LegGeometry, leg: int) -> chain_ik.LegChain:
+    """The numeric-IK chain of one leg of a non-analytic geometry."""
+    return chain_ik.LegChain(geo.chain_anchor_b[leg], geo.chain_axis_b[leg], geo.chain_foot_b[leg],
+                             geo.q_lower[leg], geo.q_upper[leg])
+
+
+def _chain_ik(p: np.ndarray, geo: LegGeometry) -> tuple[np.ndarray, np.ndarray]:
+    """leg_ik for a non-analytic geometry: rows r of p (relative to the hips) solved on leg r % 4,
+    each warm-started from that leg's last solution."""
+    n = len(geo.side)
+    q, reachable = np.empty_like(p), np.empty(len(p), dtype=bool)
+    for r in range(len(p)):
+        leg = r % n
+        q[r], reachable[r], _ = chain_ik.chain_ik(_chain(geo, leg), p[r] + geo.hip_pos_b[leg], geo.chain_q_last[leg])
+        geo.chain_q_last[leg] = q[r]
+    return q, reachable
 
 
 @njit(cache=True)
@@ -58,8 +82,10 @@ def leg_ik(p: np.ndarray, geo: LegGeometry) -> tuple[np.ndarray, np.ndarray]:
     Returns q: (4k, 3) joint angles [rad] (knee bent backwards) and reachable: (4k,) bool, False
     where the target had to be clamped onto the workspace boundary.
     """
-    d_min, d_max = reach_limits(geo)
     p = np.ascontiguousarray(p, dtype=float)
+    if not geo.analytic:
+        return _chain_ik(p, geo)
+    d_min, d_max = reach_limits(geo)
     sets = len(p) // len(geo.side)
     y0 = np.tile(geo.side * geo.abad_offset, sets)
     return leg_ik_rows(p, y0, geo.thigh_length, geo.shank_length, np.tile(d_min, sets), np.tile(d_max, sets))
@@ -99,6 +125,8 @@ def leg_jacobian(q: np.ndarray, geo: LegGeometry) -> np.ndarray:
     ∂z/∂θk = l2 sin(θh + θk), so ∂p/∂θa = (0, -p_z, p_y), ∂p/∂θh = (z, s·x, -c·x) and
     ∂p/∂θk = (-l2 cos(θh + θk), -s·l2 sin(θh + θk), c·l2 sin(θh + θk)), c, s = cos θa, sin θa."""
     q = np.asarray(q, dtype=float)
+    if not geo.analytic:
+        return np.stack([chain_ik.chain_fk(_chain(geo, i), q[i])[1] for i in range(len(q))])
     return _leg_jacobian(q, geo.side * geo.abad_offset, geo.thigh_length, geo.shank_length)
 
 

@@ -26,7 +26,7 @@ from numba import njit
 
 from legsim.core.leg_geometry import LegGeometry
 from legsim.task.gait import GaitParams, is_stance, leg_phase, swing_progress_of
-from legsim.task.kinematics import leg_ik_rows, reach_limits
+from legsim.task.kinematics import leg_ik, leg_ik_rows, reach_limits
 from legsim.task.placement import raibert_touchdown, yaw_velocity
 from legsim.task.swing import swing_point
 
@@ -130,7 +130,10 @@ class TrotPlanner:
     def joint_targets(self, foot_h: np.ndarray) -> np.ndarray:
         """(8, 3) foot targets (the four legs now and one tick later), used as trunk-frame targets
         -> (8, 3) joint angles within the joint limits [rad]."""
-        q, _ = leg_ik_rows(foot_h - self._hip8, *self._ik8)
+        if self.geo.analytic:
+            q, _ = leg_ik_rows(foot_h - self._hip8, *self._ik8)
+        else:  # legs of another layout: the numeric IK
+            q, _ = leg_ik(foot_h - self._hip8, self.geo)
         return np.minimum(np.maximum(q, self._q_lower8), self._q_upper8)
 
 
