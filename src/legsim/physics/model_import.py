@@ -150,12 +150,12 @@ def foot_links(spec: mujoco.MjSpec, tree: JointTree, mapping: dict[str, str], fe
             children = [c for c in body.bodies if not c.joints]
             if not children:
                 break
-            body = children[-1] if len(children) == 1 else _lowest_sphere_body(children)
+            body = children[-1] if len(children) == 1 else _foot_like_body(children)
         out[leg] = body.name
     return out
 
 
-def _lowest_sphere_body(bodies):
+def _foot_like_body(bodies):
     """Of several fixed child links, the one carrying a sphere (a foot), else the last."""
     with_sphere = [b for b in bodies if any(g.type == SPHERE for g in b.geoms)]
     return (with_sphere or bodies)[-1]

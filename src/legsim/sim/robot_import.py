@@ -95,6 +95,3 @@ def _defaults(desc: ImportedDescription) -> dict:
     tables["robot"] = robot
     tables.update(motor_defaults(desc.effort_nm, desc.velocity_rad_s))
     return tables
-
-
-
