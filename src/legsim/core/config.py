@@ -22,6 +22,7 @@ from legsim.core.config_base import (
     check_range,
     field,
 )
+from legsim.core.config_biped import BipedConfig
 from legsim.core.config_bus import BusesConfig
 from legsim.core.config_estimator import EstimationConfig, check_estimator_rate
 from legsim.core.config_faults import FaultConfig
@@ -47,6 +48,7 @@ class SimConfig(Section):
 
 
 class RobotConfig(Section):
+    source: str = field("builtin:quadruped", "-", "robot: builtin:<name> (legsim robots) or a .urdf/.xml path")
     body_mass: Num = field(6.5, "kg", "trunk mass (box inertia)", gt=0, le=500)
     body_size: tuple[Num, Num, Num] = field((0.40, 0.20, 0.10), "m", "trunk box length, width, height")
     hip_offset_x: Num = field(0.19, "m", "abad axis position from trunk centre along x", gt=0, le=2)
@@ -345,6 +347,7 @@ class Config(Section):
     sensors: SensorsConfig = SensorsConfig()
     buses: BusesConfig = BusesConfig()
     estimation: EstimationConfig = EstimationConfig()
+    biped: BipedConfig = BipedConfig()
     faults: tuple[FaultConfig, ...] = field((), "-", "scheduled faults and pushes, e.g. [{ at_s = 3.0, kind = \"leg_failure\", leg = \"RL\" }]")
 
     @model_validator(mode="before")

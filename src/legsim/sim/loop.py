@@ -67,6 +67,10 @@ class RunOutcome:
 
 def run(cfg: Config, rng: np.random.Generator, progress: ProgressCallback | None = None) -> RunOutcome:
     """Simulate ``cfg`` from the standing pose. ``rng`` is the run's only source of randomness."""
+    if cfg.robot.source == "builtin:biped":  # the biped has its own loop (sim/biped_loop.py)
+        from legsim.sim.biped_loop import run_biped
+
+        return run_biped(cfg, rng, progress)
     loop = Loop(assemble(cfg), rng)
     wall_start = time.perf_counter()
     trace = None

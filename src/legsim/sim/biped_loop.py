@@ -1,0 +1,170 @@
+"""The biped's loop: plant truth -> walker (100 Hz) -> joint controller (1 kHz) -> motors.
+
+Sensing: the joint controller reads encoder angles (sensors.encoder: white noise from the run's
+generator, then quantised to 2π/2^bits, when enabled); the walker sees the true COM, its velocity,
+the torso yaw and the contact forces' COP (the realism layer's robot side, buses and estimators
+are built for the quadruped's legs and are not used here). Every physics step the contact layer
+and motors step; on control ticks the joint controller runs with the gravity feed-forward of the
+stance feet's sole corners; on log ticks a row with the stability state (measured ZMP, its margin
+inside the support polygon of the loaded feet) is recorded.
+"""
+
+import time
+from typing import Callable
+
+import numpy as np
+
+from legsim.control.base import JointFeedback, JointReference
+from legsim.control.feedforward import gravity_feedforward
+from legsim.core.biped_layout import POINTS_PER_FOOT
+from legsim.core.config import Config
+from legsim.core.errors import SimulationDiverged
+from legsim.core.rotations import body_z_axis
+from legsim.sim.biped_assemble import BipedRig, assemble_biped
+from legsim.sim.biped_metrics import biped_summary
+from legsim.task.balance import center_of_pressure, convex_hull, polygon_margin
+
+LOADED_FOOT_N = 1.0  # [N] a foot whose contact forces sum above this belongs to the support polygon
+INSIDE_MARGIN_M = 0.002  # [m] the ZMP counts as inside when at least this far from the polygon's edge
+COLUMNS = ("time_s", "torso_x", "torso_y", "torso_z", "com_x", "com_y", "com_z", "com_ref_x", "com_ref_y",
+           "zmp_x", "zmp_y", "zmp_ref_x", "zmp_ref_y", "zmp_margin_m", "zmp_inside", "fz_left", "fz_right",
+           "tracking_rms_rad", "tau_peak_nm")
+
+
+def run_biped(cfg: Config, rng: np.random.Generator, progress: Callable[[float], None] | None = None):
+    """Simulate the biped scenario ``cfg``; returns a sim.loop.RunOutcome."""
+    from legsim.sim.loop import RunOutcome
+
+    loop = BipedLoop(assemble_biped(cfg), rng)
+    wall = time.perf_counter()
+    status, message = loop.run(progress)
+    wall_s = time.perf_counter() - wall
+    columns = {name: np.array(values) for name, values in zip(COLUMNS, zip(*loop.rows))} if loop.rows else {}
+    summary = biped_summary(cfg, columns, loop, status, wall_s)
+    return RunOutcome(status, message, columns, summary)
+
+
+class BipedLoop:
+    def __init__(self, rig: BipedRig, rng: np.random.Generator):
+        self.rig, cfg = rig, rig.cfg
+        self.rng = rng
+        enc = cfg.sensors.encoder
+        self.encoder_noise = enc.noise_std_rad if enc.enabled else 0.0
+        self.encoder_lsb = 2 * np.pi / 2**enc.resolution_bits if enc.enabled else 0.0
+        s = cfg.sim
+        self.dt = s.physics_dt
+        self.control_every, self.planner_every = round(s.control_dt / s.physics_dt), round(s.planner_dt / s.physics_dt)
+        self.log_every, self.n_steps = round(s.log_dt / s.physics_dt), round(s.duration_s / s.physics_dt)
+        self.controller = rig.controller
+        self.controller.reset()
+        plant = rig.plant
+        plant.set_state(rig.qpos0)
+        self.truth = plant.state
+        self.trunk = plant.model.body("trunk").id
+        n = 12
+        self.ref, self.fb = JointReference.zeros(n), JointFeedback.zeros(n)
+        self.q_prev = rig.qpos0[plant.qpos_idx].copy()
+        self.torque, self.ff = np.zeros(n), np.zeros(n)
+        self.plan = None
+        self.com_prev: np.ndarray | None = None
+        self.com_vel = np.zeros(3)
+        self.rows: list[tuple] = []
+        self.fell_at_s: float | None = None
+        self.err_sq, self.err_n, self.tau_peak = 0.0, 0, 0.0
+        self.tau_sq, self.saturated = 0.0, 0
+        self.zmp_meas = np.full(2, np.nan)
+        self.cos_tilt = float(np.cos(np.deg2rad(cfg.fall.tilt_deg)))
+        self.steps_done = 0
+
+    def run(self, progress) -> tuple[str, str | None]:
+        every = max(1, round(0.1 / self.dt))
+        try:
+            for k in range(self.n_steps):
+                if self._step(k):
+                    return "fell", f"fell at t = {self.fell_at_s:.3f} s"
+                if progress is not None and (k + 1) % every == 0:
+                    progress((k + 1) * self.dt)
+        except SimulationDiverged as err:
+            return "diverged", str(err)
+        return "ok", None
+
+    def _step(self, k: int) -> bool:
+        plant, t = self.rig.plant, k * self.dt
+        plant.begin_step()
+        self._pushes(t)
+        if k % self.control_every == 0:
+            if k % self.planner_every == 0:
+                self._replan(t)
+            self._control(t)
+        plant.finish_step(self.torque)
+        self.steps_done = k + 1
+        if k % self.log_every == 0:
+            self._record(t)
+        return k % self.planner_every == 0 and self.rig.cfg.fall.enabled and self._fallen(t)
+
+    def _pushes(self, t: float) -> None:
+        """Pushes from the fault schedule (kind = "push"): force_n along direction_deg for duration_s."""
+        for f in self.rig.cfg.faults:
+            if f.kind != "push":
+                continue
+            if abs(t - f.at_s) < 0.5 * self.dt:
+                angle = np.deg2rad(f.direction_deg)
+                self.rig.plant.set_trunk_force(f.force_N * np.array([np.cos(angle), np.sin(angle), 0.0]))
+            elif abs(t - (f.at_s + f.duration_s)) < 0.5 * self.dt:
+                self.rig.plant.set_trunk_force(np.zeros(3))
+
+    def _replan(self, t: float) -> None:
+        d, dt = self.rig.plant.data, self.rig.cfg.sim.planner_dt
+        com = d.subtree_com[self.trunk].copy()
+        if self.com_prev is not None:
+            self.com_vel = (com - self.com_prev) / dt
+        self.com_prev = com
+        self._measure_zmp()
+        self.plan = self.rig.walker.update(t, com[:2], self.com_vel[:2], self.zmp_meas, float(self.truth.base_rpy[2]))
+
+    def _measure_zmp(self) -> float:
+        """COP of the contact forces into zmp_meas; returns its margin in the loaded feet's polygon [m]."""
+        plant = self.rig.plant
+        forces, points = plant.contact_force_w, plant.point_w
+        self.zmp_meas, _ = center_of_pressure(points, forces)
+        per_foot = forces[:, 2].reshape(2, POINTS_PER_FOOT).sum(axis=1)
+        loaded = np.repeat(per_foot > LOADED_FOOT_N, POINTS_PER_FOOT)
+        corners = self.truth.foot_pos_w[loaded, :2]
+        return polygon_margin(convex_hull(corners), self.zmp_meas) if len(corners) else -np.inf
+
+    def _control(self, t: float) -> None:
+        plan, ref, fb, truth = self.plan, self.ref, self.fb, self.truth
+        elapsed = t - plan.time_s
+        np.add(plan.q_ref, plan.qd_ref * elapsed, out=ref.q)
+        ref.qd[:] = plan.qd_ref
+        fb.q[:] = truth.q
+        if self.encoder_lsb:
+            fb.q += self.encoder_noise * self.rng.standard_normal(12)
+            fb.q[:] = np.round(fb.q / self.encoder_lsb) * self.encoder_lsb
+        fb.qd[:] = (fb.q - self.q_prev) / self.rig.cfg.sim.control_dt
+        self.q_prev[:] = fb.q
+        if self.rig.cfg.control.feedforward != "none":
+            stance = np.repeat(plan.stance, POINTS_PER_FOOT)
+            gravity_feedforward(truth.bias, truth.foot_jac_w, stance, self.rig.desc.total_mass, self.rig.plant.dof_idx,
+                                out=self.ff)
+        self.torque = self.controller.step(ref, fb, self.ff)
+        self.err_sq += self.controller.error_sq
+        self.err_n += 12
+        self.tau_peak = max(self.tau_peak, float(np.max(np.abs(self.torque))))
+
+    def _fallen(self, t: float) -> bool:
+        truth, terrain = self.truth, self.rig.plant.terrain
+        height = float(terrain.signed_distance(truth.base_pos_w))
+        if float(body_z_axis(truth.base_quat) @ terrain.normal_w) < self.cos_tilt or height < self.rig.cfg.fall.min_height:
+            self.fell_at_s = t
+            return True
+        return False
+
+    def _record(self, t: float) -> None:
+        d, truth, plan = self.rig.plant.data, self.truth, self.plan
+        margin = self._measure_zmp()
+        com = d.subtree_com[self.trunk]
+        fz = self.rig.plant.contact_force_w[:, 2].reshape(2, POINTS_PER_FOOT).sum(axis=1)
+        rms = np.sqrt(self.err_sq / self.err_n) if self.err_n else 0.0
+        self.rows.append((t, *truth.base_pos_w, *com, *plan.com_ref[:2], *self.zmp_meas, *plan.zmp_ref, margin,
+                          float(margin >= INSIDE_MARGIN_M), *fz, rms, self.tau_peak))

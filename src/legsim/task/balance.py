@@ -1,0 +1,68 @@
+"""Balance quantities of a biped from the contact forces: centre of pressure (the measured ZMP),
+the support polygon, the ZMP's margin inside it, and the capture point.
+
+    p = Σ_i F_z,i r_i / Σ_i F_z,i          (COP of the contact points r_i, horizontal)
+    ξ = x + ẋ / ω,  ω = √(g / z_c)         (capture point / divergent component of motion)
+
+The support polygon is the convex hull of the sole corners of every foot that carries load; the
+margin is the signed distance from p to its boundary (> 0 inside). The COP of compressive forces
+always lies in the hull of the loaded points, so margin 0 means the foot has rolled onto an edge.
+"""
+
+import numpy as np
+
+from legsim.core.constants import GRAVITY
+
+
+def center_of_pressure(points_w: np.ndarray, forces_w: np.ndarray) -> tuple[np.ndarray, float]:
+    """points_w, forces_w: (n, 3) contact points [m] and forces on the robot [N], world.
+    Returns the COP (2,) [m] (NaN without load) and the total normal force [N]."""
+    fz = np.maximum(forces_w[:, 2], 0.0)
+    total = float(fz.sum())
+    if total <= 0.0:
+        return np.full(2, np.nan), 0.0
+    return fz @ points_w[:, :2] / total, total
+
+
+def convex_hull(points_xy: np.ndarray) -> np.ndarray:
+    """(m, 2) hull vertices counter-clockwise (Andrew's monotone chain) of points (n, 2) [m]."""
+    pts = sorted(map(tuple, np.asarray(points_xy, dtype=float)))
+    if len(pts) <= 2:
+        return np.array(pts)
+
+    def half(seq):
+        out = []
+        for p in seq:
+            while len(out) >= 2 and _cross(out[-2], out[-1], p) <= 0.0:
+                out.pop()
+            out.append(p)
+        return out[:-1]
+
+    return np.array(half(pts) + half(reversed(pts)))
+
+
+def _cross(o, a, b) -> float:
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+
+def polygon_margin(hull: np.ndarray, point: np.ndarray) -> float:
+    """Signed distance [m] from point (2,) to the boundary of a counter-clockwise convex polygon
+    (m, 2): > 0 inside, < 0 outside (−inf for fewer than 3 vertices or a NaN point)."""
+    if len(hull) < 3 or not np.all(np.isfinite(point)):
+        return -np.inf
+    edges = np.roll(hull, -1, axis=0) - hull
+    normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1) / np.linalg.norm(edges, axis=1, keepdims=True)
+    inside = np.einsum("ij,ij->i", normals, point - hull)
+    if np.all(inside >= 0.0):
+        return float(inside.min())
+    return -float(np.min(np.linalg.norm(_closest_on_edges(hull, edges, point) - point, axis=1)))
+
+
+def _closest_on_edges(hull, edges, point):
+    s = np.clip(np.einsum("ij,ij->i", point - hull, edges) / np.einsum("ij,ij->i", edges, edges), 0.0, 1.0)
+    return hull + s[:, None] * edges
+
+
+def capture_point(com_xy: np.ndarray, com_vel_xy: np.ndarray, com_height_m: float) -> np.ndarray:
+    """ξ = x + ẋ/ω (2,) [m], ω = √(g/z_c)."""
+    return com_xy + com_vel_xy / np.sqrt(GRAVITY / com_height_m)

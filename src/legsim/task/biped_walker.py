@@ -1,0 +1,147 @@
+"""The biped's walking pattern at the planner rate: footsteps -> ZMP reference -> preview control
+(COM) -> swing feet -> leg IK -> joint references, with capture-point feedback on the ZMP
+reference and an ankle strategy on the stance feet.
+
+Every planner tick (dt) for a walk straight ahead on a plane ``ground_height``:
+1. the footstep plan's ZMP reference over the preview horizon, corrected by the capture-point
+   error: p_ref' = p_ref + k_ξ (ξ_meas − ξ_ref) (ξ_ref from the preview state, ξ_meas measured);
+2. one preview step of the cart-table model: the COM reference (x, y) [m], its height ``com_height``
+   above the ground under it;
+3. the feet: stance feet on their footholds, the swing foot on biped_swing's trajectory, soles
+   parallel to the ground; heading hold: the swing sole turns to world yaw 0 given the measured
+   torso yaw, and a stance sole's yaw relative to the torso returns to 0 (turning the torso back);
+4. ankle strategy: the stance ankles' pitch/roll offsets integrate k_a (p_ref' − p_meas) (a ZMP
+   behind its reference tips the soles toe-down, which moves the COP forwards);
+5. the torso upright with its origin ``com_offset`` below the COM reference; IK per leg.
+The joint references come one tick late so that q̇_ref is the slope to the next tick's pattern.
+"""
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from legsim.core.biped_geometry import BipedLegGeometry
+from legsim.task.balance import capture_point
+from legsim.task.biped_ik import leg_ik, rot_x, rot_y, rot_z
+from legsim.task.biped_swing import swing_position
+from legsim.task.footsteps import FootstepPlan, plan_footsteps, step_at, zmp_reference
+from legsim.task.zmp_preview import preview_gains, preview_step, zmp_of
+
+ANKLE_OFFSET_LIMIT = 0.15  # [rad] bound on the ankle-strategy offsets
+YAW_TAU_S = 0.15  # [s] time constant of the heading hold
+
+
+@dataclass(frozen=True)
+class WalkParams:
+    """speed [m/s]; step_s, double_support_fraction, step_width [m], step_height [m], start_s [s],
+    end_s [s] (no step ends later), com_height [m], preview_s [s], preview_r, capture_gain [-],
+    ankle_gain [rad/(m·s)]."""
+
+    speed: float
+    step_s: float
+    double_support_fraction: float
+    step_width: float
+    step_height: float
+    start_s: float
+    end_s: float
+    com_height: float
+    preview_s: float
+    preview_r: float
+    capture_gain: float
+    ankle_gain: float
+
+
+@dataclass
+class BipedPlan:
+    """One planner tick: time_s [s]; q_ref, qd_ref (12,) [rad, rad/s]; stance (2,) bool; com_ref
+    (3,), zmp_ref (2,) [m] world; swing foot index or -1."""
+
+    time_s: float
+    q_ref: np.ndarray
+    qd_ref: np.ndarray
+    stance: np.ndarray
+    com_ref: np.ndarray
+    zmp_ref: np.ndarray
+
+
+class BipedWalker:
+    """The pattern generator's state: footstep plan, cart-table state, ankle offsets."""
+
+    def __init__(self, params: WalkParams, geo: BipedLegGeometry, dt: float, com_offset: np.ndarray,
+                 ground_height: Callable[[float, float], float], slope_pitch_rad: float = 0.0):
+        self.p, self.geo, self.dt = params, geo, dt
+        self.com_offset = np.asarray(com_offset, dtype=float)  # COM minus torso origin (3,) [m]
+        self.ground = ground_height
+        self.sole_rot = rot_y(-slope_pitch_rad)  # soles parallel to a plane rising along +x
+        self.gains = preview_gains(dt, params.com_height, params.preview_s, r=params.preview_r)
+        self.omega = np.sqrt(9.81 / params.com_height)
+        self.plan: FootstepPlan = plan_footsteps(params.speed, params.step_s, params.double_support_fraction,
+                                                 params.step_width, params.start_s, params.end_s)
+        self.cart = np.zeros((2, 3))
+        self.cart[:, 0] = self.plan.feet_xy[0].mean(axis=0)
+        self.ankle_offset = np.zeros((2, 2))  # per leg: pitch, roll [rad]
+        self.yaw_rel = np.zeros(2)  # per foot: sole yaw relative to the torso's reference [rad]
+        self._next: tuple | None = None
+
+    def update(self, t: float, com_xy: np.ndarray, com_vel_xy: np.ndarray, zmp_meas: np.ndarray,
+               torso_yaw: float) -> BipedPlan:
+        """The pattern at tick time t [s] given the measured COM (2,) [m], its velocity (2,)
+        [m/s], the measured ZMP (2,) [m] (NaN while airborne) and the torso's yaw [rad]."""
+        p = self.p
+        future = zmp_reference(self.plan, t + self.dt * np.arange(1, self.gains.horizon + 1))
+        xi_ref = self.cart[:, 0] + self.cart[:, 1] / self.omega
+        xi_err = capture_point(com_xy, com_vel_xy, p.com_height) - xi_ref
+        zmp_cmd = zmp_of(self.gains, self.cart) + p.capture_gain * xi_err
+        future = future + p.capture_gain * xi_err
+        self.cart = preview_step(self.gains, self.cart, future)
+        stance, feet = self._feet(t + self.dt)
+        self._turn_feet(stance, torso_yaw)
+        if np.all(np.isfinite(zmp_meas)) and p.ankle_gain > 0:
+            err = zmp_cmd - zmp_meas
+            step = p.ankle_gain * self.dt * np.array([err[0], -err[1]])
+            self.ankle_offset[stance] = np.clip(self.ankle_offset[stance] + step, -ANKLE_OFFSET_LIMIT, ANKLE_OFFSET_LIMIT)
+            self.ankle_offset[~stance] *= 0.9  # swing ankle returns to the pattern
+        com = np.array([*self.cart[:, 0], p.com_height + self.ground(*self.cart[:, 0])])
+        q_next = self._joints(com, feet)
+        previous = self._next if self._next is not None else (t, q_next, stance, com, zmp_cmd)
+        self._next = (t + self.dt, q_next, stance, com, zmp_cmd)
+        t0, q0, stance0, com0, zmp0 = previous
+        return BipedPlan(t, q0, (q_next - q0) / self.dt, stance0, com0, zmp0)
+
+    def _feet(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """(stance (2,) bool, soles (2, 3) world [m]) at time t."""
+        plan, p = self.plan, self.p
+        k, since = step_at(plan, t)
+        stance = np.ones(2, dtype=bool)
+        if k < 0 or k >= plan.n_steps:
+            return stance, self._on_ground(plan.feet_xy[0 if k < 0 else -1])
+        feet = self._on_ground(plan.feet_xy[k])
+        single = since - plan.double_support_s
+        if single >= 0.0:
+            swing = 1 - plan.support[k]
+            stance[swing] = False
+            s = single / (plan.step_s - plan.double_support_s)
+            target = self._on_ground(plan.feet_xy[k + 1])[swing]
+            feet[swing] = swing_position(feet[swing], target, s, p.step_height)
+        return stance, feet
+
+    def _turn_feet(self, stance: np.ndarray, torso_yaw: float) -> None:
+        """Heading hold: the swing sole turns to world yaw 0 (relative −ψ_measured), a stance sole's
+        relative yaw returns to 0, which turns the torso back to the heading; both first-order, YAW_TAU_S."""
+        rate = min(1.0, self.dt / YAW_TAU_S)
+        target = np.where(stance, 0.0, -torso_yaw)
+        self.yaw_rel += rate * (target - self.yaw_rel)
+
+    def _on_ground(self, xy: np.ndarray) -> np.ndarray:
+        """(n, 3) points on the ground under xy (n, 2) [m]."""
+        return np.array([[x, y, self.ground(x, y)] for x, y in xy])
+
+    def _joints(self, com: np.ndarray, feet: np.ndarray) -> np.ndarray:
+        torso = com - self.com_offset
+        q = np.empty(12)
+        for leg in range(2):
+            pitch, roll = self.ankle_offset[leg]
+            rot = rot_z(self.yaw_rel[leg]) @ self.sole_rot @ rot_y(pitch) @ rot_x(roll)
+            q[6 * leg:6 * leg + 6], _ = leg_ik(feet[leg] - torso, rot, self.geo, leg)
+        return q
