@@ -41,7 +41,7 @@ class BipedConfig(Section):
     walk_start_s: Num = field(0.5, "s", "first step's double support begins", ge=0)
     preview_s: Num = field(1.6, "s", "ZMP preview horizon (Kajita 2003)", gt=0, le=5)
     preview_r: Num = field(1e-8, "-", "jerk weight R of the preview cost (ZMP error weight Q = 1)", gt=0)
-    capture_gain: Num = field(0.0, "-", "capture-point feedback: ZMP ref += k (ξ_meas − ξ_ref)", ge=0, le=10)
+    capture_gain: Num = field(0.3, "-", "capture-point feedback: ZMP ref += k (ξ_meas − ξ_ref)", ge=0, le=10)
     ankle_gain: Num = field(0.0, "rad/(m*s)", "ankle strategy: stance ankle rate per metre of ZMP error", ge=0, le=1000)
 
     @model_validator(mode="after")

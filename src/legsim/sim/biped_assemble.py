@@ -82,12 +82,15 @@ def _standing_qpos(cfg: Config, desc: BipedDescription, plant: Plant, ground, sl
     offset = np.array([0.0, 0.0, 0.0])
     qpos = np.zeros(plant.model.nq)
     qpos[3] = 1.0
-    for _ in range(3):  # the COM offset depends on the leg posture it sets
+    for _ in range(50):  # the COM offset depends on the leg posture it sets: a fixed point
         torso = np.array([0.0, 0.0, b.com_height + ground(0.0, 0.0)]) - offset
         qpos[0:3] = torso
         for leg in range(2):
             q, _ = leg_ik(feet[leg] - torso, rot_y(-slope), desc.legs, leg)
             qpos[plant.qpos_idx[6 * leg:6 * leg + 6]] = q
         plant.set_state(qpos)
-        offset = plant.data.subtree_com[plant.model.body("trunk").id] - torso
+        new = plant.data.subtree_com[plant.model.body("trunk").id] - torso
+        if np.max(np.abs(new - offset)) < 1e-10:
+            break
+        offset = new
     return qpos, offset

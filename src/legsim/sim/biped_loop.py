@@ -75,6 +75,19 @@ class BipedLoop:
         self.zmp_meas = np.full(2, np.nan)
         self.cos_tilt = float(np.cos(np.deg2rad(cfg.fall.tilt_deg)))
         self.steps_done = 0
+        self.stance_points = np.ones(len(plant.site_ids), dtype=bool)
+        self._preload_motors()
+
+    def _preload_motors(self) -> None:
+        """Start with the winding currents that hold the standing pose (gravity feed-forward /
+        (Kt N)): with L/R = 3 ms a robot started at zero current sags and bounces first."""
+        plant = self.rig.plant
+        plant.begin_step()
+        torque = gravity_feedforward(self.truth.bias, self.truth.foot_jac_w, self.stance_points,
+                                     self.rig.desc.total_mass, plant.dof_idx)
+        motor = plant.motors.params
+        plant.motors.current[:] = torque / (motor.kt * motor.gear_ratio)
+        plant.motors.lagged_current[:] = plant.motors.current
 
     def run(self, progress) -> tuple[str, str | None]:
         every = max(1, round(0.1 / self.dt))
@@ -119,8 +132,9 @@ class BipedLoop:
         if self.com_prev is not None:
             self.com_vel = (com - self.com_prev) / dt
         self.com_prev = com
-        self._measure_zmp()
+        self.zmp_meas, _ = center_of_pressure(self.rig.plant.point_w, self.rig.plant.contact_force_w)
         self.plan = self.rig.walker.update(t, com[:2], self.com_vel[:2], self.zmp_meas, float(self.truth.base_rpy[2]))
+        self.stance_points = np.repeat(self.plan.stance, POINTS_PER_FOOT)
 
     def _measure_zmp(self) -> float:
         """COP of the contact forces into zmp_meas; returns its margin in the loaded feet's polygon [m]."""
@@ -144,8 +158,7 @@ class BipedLoop:
         fb.qd[:] = (fb.q - self.q_prev) / self.rig.cfg.sim.control_dt
         self.q_prev[:] = fb.q
         if self.rig.cfg.control.feedforward != "none":
-            stance = np.repeat(plan.stance, POINTS_PER_FOOT)
-            gravity_feedforward(truth.bias, truth.foot_jac_w, stance, self.rig.desc.total_mass, self.rig.plant.dof_idx,
+            gravity_feedforward(truth.bias, truth.foot_jac_w, self.stance_points, self.rig.desc.total_mass, self.rig.plant.dof_idx,
                                 out=self.ff)
         self.torque = self.controller.step(ref, fb, self.ff)
         self.err_sq += self.controller.error_sq
