@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from legsim.analysis.fopid_tuning import integer_order_pid, tune_fopid
+from legsim.analysis.biped_joint import biped_joint_index, biped_joint_setup
 from legsim.analysis.joint_loop import JointLoop, build_joint_loop, joint_index
 from legsim.analysis.margins import Margins, frequency_grid, loop_margins
 from legsim.analysis.plots import write_bode, write_step
@@ -86,9 +87,13 @@ def joint_analysis(
     tune the FOPID for this phase margin at crossover_hz [Hz] (default: the configured PID's
     crossover on the same joint) and compare it with the PID of the same bandwidth. Bad input is
     a LegsimInputError, raised before anything is built."""
-    joint = joint_index(joint_kind)
+    biped = cfg.robot.source == "builtin:biped"
+    joint = biped_joint_index(joint_kind) if biped else joint_index(joint_kind)
     _check_inputs(cfg, controller_kind, tune_pm, step_rad, delay_steps, crossover_hz)
-    model = assemble(cfg).joint_model
+    if biped:  # the biped's joints, held in the air (torso fixed: M's diagonal), and its motors
+        cfg, model, joint_names = biped_joint_setup(cfg)
+    else:
+        model, joint_names = assemble(cfg).joint_model, JOINT_NAMES
     omega = frequency_grid(cfg.sim.control_dt)
 
     def loop_of(case_cfg: Config, kind: str) -> JointLoop:
@@ -99,7 +104,7 @@ def joint_analysis(
         return LoopCase(label, loop, loop_margins(loop.response, omega), simulate_step(loop, step_rad))
 
     header = {
-        "controller": controller_kind, "joint": JOINT_NAMES[joint], "inertia_kgm2": float(model.inertia[joint]),
+        "controller": controller_kind, "joint": joint_names[joint], "inertia_kgm2": float(model.inertia[joint]),
         "motor_tau_e_s": cfg.motor.inductance / cfg.motor.resistance, "delay_steps": delay_steps,
         "control_dt_s": cfg.sim.control_dt, "step_rad": step_rad, "horizon_s": DEFAULT_HORIZON_S,
     }

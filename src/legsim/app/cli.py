@@ -17,6 +17,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from legsim import __version__
+from legsim.app.cli_biped import robot_overrides, study_app
 from legsim.app.report import summary_table
 from legsim.app.scenarios import builtin_scenarios, load_config
 from legsim.core.config import Config
@@ -128,12 +129,14 @@ def analyze_joint_command(
     delay_steps: Annotated[str, typer.Option(metavar="N", help="Transport delay, control samples.")] = "0",
     out: Annotated[Path, typer.Option(help="Folder that receives the analysis folder.")] = Path("runs"),
     as_json: Annotated[bool, typer.Option("--json", help="Print only the JSON object on stdout.")] = False,
+    robot: Annotated[Optional[str], typer.Option(help="biped: analyse the biped's joint (robot.source).")] = None,
 ) -> int:
     """Margins, crossover and step metrics of one joint loop (JSON and table), Bode and step plots
     in <out>/analyze-joint-<controller>-<UTC time>/ (its path is the last line printed)."""
     pm_deg, target_hz = _number("--tune-pm", tune_pm, float), _number("--crossover-hz", crossover_hz, float)
     step_rad, delay_n = _number("--step", step, float), _number("--delay-steps", delay_steps, int)
-    _, cfg = load_config(scenario, sets or [], None, None)
+    sets = [*(sets or []), *robot_overrides(robot)]
+    _, cfg = load_config(scenario, sets, None, None)
     _check_out_dir(out)
     from legsim.analysis.joint_analysis import (
         fill_analysis_folder,
@@ -151,6 +154,9 @@ def analyze_joint_command(
     typer.echo(text, nl=False)
     typer.echo(str(folder), err=as_json)
     return 0
+
+
+app.add_typer(study_app, name="study")
 
 
 @app.command("scenarios")

@@ -1,0 +1,48 @@
+"""Biped additions to the command line: ``--robot`` for analyze joint and ``legsim study fopid-vs-pid``."""
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from legsim.core.errors import LegsimInputError
+
+ROBOTS = {"quadruped": "builtin:quadruped", "biped": "builtin:biped"}
+study_app = typer.Typer(add_completion=False, help="Studies that measure a seed's claims.")
+
+
+def robot_overrides(robot: str | None) -> list[str]:
+    """``--set`` overrides selecting ``robot`` (None: none)."""
+    if robot is None:
+        return []
+    if robot not in ROBOTS:
+        raise LegsimInputError(f"--robot {robot!r}: choose {' or '.join(ROBOTS)}")
+    return [f'robot.source="{ROBOTS[robot]}"']
+
+
+@study_app.command("fopid-vs-pid")
+def fopid_vs_pid_command(
+    seeds: Annotated[str, typer.Option(metavar="N", help="Seeds of the walk comparison.")] = "10",
+    duration: Annotated[str, typer.Option(metavar="S", help="Simulated time of each walk, s.")] = "20",
+    out: Annotated[Path, typer.Option(help="Folder that receives the study folder.")] = Path("runs"),
+) -> int:
+    """Seed 001's FOPID-versus-PID claims on the biped: hip step, walk over seeds, ground stiffness
+    x5, thigh inertia ±30 %, FOPID memory length; table and study.json (folder: last line)."""
+    from legsim.app.cli import _check_out_dir, _number, _rich_table
+
+    n, duration_s = _number("--seeds", seeds, int), _number("--duration", duration, float)
+    if n < 1 or not 1.0 <= duration_s <= 600.0:
+        raise LegsimInputError("--seeds must be >= 1 and --duration in [1, 600] s")
+    _check_out_dir(out)
+    from rich.console import Console
+
+    from legsim.app.rundir import folder_name, publish
+    from legsim.app.study_fopid import HEADER, study, table_rows
+
+    result = study(n, duration_s, progress=lambda text: typer.echo(text, err=True))
+    text = json.dumps(result, indent=2)
+    folder = publish(out, folder_name("study-fopid-vs-pid"), lambda tmp: (tmp / "study.json").write_text(text))
+    Console(width=170).print(_rich_table("legsim study fopid-vs-pid (biped)", HEADER, table_rows(result)))
+    typer.echo(str(folder))
+    return 0
