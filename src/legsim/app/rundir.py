@@ -73,7 +73,8 @@ def fill_run_folder(folder: Path, cfg: Config, outcome: RunOutcome, traceback_te
         (folder / "error.txt").write_text(traceback_text, encoding="utf-8")
     if outcome.columns and len(outcome.columns["time_s"]):
         write_timeseries(folder / "timeseries.parquet", outcome.columns)
-        write_plots(folder / "plots", outcome.columns, cfg)
+        if cfg.robot.source != "builtin:biped":  # the plots draw the quadruped's signals
+            write_plots(folder / "plots", outcome.columns, cfg)
     (folder / "status").write_text(outcome.status + "\n", encoding="utf-8")
 
 

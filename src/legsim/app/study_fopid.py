@@ -59,7 +59,7 @@ def _walks(sets: list[str], seeds, duration_s: float, say, label: str) -> dict:
         say(f"walk {label}, seed {seed}")
         _, cfg = load_config("biped", sets, seed, duration_s)
         s = run(cfg, np.random.default_rng(seed)).summary
-        rows.append((s["status"] == "fell", s.get("joint_tracking_rms_rad", np.nan), s.get("zmp_margin_mean_m", np.nan),
+        rows.append((s["status"] == "fell", s.get("joint_rmse_rad", np.nan), s.get("zmp_margin_mean_m", np.nan),
                      s.get("peak_torque_cmd_Nm", np.nan), s.get("distance_m", np.nan), s.get("zmp_inside_fraction", np.nan)))
     falls, rmse, margin, peak, distance, inside = (np.array(c, dtype=float) for c in zip(*rows))
     return {"runs": len(rows), "falls": int(falls.sum()), "joint_rmse_rad": float(rmse.mean()),

@@ -13,8 +13,9 @@ def biped_summary(cfg, columns: dict, loop, status: str, wall_s: float) -> dict:
     sim_s = loop.steps_done * loop.dt
     out = {
         "status": status, "robot": "builtin:biped", "seed": cfg.sim.seed, "controller": cfg.control.joint,
-        "legsim_version": __version__, "fell_at_s": loop.fell_at_s, "duration_s": sim_s,
-        "wall_s": wall_s, "real_time_factor": sim_s / wall_s if wall_s > 0 else None,
+        "legsim_version": __version__, "fell": loop.fell_at_s is not None, "fell_at_s": loop.fell_at_s, "sim_time_s": sim_s,
+        "commanded_speed_mps": cfg.command.vx, "energy_J": loop.rig.plant.energy_J, "foot_slip_m": loop.rig.plant.slip_m,
+        "wall_time_s": wall_s, "realtime_factor": sim_s / wall_s if wall_s > 0 else None,
         "total_mass_kg": loop.rig.desc.total_mass,
     }
     if not columns:
@@ -24,13 +25,13 @@ def biped_summary(cfg, columns: dict, loop, status: str, wall_s: float) -> dict:
     x0 = columns["torso_x"][0]
     out.update({
         "distance_m": float(columns["torso_x"][-1] - x0),
-        "mean_speed_m_s": float((columns["torso_x"][-1] - x0) / max(t[-1], 1e-9)),
+        "mean_speed_mps": float((columns["torso_x"][-1] - x0) / max(t[-1], 1e-9)),
         "zmp_inside_fraction": float(np.mean(columns["zmp_inside"][walking])) if walking.any() else None,
         "zmp_margin_min_m": float(np.min(columns["zmp_margin_m"][walking])) if walking.any() else None,
         "zmp_margin_mean_m": float(np.mean(np.clip(columns["zmp_margin_m"][walking], -1, 1))) if walking.any() else None,
         "zmp_tracking_rms_m": float(np.sqrt(np.nanmean(np.sum((np.stack([columns["zmp_x"], columns["zmp_y"]], 1)
                                                       - np.stack([columns["zmp_ref_x"], columns["zmp_ref_y"]], 1)) ** 2, 1)))),
-        "joint_tracking_rms_rad": float(columns["tracking_rms_rad"][-1]),
+        "joint_rmse_rad": float(columns["tracking_rms_rad"][-1]),
         "peak_torque_cmd_Nm": float(columns["tau_peak_nm"][-1]),
         "final_height_m": float(columns["torso_z"][-1]),
     })

@@ -1,0 +1,43 @@
+"""The biped on the command line: ``analyze joint --robot biped`` (the seed's hip step) and bad input."""
+
+import json
+
+import numpy as np
+import pytest
+
+from legsim.app import cli
+
+
+def legsim(argv: list[str], capsys) -> tuple[int, str, str]:
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main(argv)
+    captured = capsys.readouterr()
+    return exit_info.value.code, captured.out, captured.err
+
+
+def test_hip_step_analysis_tunes_both_loops_to_65_degrees(tmp_path, capsys):
+    """analyze joint --robot biped --joint hip --tune-pm 65: the left hip pitch with the biped's
+    inertia (diag M: thigh + shank + foot about the hip axis, plus I_rotor N² = 1e-7·130²) and motor
+    lag L/R = 0.015/4.97 s; the tuned FOPID and the integer PID of the same crossover both at 65°."""
+    code, out, _ = legsim(["analyze", "joint", "biped", "--robot", "biped", "--joint", "hip", "--tune-pm", "65",
+                           "--json", "--out", str(tmp_path)], capsys)
+    assert code == 0
+    report = json.loads(out)
+    assert report["joint"] == "L_hip_pitch"
+    assert np.isclose(report["motor_tau_e_s"], 0.015 / 4.97)
+    assert 1e-7 * 130**2 < report["inertia_kgm2"] < 0.05
+    for loop in ("fopid", "pid_same_bandwidth"):
+        assert np.isclose(report[loop]["phase_margin_deg"], 65.0, atol=0.1)
+    assert np.isclose(report["fopid"]["crossover_hz"], report["pid_same_bandwidth"]["crossover_hz"], rtol=1e-3)
+
+
+@pytest.mark.parametrize("argv, word", [
+    (["analyze", "joint", "biped", "--robot", "hexapod"], "--robot"),
+    (["analyze", "joint", "biped", "--robot", "biped", "--joint", "elbow"], "elbow"),
+    (["study", "fopid-vs-pid", "--seeds", "0"], "--seeds"),
+])
+def test_bad_input_is_one_line_and_exit_2(argv, word, tmp_path, capsys):
+    code, out, err = legsim([*argv, "--out", str(tmp_path)], capsys)
+    assert code == 2
+    assert word in err and len(err.strip().splitlines()) == 1
+    assert not any(tmp_path.iterdir())
