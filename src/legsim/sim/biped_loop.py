@@ -13,6 +13,7 @@ import time
 from typing import Callable
 
 import numpy as np
+from numba import njit
 
 from legsim.control.base import JointFeedback, JointReference
 from legsim.control.feedforward import gravity_feedforward
@@ -22,13 +23,28 @@ from legsim.core.errors import SimulationDiverged
 from legsim.core.rotations import body_z_axis
 from legsim.sim.biped_assemble import BipedRig, assemble_biped
 from legsim.sim.biped_metrics import biped_summary
-from legsim.task.balance import center_of_pressure, convex_hull, polygon_margin
+from legsim.sim.control_io import accumulate_torque, interpolate_reference
+from legsim.task.balance import center_of_pressure, support_margin
 
 LOADED_FOOT_N = 1.0  # [N] a foot whose contact forces sum above this belongs to the support polygon
 INSIDE_MARGIN_M = 0.002  # [m] the ZMP counts as inside when at least this far from the polygon's edge
+NOISE_BLOCK = 1000  # control ticks of encoder noise drawn at once
 COLUMNS = ("time_s", "torso_x", "torso_y", "torso_z", "com_x", "com_y", "com_z", "com_ref_x", "com_ref_y",
            "zmp_x", "zmp_y", "zmp_ref_x", "zmp_ref_y", "zmp_margin_m", "zmp_inside", "fz_left", "fz_right",
            "tracking_rms_rad", "tau_peak_nm")
+
+
+@njit(cache=True)
+def read_encoders(q_true, noise, sigma, lsb, q_prev, inv_dt, fb_q, fb_qd):
+    """fb_q = round((q + σ·noise)/lsb)·lsb (lsb 0: q itself); fb_qd = (fb_q − q_prev)/dt; q_prev = fb_q.
+    (12,) [rad], [rad/s]; noise (12,) standard normal draws."""
+    for j in range(q_true.shape[0]):
+        q = q_true[j]
+        if lsb > 0.0:
+            q = np.round((q + sigma * noise[j]) / lsb) * lsb
+        fb_q[j] = q
+        fb_qd[j] = (q - q_prev[j]) * inv_dt
+        q_prev[j] = q
 
 
 def run_biped(cfg: Config, rng: np.random.Generator, progress: Callable[[float], None] | None = None):
@@ -51,6 +67,8 @@ class BipedLoop:
         enc = cfg.sensors.encoder
         self.encoder_noise = enc.noise_std_rad if enc.enabled else 0.0
         self.encoder_lsb = 2 * np.pi / 2**enc.resolution_bits if enc.enabled else 0.0
+        self._noise, self._draw = np.zeros((NOISE_BLOCK, 12)), NOISE_BLOCK
+        self.inv_control_dt = 1.0 / cfg.sim.control_dt
         s = cfg.sim
         self.dt = s.physics_dt
         self.control_every, self.planner_every = round(s.control_dt / s.physics_dt), round(s.planner_dt / s.physics_dt)
@@ -64,14 +82,16 @@ class BipedLoop:
         n = 12
         self.ref, self.fb = JointReference.zeros(n), JointFeedback.zeros(n)
         self.q_prev = rig.qpos0[plant.qpos_idx].copy()
-        self.torque, self.ff = np.zeros(n), np.zeros(n)
+        self.torque, self.ff, self.torque_prev = np.zeros(n), np.zeros(n), np.zeros(n)
+        self.torque_totals = np.zeros(3)  # Σ|Δτ| [N·m], peak |τ| [N·m], samples at the limit
+        self.saturation_level = rig.joint_model.torque_limit * (1.0 - 1e-9)
+        self.mass, self.dofs = rig.desc.total_mass, plant.dof_idx
         self.plan = None
         self.com_prev: np.ndarray | None = None
         self.com_vel = np.zeros(3)
         self.rows: list[tuple] = []
         self.fell_at_s: float | None = None
-        self.err_sq, self.err_n, self.tau_peak = 0.0, 0, 0.0
-        self.tau_sq, self.saturated = 0.0, 0
+        self.err_sq, self.err_n = 0.0, 0
         self.zmp_meas = np.full(2, np.nan)
         self.cos_tilt = float(np.cos(np.deg2rad(cfg.fall.tilt_deg)))
         self.steps_done = 0
@@ -143,27 +163,23 @@ class BipedLoop:
         self.zmp_meas, _ = center_of_pressure(points, forces)
         per_foot = forces[:, 2].reshape(2, POINTS_PER_FOOT).sum(axis=1)
         loaded = np.repeat(per_foot > LOADED_FOOT_N, POINTS_PER_FOOT)
-        corners = self.truth.foot_pos_w[loaded, :2]
-        return polygon_margin(convex_hull(corners), self.zmp_meas) if len(corners) else -np.inf
+        return support_margin(self.truth.foot_pos_w[loaded, :2], self.zmp_meas[0], self.zmp_meas[1])
 
     def _control(self, t: float) -> None:
         plan, ref, fb, truth = self.plan, self.ref, self.fb, self.truth
-        elapsed = t - plan.time_s
-        np.add(plan.q_ref, plan.qd_ref * elapsed, out=ref.q)
-        ref.qd[:] = plan.qd_ref
-        fb.q[:] = truth.q
-        if self.encoder_lsb:
-            fb.q += self.encoder_noise * self.rng.standard_normal(12)
-            fb.q[:] = np.round(fb.q / self.encoder_lsb) * self.encoder_lsb
-        fb.qd[:] = (fb.q - self.q_prev) / self.rig.cfg.sim.control_dt
-        self.q_prev[:] = fb.q
+        interpolate_reference(plan.q_ref, plan.qd_ref, t - plan.time_s, ref.q, ref.qd)
+        if self._draw == len(self._noise):  # encoder noise drawn a block of ticks at a time
+            self._noise[:] = self.rng.standard_normal(self._noise.shape)
+            self._draw = 0
+        read_encoders(truth.q, self._noise[self._draw], self.encoder_noise, self.encoder_lsb, self.q_prev,
+                      self.inv_control_dt, fb.q, fb.qd)
+        self._draw += 1
         if self.rig.cfg.control.feedforward != "none":
-            gravity_feedforward(truth.bias, truth.foot_jac_w, self.stance_points, self.rig.desc.total_mass, self.rig.plant.dof_idx,
-                                out=self.ff)
+            gravity_feedforward(truth.bias, truth.foot_jac_w, self.stance_points, self.mass, self.dofs, out=self.ff)
         self.torque = self.controller.step(ref, fb, self.ff)
         self.err_sq += self.controller.error_sq
         self.err_n += 12
-        self.tau_peak = max(self.tau_peak, float(np.max(np.abs(self.torque))))
+        accumulate_torque(self.torque, self.torque_prev, self.saturation_level, self.torque_totals)
 
     def _fallen(self, t: float) -> bool:
         truth, terrain = self.truth, self.rig.plant.terrain
@@ -180,4 +196,4 @@ class BipedLoop:
         fz = self.rig.plant.contact_force_w[:, 2].reshape(2, POINTS_PER_FOOT).sum(axis=1)
         rms = np.sqrt(self.err_sq / self.err_n) if self.err_n else 0.0
         self.rows.append((t, *truth.base_pos_w, *com, *plan.com_ref[:2], *self.zmp_meas, *plan.zmp_ref, margin,
-                          float(margin >= INSIDE_MARGIN_M), *fz, rms, self.tau_peak))
+                          float(margin >= INSIDE_MARGIN_M), *fz, rms, self.torque_totals[1]))

@@ -10,6 +10,7 @@ always lies in the hull of the loaded points, so margin 0 means the foot has rol
 """
 
 import numpy as np
+from numba import njit
 
 from legsim.core.constants import GRAVITY
 
@@ -66,3 +67,40 @@ def _closest_on_edges(hull, edges, point):
 def capture_point(com_xy: np.ndarray, com_vel_xy: np.ndarray, com_height_m: float) -> np.ndarray:
     """ξ = x + ẋ/ω (2,) [m], ω = √(g/z_c)."""
     return com_xy + com_vel_xy / np.sqrt(GRAVITY / com_height_m)
+
+
+@njit(cache=True)
+def support_margin(points_xy, px, py):
+    """polygon_margin of (px, py) [m] in the convex hull of points_xy (m, 2) [m], for the few points
+    of a support polygon (m ≤ ~16: every pair is tried as a hull edge). −inf for m < 3 or NaN p."""
+    m = points_xy.shape[0]
+    if m < 3 or not (np.isfinite(px) and np.isfinite(py)):
+        return -np.inf
+    inside, outside = np.inf, np.inf
+    is_inside = True
+    for i in range(m):
+        for j in range(m):
+            if i == j:
+                continue
+            ex, ey = points_xy[j, 0] - points_xy[i, 0], points_xy[j, 1] - points_xy[i, 1]
+            length = np.hypot(ex, ey)
+            if length <= 0.0:
+                continue
+            nx, ny = -ey / length, ex / length  # left normal: the hull lies left of a CCW edge i -> j
+            edge = True
+            for k in range(m):
+                if (points_xy[k, 0] - points_xy[i, 0]) * nx + (points_xy[k, 1] - points_xy[i, 1]) * ny < -1e-12:
+                    edge = False
+                    break
+            if not edge:
+                continue
+            d = (px - points_xy[i, 0]) * nx + (py - points_xy[i, 1]) * ny
+            inside = min(inside, d)
+            if d < 0.0:
+                is_inside = False
+                s = ((px - points_xy[i, 0]) * ex + (py - points_xy[i, 1]) * ey) / (length * length)
+                s = min(max(s, 0.0), 1.0)
+                outside = min(outside, np.hypot(points_xy[i, 0] + s * ex - px, points_xy[i, 1] + s * ey - py))
+    if inside == np.inf:  # all points on a line: no area
+        return -np.inf
+    return inside if is_inside else -outside
