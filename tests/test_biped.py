@@ -56,23 +56,23 @@ def test_stands_with_weight_on_both_feet():
 
 def test_walks_20_s():
     """`legsim run biped`: ≥ 2.5 m in 20 s at 0.15 m/s without falling; measured ZMP inside the
-    support polygon (≥ 2 mm from its edge) ≥ 97 % of the time (the issue's 99 %: see README)."""
+    support polygon (≥ 2 mm from its edge, sampled at 200 Hz) ≥ 99 % of the time."""
     out = _run("biped", 20.0)
     assert out.status == "ok", out.message
     s = out.summary
     assert s["distance_m"] >= 2.5
-    assert s["zmp_inside_fraction"] >= 0.97
+    assert s["zmp_inside_fraction"] >= 0.99
     assert abs(out.columns["torso_y"][-1]) < 0.25  # no sideways drift worth the name
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3, 4])
 def test_walks_over_seeds(seed):
     """Encoder noise from four other seeds: 4 s of walking, no fall, speed ≥ 80 % of the
-    command after the start, ZMP inside ≥ 97 %."""
+    command after the start, ZMP inside ≥ 99 %."""
     out = _run("biped", 4.0, seed=seed)
     assert out.status == "ok", out.message
     assert out.summary["distance_m"] >= 0.8 * 0.15 * (4.0 - 0.5 - 0.6)  # start 0.5 s, ~0.6 s of set-off
-    assert out.summary["zmp_inside_fraction"] >= 0.97
+    assert out.summary["zmp_inside_fraction"] >= 0.99
 
 
 def test_walks_up_the_5_degree_slope():
@@ -95,6 +95,6 @@ def _pushed(force_n: float):
 
 def test_survives_a_10_N_push_and_falls_at_25_N():
     """Lateral push for 0.1 s at 3 s while walking: 10 N (1 N·s) is survived, 25 N (2.5 N·s) is not
-    (threshold between 15 and 20 N: README)."""
+    (threshold between 17.5 and 20 N: README)."""
     assert _pushed(10.0).status == "ok"
     assert _pushed(25.0).status == "fell"

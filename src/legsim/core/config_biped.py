@@ -41,6 +41,9 @@ class BipedConfig(Section):
     walk_start_s: Num = field(0.5, "s", "first step's double support begins", ge=0)
     preview_s: Num = field(1.6, "s", "ZMP preview horizon (Kajita 2003)", gt=0, le=5)
     preview_r: Num = field(1e-8, "-", "jerk weight R of the preview cost (ZMP error weight Q = 1)", gt=0)
+    zmp_outward: Num = field(
+        0.015, "m", "single-support ZMP reference this far outside the foot centre (the joints' compliance "
+        "shortens the real sway: 15 mm keeps the measured ZMP off the outer sole edge)", ge=-0.05, le=0.05)
     capture_gain: Num = field(0.3, "-", "capture-point feedback: ZMP ref += k (ξ_meas − ξ_ref)", ge=0, le=10)
     ankle_gain: Num = field(0.0, "rad/(m*s)", "ankle strategy: stance ankle rate per metre of ZMP error", ge=0, le=1000)
 

@@ -67,7 +67,7 @@ def walk_params(cfg: Config) -> WalkParams:
         speed=cfg.command.vx, step_s=b.step_s, double_support_fraction=b.double_support_fraction,
         step_width=b.step_width, step_height=b.step_height, start_s=b.walk_start_s, end_s=cfg.sim.duration_s - 0.5,
         com_height=b.com_height, preview_s=b.preview_s, preview_r=b.preview_r, capture_gain=b.capture_gain,
-        ankle_gain=b.ankle_gain,
+        ankle_gain=b.ankle_gain, zmp_outward=b.zmp_outward,
     )
 
 

@@ -36,7 +36,7 @@ YAW_TAU_S = 0.15  # [s] time constant of the heading hold
 class WalkParams:
     """speed [m/s]; step_s, double_support_fraction, step_width [m], step_height [m], start_s [s],
     end_s [s] (no step ends later), com_height [m], preview_s [s], preview_r, capture_gain [-],
-    ankle_gain [rad/(m·s)]."""
+    ankle_gain [rad/(m·s)], zmp_outward [m] (single-support ZMP outside the foot centre)."""
 
     speed: float
     step_s: float
@@ -50,6 +50,7 @@ class WalkParams:
     preview_r: float
     capture_gain: float
     ankle_gain: float
+    zmp_outward: float = 0.0
 
 
 @dataclass
@@ -77,10 +78,11 @@ class BipedWalker:
         self.gains = preview_gains(dt, params.com_height, params.preview_s, r=params.preview_r)
         self.omega = np.sqrt(9.81 / params.com_height)
         self.plan: FootstepPlan = plan_footsteps(params.speed, params.step_s, params.double_support_fraction,
-                                                 params.step_width, params.start_s, params.end_s)
+                                                 params.step_width, params.start_s, params.end_s, params.zmp_outward)
         self.cart = np.zeros((2, 3))
         self.cart[:, 0] = self.plan.feet_xy[0].mean(axis=0)
         self.ankle_offset = np.zeros((2, 2))  # per leg: pitch, roll [rad]
+        self._zmp = zmp_reference(self.plan, dt * np.arange(int(np.ceil(params.end_s / dt)) + self.gains.horizon + 2))
         self.yaw_rel = np.zeros(2)  # per foot: sole yaw relative to the torso's reference [rad]
         self._next: tuple | None = None
 
@@ -89,7 +91,8 @@ class BipedWalker:
         """The pattern at tick time t [s] given the measured COM (2,) [m], its velocity (2,)
         [m/s], the measured ZMP (2,) [m] (NaN while airborne) and the torso's yaw [rad]."""
         p = self.p
-        future = zmp_reference(self.plan, t + self.dt * np.arange(1, self.gains.horizon + 1))
+        k = int(round(t / self.dt))
+        future = self._zmp_samples(k + 1, k + 1 + self.gains.horizon)
         xi_ref = self.cart[:, 0] + self.cart[:, 1] / self.omega
         xi_err = capture_point(com_xy, com_vel_xy, p.com_height) - xi_ref
         zmp_cmd = zmp_of(self.gains, self.cart) + p.capture_gain * xi_err
@@ -108,6 +111,13 @@ class BipedWalker:
         self._next = (t + self.dt, q_next, stance, com, zmp_cmd)
         t0, q0, stance0, com0, zmp0 = previous
         return BipedPlan(t, q0, (q_next - q0) / self.dt, stance0, com0, zmp0)
+
+    def _zmp_samples(self, start: int, stop: int) -> np.ndarray:
+        """(stop − start, 2) ZMP reference at ticks start..stop−1 (held after the plan) [m]."""
+        if stop <= len(self._zmp):
+            return self._zmp[start:stop]
+        extra = np.repeat(self._zmp[-1:], stop - len(self._zmp), axis=0)
+        return np.concatenate([self._zmp, extra])[start:stop]
 
     def _feet(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """(stance (2,) bool, soles (2, 3) world [m]) at time t."""

@@ -6,7 +6,8 @@ moves linearly from the previous support to the support foot of step k (left for
 single support on it while the other foot swings ``2·length`` ahead of where it was (the first
 step: ``length``), so the feet advance on average ``length`` per step and the robot at
 length/step_s [m/s]. After the last step the ZMP returns to the middle of the feet in one double
-support and stays there.
+support and stays there. The single-support ZMP may sit ``outward_m`` outside the support foot's
+centre: a wider planned sway, for a robot whose compliant joints sway less than planned.
 """
 
 from dataclasses import dataclass
@@ -41,8 +42,9 @@ class FootstepPlan:
 
 
 def plan_footsteps(speed_m_s: float, step_s: float, double_support_fraction: float, width_m: float,
-                   start_s: float, end_s: float) -> FootstepPlan:
-    """Steps of length speed·step_s from start_s until the last that ends by end_s [s]."""
+                   start_s: float, end_s: float, outward_m: float = 0.0) -> FootstepPlan:
+    """Steps of length speed·step_s from start_s until the last that ends by end_s [s]; the single-
+    support ZMP sits outward_m [m] outside the support foot's centre (away from the other foot)."""
     length = speed_m_s * step_s
     n = max(int(np.floor((end_s - start_s) / step_s)), 0)
     ds = double_support_fraction * step_s
@@ -57,7 +59,7 @@ def plan_footsteps(speed_m_s: float, step_s: float, double_support_fraction: flo
     for k in range(n):
         t0 = start_s + k * step_s
         t += [t0 + ds, t0 + step_s]
-        xy += [feet[k, support[k]]] * 2
+        xy += [feet[k, support[k]] + [0.0, np.sign(feet[k, support[k], 1]) * outward_m]] * 2
     t.append(start_s + n * step_s + ds)
     xy.append(feet[n].mean(axis=0))
     return FootstepPlan(start_s, step_s, ds, support, feet, np.array(t), np.array(xy))
