@@ -3,11 +3,14 @@
 1. hip step (biped held in the air): the FOPID tuned for ``pm_deg`` at the configured PID's crossover
    on L_hip_pitch (analyze joint --robot biped --joint hip --tune-pm 65) beside the integer PID of the
    same crossover and phase margin (λ = μ = 1, same structure): overshoot, 2 % settling, phase margin;
-2. the walk (`biped`, ``duration_s``) with both, every joint on the tuned gains, over ``seeds`` seeds:
-   joint RMSE, mean ZMP margin, peak torque, falls;
-3. robustness, seed 0: ground stiffness ×5 (contact.stiffness) and thigh inertia ±30 %;
-4. memory length of the FOPID, seed 0: Grünwald-Letnikov N = 20, 100, 500 and Oustaloup: tracking
-   and the controller's cost per control step (12 joints, timed here on this machine).
+2. the walk (`biped`, ``duration_s``) over ``seeds`` seeds, every joint on the same gains, for two
+   pairs: the PM-65° pair of (1), and the walking pair: the scenario's FOPID (kp 80, kd 1, μ 0.85)
+   beside the integer PID of the same crossover and phase margin on the hip model; joint RMSE, mean
+   ZMP margin, ZMP inside, peak torque, falls, distance;
+3. robustness of the walking pair, seed 0: ground stiffness ×5 (contact.stiffness) and thigh
+   inertia ±30 %;
+4. memory length of the walking FOPID, seed 0: Grünwald-Letnikov N = 20, 100, 500 and Oustaloup:
+   tracking and the controller's cost per control step (12 joints, timed here on this machine).
 """
 
 import time
@@ -40,16 +43,38 @@ def study(seeds: int, duration_s: float, pm_deg: float = 65.0, progress=None) ->
         "pid": [f"control.fopid.kp={report['pid_same_bandwidth']['kp']}", f"control.fopid.kd={report['pid_same_bandwidth']['kd']}",
                 "control.fopid.mu=1.0", "control.fopid.lam=1.0"],
     }
-    out = {"tuning": t, "hip_step": {
+    walking = _walking_pair(cfg)
+    out = {"tuning": t, "walking_pair": walking, "hip_step": {
         "fopid": {k: report["fopid"][k] for k in STEP_KEYS}, "pid": {k: report["pid_same_bandwidth"][k] for k in STEP_KEYS},
         "seed_001_claims": SEED_CLAIMS}}
-    out["walk"] = {name: _walks(sets, range(seeds), duration_s, say, name) for name, sets in controllers.items()}
+    pairs = {"PM 65°": controllers, "walking": {"fopid": [], "pid": walking["set"]}}
+    out["walk"] = {f"{pair}, {name}": _walks(sets, range(seeds), duration_s, say, f"{pair} {name}")
+                   for pair, sets_of in pairs.items() for name, sets in sets_of.items()}
     out["robustness"] = {label: {name: _walks(sets + extra, [0], duration_s, say, f"{name}, {label}")
-                                 for name, sets in controllers.items()} for label, extra in ROBUSTNESS}
-    out["memory"] = {label: _walks(controllers["fopid"] + extra, [0], duration_s, say, label)
-                     | {"cost_us_per_step": _cost_us(controllers["fopid"] + extra)} for label, extra in MEMORIES}
+                                 for name, sets in pairs["walking"].items()} for label, extra in ROBUSTNESS}
+    out["memory"] = {label: _walks(extra, [0], duration_s, say, label)
+                     | {"cost_us_per_step": _cost_us(extra)} for label, extra in MEMORIES}
     out["seeds"], out["duration_s"] = seeds, duration_s
     return out
+
+
+def _walking_pair(cfg) -> dict:
+    """The scenario's FOPID on the hip model (its phase margin and crossover) and the integer PID
+    (λ = μ = 1) of the same crossover and phase margin, as --set overrides for every joint."""
+    from legsim.analysis.biped_joint import biped_joint_index, biped_joint_setup
+    from legsim.analysis.fopid_tuning import integer_order_pid
+    from legsim.analysis.joint_loop import build_joint_loop
+    from legsim.sim.controllers import make_controller
+
+    report = joint_analysis(cfg, "fopid", "hip").report
+    pm, crossover_hz = report["phase_margin_deg"], report["crossover_hz"]
+    cfg, model, _ = biped_joint_setup(cfg)
+    joint = biped_joint_index("hip")
+    loop = build_joint_loop(cfg, model.inertia, make_controller(cfg, model, "fopid"), joint)
+    _, kp, kd = integer_order_pid(cfg, model, loop, pm, 2 * np.pi * crossover_hz)
+    return {"phase_margin_deg": pm, "crossover_hz": crossover_hz, "fopid_overshoot_pct": report["overshoot_pct"],
+            "pid_kp": kp, "pid_kd": kd,
+            "set": [f"control.fopid.kp={kp}", f"control.fopid.kd={kd}", "control.fopid.mu=1.0", "control.fopid.lam=1.0"]}
 
 
 def _walks(sets: list[str], seeds, duration_s: float, say, label: str) -> dict:
@@ -68,7 +93,7 @@ def _walks(sets: list[str], seeds, duration_s: float, say, label: str) -> dict:
 
 
 def _cost_us(sets: list[str]) -> float:
-    """Wall time of one controller step on 12 joints [µs], median of 5 batches of COST_CALLS."""
+    """Wall time of one controller step on 12 joints [µs], fastest of 5 batches of COST_CALLS."""
     from legsim.control.base import JointFeedback, JointReference
     from legsim.sim.biped_assemble import assemble_biped
     from legsim.sim.controllers import make_controller
@@ -85,7 +110,7 @@ def _cost_us(sets: list[str]) -> float:
             fb.q[:] = row
             controller.step(ref, fb, ff)
         batches.append((time.perf_counter() - start) / COST_CALLS * 1e6)
-    return float(np.median(batches))
+    return float(np.min(batches))
 
 
 def table_rows(result: dict) -> list[list[str]]:
@@ -98,10 +123,11 @@ def table_rows(result: dict) -> list[list[str]]:
                      f"{1e3 * h['settling_time_s']:.0f} ms (seed {1e3 * claim['settling_time_s']:.0f} ms)",
                      f"PM {h['phase_margin_deg']:.1f}°, {h['crossover_hz']:.1f} Hz", "", ""])
     for name, w in result["walk"].items():
-        rows.append([f"walk, {w['runs']} seeds", name, *_walk_cells(w)])
+        pair, controller = name.split(", ")
+        rows.append([f"walk, {pair} pair, {w['runs']} seeds", controller, *_walk_cells(w)])
     for label, pair in result["robustness"].items():
         for name, w in pair.items():
-            rows.append([label, name, *_walk_cells(w)])
+            rows.append([f"{label} (walking pair)", name, *_walk_cells(w)])
     for label, w in result["memory"].items():
         rows.append(["memory", label, *_walk_cells(w)[:4], f"{w['cost_us_per_step']:.1f} µs/step"])
     return rows
