@@ -101,7 +101,8 @@ def save_comparison(out_dir: Path, scenario: str, runs: list[ControllerRun]) -> 
         for run in runs:
             (folder / run.controller).mkdir()
             fill_run_folder(folder / run.controller, run.cfg, run.outcome, run.traceback)
-        write_overlay_plots(folder / "plots", {r.controller: r.outcome.columns for r in runs})
+        if runs[0].cfg.robot.source != "builtin:biped":  # the overlays draw the quadruped's signals
+            write_overlay_plots(folder / "plots", {r.controller: r.outcome.columns for r in runs})
 
     return publish(out_dir, "compare-" + folder_name(scenario), fill)
 
