@@ -28,7 +28,7 @@ def fopid_vs_pid_command(
     out: Annotated[Path, typer.Option(help="Folder that receives the study folder.")] = Path("runs"),
 ) -> int:
     """Seed 001's FOPID-versus-PID claims on the biped: hip step, walk over seeds, ground stiffness
-    x5, thigh inertia ±30 %, FOPID memory length; table and study.json (folder: last line)."""
+    x5, thigh inertia ±30 %, FOPID memory length; table, study.json and study.md (folder: last line)."""
     from legsim.app.cli import _check_out_dir, _number, _rich_table
 
     n, duration_s = _number("--seeds", seeds, int), _number("--duration", duration, float)
@@ -38,11 +38,15 @@ def fopid_vs_pid_command(
     from rich.console import Console
 
     from legsim.app.rundir import folder_name, publish
-    from legsim.app.study_fopid import HEADER, study, table_rows
+    from legsim.app.study_fopid import HEADER, markdown_table, study, table_rows
 
     result = study(n, duration_s, progress=lambda text: typer.echo(text, err=True))
     text = json.dumps(result, indent=2)
-    folder = publish(out, folder_name("study-fopid-vs-pid"), lambda tmp: (tmp / "study.json").write_text(text))
+    def fill(tmp: Path) -> None:
+        (tmp / "study.json").write_text(text, encoding="utf-8")
+        (tmp / "study.md").write_text(markdown_table(result), encoding="utf-8")
+
+    folder = publish(out, folder_name("study-fopid-vs-pid"), fill)
     Console(width=170).print(_rich_table("legsim study fopid-vs-pid (biped)", HEADER, table_rows(result)))
     typer.echo(str(folder))
     return 0

@@ -140,3 +140,10 @@ HEADER = ["case", "controller", "joint RMSE / overshoot", "ZMP margin / settling
 def _walk_cells(w: dict) -> list[str]:
     return [f"{1e3 * w['joint_rmse_rad']:.2f} mrad", f"{1e3 * w['zmp_margin_mean_m']:.1f} mm (in {100 * w['zmp_inside_fraction']:.1f} %)",
             f"{w['peak_torque_nm']:.2f} N·m", f"{w['falls']}/{w['runs']}", f"{w['distance_m']:.2f} m"]
+
+
+def markdown_table(result: dict) -> str:
+    """The table of :func:`table_rows` as GitHub markdown (study.md, the README's table)."""
+    lines = ["| " + " | ".join(HEADER) + " |", "|" + " --- |" * len(HEADER)]
+    lines += ["| " + " | ".join(cell.replace("|", "/") for cell in row) + " |" for row in table_rows(result)]
+    return "\n".join(lines) + "\n"
