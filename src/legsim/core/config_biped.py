@@ -10,7 +10,7 @@ from legsim.core.config_base import Num, Section, field
 
 class BipedConfig(Section):
     torso_mass: Num = field(2.64, "kg", "torso incl. head and arms (one rigid body)", gt=0, le=100)
-    torso_size: tuple[Num, Num, Num] = field((0.10, 0.14, 0.18), "m", "torso box edge lengths", gt=0)
+    torso_size: tuple[Num, Num, Num] = field((0.10, 0.14, 0.18), "m", "torso box edge lengths")
     torso_com_offset_z: Num = field(-0.032, "m", "measured CG offset from the torso box centre (seed 001 §3.1)", ge=-0.2, le=0.2)
     hip_offset_y: Num = field(0.05, "m", "hip joint centre from the torso mid-plane", gt=0, le=0.5)
     hip_offset_z: Num = field(0.085, "m", "hip joint centre below the torso frame origin", gt=0, le=0.5)
@@ -49,6 +49,8 @@ class BipedConfig(Section):
 
     @model_validator(mode="after")
     def _reach(self):
+        if any(v <= 0 for v in self.torso_size):
+            raise ValueError(f"biped.torso_size = {list(self.torso_size)} must be three lengths > 0 [m]")
         if self.com_height >= self.thigh_length + self.shank_length + self.ankle_height + self.hip_offset_z:
             raise ValueError("biped.com_height must be below the straight-leg height (thigh + shank + ankle + hip offset)")
         return self
