@@ -21,6 +21,7 @@ bench: $(STAMP)  ## full stack vs bare MuJoCo speed, cost of each joint controll
 	$(BIN)/python benchmarks/bench_sim.py
 	$(BIN)/python benchmarks/bench_controllers.py
 	$(BIN)/python benchmarks/bench_realism.py
+	$(BIN)/python benchmarks/bench_biped.py
 
 clean:
 	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache
