@@ -25,45 +25,6 @@ def center_of_pressure(points_w: np.ndarray, forces_w: np.ndarray) -> tuple[np.n
     return fz @ points_w[:, :2] / total, total
 
 
-def convex_hull(points_xy: np.ndarray) -> np.ndarray:
-    """(m, 2) hull vertices counter-clockwise (Andrew's monotone chain) of points (n, 2) [m]."""
-    pts = sorted(map(tuple, np.asarray(points_xy, dtype=float)))
-    if len(pts) <= 2:
-        return np.array(pts)
-
-    def half(seq):
-        out = []
-        for p in seq:
-            while len(out) >= 2 and _cross(out[-2], out[-1], p) <= 0.0:
-                out.pop()
-            out.append(p)
-        return out[:-1]
-
-    return np.array(half(pts) + half(reversed(pts)))
-
-
-def _cross(o, a, b) -> float:
-    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-
-def polygon_margin(hull: np.ndarray, point: np.ndarray) -> float:
-    """Signed distance [m] from point (2,) to the boundary of a counter-clockwise convex polygon
-    (m, 2): > 0 inside, < 0 outside (−inf for fewer than 3 vertices or a NaN point)."""
-    if len(hull) < 3 or not np.all(np.isfinite(point)):
-        return -np.inf
-    edges = np.roll(hull, -1, axis=0) - hull
-    normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1) / np.linalg.norm(edges, axis=1, keepdims=True)
-    inside = np.einsum("ij,ij->i", normals, point - hull)
-    if np.all(inside >= 0.0):
-        return float(inside.min())
-    return -float(np.min(np.linalg.norm(_closest_on_edges(hull, edges, point) - point, axis=1)))
-
-
-def _closest_on_edges(hull, edges, point):
-    s = np.clip(np.einsum("ij,ij->i", point - hull, edges) / np.einsum("ij,ij->i", edges, edges), 0.0, 1.0)
-    return hull + s[:, None] * edges
-
-
 def capture_point(com_xy: np.ndarray, com_vel_xy: np.ndarray, com_height_m: float) -> np.ndarray:
     """ξ = x + ẋ/ω (2,) [m], ω = √(g/z_c)."""
     return com_xy + com_vel_xy / np.sqrt(GRAVITY / com_height_m)
@@ -71,10 +32,11 @@ def capture_point(com_xy: np.ndarray, com_vel_xy: np.ndarray, com_height_m: floa
 
 @njit(cache=True)
 def support_margin(points_xy, px, py):
-    """polygon_margin of (px, py) [m] in the convex hull of points_xy (m, 2) [m], for the few points
-    of a support polygon (m ≤ ~16: every pair is tried as a hull edge). −inf for m < 3 or NaN p."""
+    """Signed distance [m] from (px, py) to the boundary of the convex hull of points_xy (m, 2) [m]:
+    > 0 inside, < 0 outside; −inf for m < 3, collinear points or a NaN point. For the few points of a
+    support polygon (m ≤ ~16): every ordered pair with all points on its left is a hull edge."""
     m = points_xy.shape[0]
-    if m < 3 or not (np.isfinite(px) and np.isfinite(py)):
+    if m < 3 or not (np.isfinite(px) and np.isfinite(py)) or not _has_area(points_xy):
         return -np.inf
     inside, outside = np.inf, np.inf
     is_inside = True
@@ -101,6 +63,18 @@ def support_margin(points_xy, px, py):
                 s = ((px - points_xy[i, 0]) * ex + (py - points_xy[i, 1]) * ey) / (length * length)
                 s = min(max(s, 0.0), 1.0)
                 outside = min(outside, np.hypot(points_xy[i, 0] + s * ex - px, points_xy[i, 1] + s * ey - py))
-    if inside == np.inf:  # all points on a line: no area
-        return -np.inf
     return inside if is_inside else -outside
+
+
+@njit(cache=True)
+def _has_area(points_xy):
+    """True if some three of the points (m, 2) are not on one line."""
+    m = points_xy.shape[0]
+    for i in range(m):
+        for j in range(i + 1, m):
+            for k in range(j + 1, m):
+                ax, ay = points_xy[j, 0] - points_xy[i, 0], points_xy[j, 1] - points_xy[i, 1]
+                bx, by = points_xy[k, 0] - points_xy[i, 0], points_xy[k, 1] - points_xy[i, 1]
+                if abs(ax * by - ay * bx) > 1e-12:
+                    return True
+    return False

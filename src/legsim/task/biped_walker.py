@@ -56,7 +56,7 @@ class WalkParams:
 @dataclass
 class BipedPlan:
     """One planner tick: time_s [s]; q_ref, qd_ref (12,) [rad, rad/s]; stance (2,) bool; com_ref
-    (3,), zmp_ref (2,) [m] world; swing foot index or -1."""
+    (3,), zmp_ref (2,) [m] world (the reference after the capture-point correction)."""
 
     time_s: float
     q_ref: np.ndarray
