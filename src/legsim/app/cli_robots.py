@@ -23,7 +23,12 @@ SetOpt = Annotated[
 
 
 def robot_sets(robot: str | None, package_paths: list[str] | None) -> list[str]:
-    """--robot and --package-path as ``--set`` assignments (values quoted as TOML strings)."""
+    """--robot and --package-path as ``--set`` assignments (values quoted as TOML strings); a bare
+    built-in name (``--robot biped``) stands for ``builtin:<name>``."""
+    from legsim.sim.robot_source import BUILTIN_ROBOTS
+
+    if robot in BUILTIN_ROBOTS:
+        robot = f"builtin:{robot}"
     sets = [] if robot is None else [f"robot.source={json.dumps(robot)}"]
     for item in package_paths or []:
         name, sep, folder = item.partition("=")

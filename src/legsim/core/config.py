@@ -22,6 +22,7 @@ from legsim.core.config_base import (
     check_range,
     field,
 )
+from legsim.core.config_biped import BipedConfig
 from legsim.core.config_bus import BusesConfig
 from legsim.core.config_estimator import EstimationConfig, check_estimator_rate
 from legsim.core.config_faults import FaultConfig
@@ -351,6 +352,7 @@ class Config(Section):
     sensors: SensorsConfig = SensorsConfig()
     buses: BusesConfig = BusesConfig()
     estimation: EstimationConfig = EstimationConfig()
+    biped: BipedConfig = BipedConfig()
     faults: tuple[FaultConfig, ...] = field((), "-", "scheduled faults and pushes, e.g. [{ at_s = 3.0, kind = \"leg_failure\", leg = \"RL\" }]")
 
     @model_validator(mode="before")

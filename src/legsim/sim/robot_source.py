@@ -100,6 +100,20 @@ def _register_packs() -> None:
 _register_packs()
 
 
+# -- the biped (its own loop: sim/biped_loop.py) ---------------------------------------------------
+def _build_biped_as_quadruped(cfg: Config, terrain) -> tuple[Any, Any]:
+    raise LegsimInputError(
+        "builtin:biped runs in its own loop (legsim run biped, legsim analyze joint --robot biped); "
+        "this command takes quadrupeds: builtin:<name> from legsim robots or a .urdf/.xml file"
+    )
+
+
+register_robot("biped", RobotKind(
+    "Nao-sized biped, ~5 kg, 12 DOF, ZMP preview walking (scenarios biped, biped_stand, biped_slope, biped_push)",
+    lambda raw: {}, _build_biped_as_quadruped,
+))
+
+
 # -- robot files -----------------------------------------------------------------------------------
 def _file_defaults(raw: dict) -> dict:
     try:

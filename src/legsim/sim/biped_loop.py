@@ -1,0 +1,199 @@
+"""The biped's loop: plant truth -> walker (100 Hz) -> joint controller (1 kHz) -> motors.
+
+Sensing: the joint controller reads encoder angles (sensors.encoder: white noise from the run's
+generator, then quantised to 2π/2^bits, when enabled); the walker sees the true COM, its velocity,
+the torso yaw and the contact forces' COP (the realism layer's robot side, buses and estimators
+are built for the quadruped's legs and are not used here). Every physics step the contact layer
+and motors step; on control ticks the joint controller runs with the gravity feed-forward of the
+stance feet's sole corners; on log ticks a row with the stability state (measured ZMP, its margin
+inside the support polygon of the loaded feet) is recorded.
+"""
+
+import time
+from typing import Callable
+
+import numpy as np
+from numba import njit
+
+from legsim.control.base import JointFeedback, JointReference
+from legsim.control.feedforward import gravity_feedforward
+from legsim.core.biped_layout import POINTS_PER_FOOT
+from legsim.core.config import Config
+from legsim.core.errors import SimulationDiverged
+from legsim.core.rotations import body_z_axis
+from legsim.sim.biped_assemble import BipedRig, assemble_biped
+from legsim.sim.biped_metrics import biped_summary
+from legsim.sim.control_io import accumulate_torque, interpolate_reference
+from legsim.task.balance import center_of_pressure, support_margin
+
+LOADED_FOOT_N = 1.0  # [N] a foot whose contact forces sum above this belongs to the support polygon
+INSIDE_MARGIN_M = 0.002  # [m] the ZMP counts as inside when at least this far from the polygon's edge
+NOISE_BLOCK = 1000  # control ticks of encoder noise drawn at once
+COLUMNS = ("time_s", "torso_x", "torso_y", "torso_z", "com_x", "com_y", "com_z", "com_ref_x", "com_ref_y",
+           "zmp_x", "zmp_y", "zmp_ref_x", "zmp_ref_y", "zmp_margin_m", "zmp_inside", "fz_left", "fz_right",
+           "tracking_rms_rad", "tau_peak_nm")
+
+
+@njit(cache=True)
+def read_encoders(q_true, noise, sigma, lsb, q_prev, inv_dt, fb_q, fb_qd):
+    """fb_q = round((q + σ·noise)/lsb)·lsb (lsb 0: q itself); fb_qd = (fb_q − q_prev)/dt; q_prev = fb_q.
+    (12,) [rad], [rad/s]; noise (12,) standard normal draws."""
+    for j in range(q_true.shape[0]):
+        q = q_true[j]
+        if lsb > 0.0:
+            q = np.round((q + sigma * noise[j]) / lsb) * lsb
+        fb_q[j] = q
+        fb_qd[j] = (q - q_prev[j]) * inv_dt
+        q_prev[j] = q
+
+
+def run_biped(cfg: Config, rng: np.random.Generator, progress: Callable[[float], None] | None = None):
+    """Simulate the biped scenario ``cfg``; returns a sim.loop.RunOutcome."""
+    from legsim.sim.loop import RunOutcome
+
+    loop = BipedLoop(assemble_biped(cfg), rng)
+    wall = time.perf_counter()
+    status, message = loop.run(progress)
+    wall_s = time.perf_counter() - wall
+    columns = {name: np.array(values) for name, values in zip(COLUMNS, zip(*loop.rows))} if loop.rows else {}
+    summary = biped_summary(cfg, columns, loop, status, wall_s)
+    return RunOutcome(status, message, columns, summary)
+
+
+class BipedLoop:
+    def __init__(self, rig: BipedRig, rng: np.random.Generator):
+        self.rig, cfg = rig, rig.cfg
+        self.rng = rng
+        enc = cfg.sensors.encoder
+        self.encoder_noise = enc.noise_std_rad if enc.enabled else 0.0
+        self.encoder_lsb = 2 * np.pi / 2**enc.resolution_bits if enc.enabled else 0.0
+        self._noise, self._draw = np.zeros((NOISE_BLOCK, 12)), NOISE_BLOCK
+        self.inv_control_dt = 1.0 / cfg.sim.control_dt
+        s = cfg.sim
+        self.dt = s.physics_dt
+        self.control_every, self.planner_every = round(s.control_dt / s.physics_dt), round(s.planner_dt / s.physics_dt)
+        self.log_every, self.n_steps = round(s.log_dt / s.physics_dt), round(s.duration_s / s.physics_dt)
+        self.controller = rig.controller
+        self.controller.reset()
+        plant = rig.plant
+        plant.set_state(rig.qpos0)
+        self.truth = plant.state
+        self.trunk = plant.model.body("trunk").id
+        n = 12
+        self.ref, self.fb = JointReference.zeros(n), JointFeedback.zeros(n)
+        self.q_prev = rig.qpos0[plant.qpos_idx].copy()
+        self.torque, self.ff, self.torque_prev = np.zeros(n), np.zeros(n), np.zeros(n)
+        self.torque_totals = np.zeros(3)  # Σ|Δτ| [N·m], peak |τ| [N·m], samples at the limit
+        self.saturation_level = rig.joint_model.torque_limit * (1.0 - 1e-9)
+        self.mass, self.dofs = rig.desc.total_mass, plant.dof_idx
+        self.plan = None
+        self.com_prev: np.ndarray | None = None
+        self.com_vel = np.zeros(3)
+        self.rows: list[tuple] = []
+        self.fell_at_s: float | None = None
+        self.err_sq, self.err_n = 0.0, 0
+        self.zmp_meas = np.full(2, np.nan)
+        self.cos_tilt = float(np.cos(np.deg2rad(cfg.fall.tilt_deg)))
+        self.steps_done = 0
+        self.stance_points = np.ones(len(plant.site_ids), dtype=bool)
+        self._preload_motors()
+
+    def _preload_motors(self) -> None:
+        """Start with the winding currents that hold the standing pose (gravity feed-forward /
+        (Kt N)): with L/R = 3 ms a robot started at zero current sags and bounces first."""
+        plant = self.rig.plant
+        plant.begin_step()
+        torque = gravity_feedforward(self.truth.bias, self.truth.foot_jac_w, self.stance_points,
+                                     self.rig.desc.total_mass, plant.dof_idx)
+        motor = plant.motors.params
+        plant.motors.current[:] = torque / (motor.kt * motor.gear_ratio)
+        plant.motors.lagged_current[:] = plant.motors.current
+
+    def run(self, progress) -> tuple[str, str | None]:
+        every = max(1, round(0.1 / self.dt))
+        try:
+            for k in range(self.n_steps):
+                if self._step(k):
+                    return "fell", f"fell at t = {self.fell_at_s:.3f} s"
+                if progress is not None and (k + 1) % every == 0:
+                    progress((k + 1) * self.dt)
+        except SimulationDiverged as err:
+            return "diverged", str(err)
+        return "ok", None
+
+    def _step(self, k: int) -> bool:
+        plant, t = self.rig.plant, k * self.dt
+        plant.begin_step()
+        self._pushes(t)
+        if k % self.control_every == 0:
+            if k % self.planner_every == 0:
+                self._replan(t)
+            self._control(t)
+        plant.finish_step(self.torque)
+        self.steps_done = k + 1
+        if k % self.log_every == 0:
+            self._record(t)
+        return k % self.planner_every == 0 and self.rig.cfg.fall.enabled and self._fallen(t)
+
+    def _pushes(self, t: float) -> None:
+        """Pushes from the fault schedule (kind = "push"): force_n along direction_deg for duration_s."""
+        for f in self.rig.cfg.faults:
+            if f.kind != "push":
+                continue
+            if abs(t - f.at_s) < 0.5 * self.dt:
+                angle = np.deg2rad(f.direction_deg)
+                self.rig.plant.set_trunk_force(f.force_N * np.array([np.cos(angle), np.sin(angle), 0.0]))
+            elif abs(t - (f.at_s + f.duration_s)) < 0.5 * self.dt:
+                self.rig.plant.set_trunk_force(np.zeros(3))
+
+    def _replan(self, t: float) -> None:
+        d, dt = self.rig.plant.data, self.rig.cfg.sim.planner_dt
+        com = d.subtree_com[self.trunk].copy()
+        if self.com_prev is not None:
+            self.com_vel = (com - self.com_prev) / dt
+        self.com_prev = com
+        self.zmp_meas, _ = center_of_pressure(self.rig.plant.point_w, self.rig.plant.contact_force_w)
+        self.plan = self.rig.walker.update(t, com[:2], self.com_vel[:2], self.zmp_meas, float(self.truth.base_rpy[2]))
+        self.stance_points = np.repeat(self.plan.stance, POINTS_PER_FOOT)
+
+    def _measure_zmp(self) -> float:
+        """COP of the contact forces into zmp_meas; returns its margin in the loaded feet's polygon [m]."""
+        plant = self.rig.plant
+        forces, points = plant.contact_force_w, plant.point_w
+        self.zmp_meas, _ = center_of_pressure(points, forces)
+        per_foot = forces[:, 2].reshape(2, POINTS_PER_FOOT).sum(axis=1)
+        loaded = np.repeat(per_foot > LOADED_FOOT_N, POINTS_PER_FOOT)
+        return support_margin(self.truth.foot_pos_w[loaded, :2], self.zmp_meas[0], self.zmp_meas[1])
+
+    def _control(self, t: float) -> None:
+        plan, ref, fb, truth = self.plan, self.ref, self.fb, self.truth
+        interpolate_reference(plan.q_ref, plan.qd_ref, t - plan.time_s, ref.q, ref.qd)
+        if self._draw == len(self._noise):  # encoder noise drawn a block of ticks at a time
+            self._noise[:] = self.rng.standard_normal(self._noise.shape)
+            self._draw = 0
+        read_encoders(truth.q, self._noise[self._draw], self.encoder_noise, self.encoder_lsb, self.q_prev,
+                      self.inv_control_dt, fb.q, fb.qd)
+        self._draw += 1
+        if self.rig.cfg.control.feedforward != "none":
+            gravity_feedforward(truth.bias, truth.foot_jac_w, self.stance_points, self.mass, self.dofs, out=self.ff)
+        self.torque = self.controller.step(ref, fb, self.ff)
+        self.err_sq += self.controller.error_sq
+        self.err_n += 12
+        accumulate_torque(self.torque, self.torque_prev, self.saturation_level, self.torque_totals)
+
+    def _fallen(self, t: float) -> bool:
+        truth, terrain = self.truth, self.rig.plant.terrain
+        height = float(terrain.signed_distance(truth.base_pos_w))
+        if float(body_z_axis(truth.base_quat) @ terrain.normal_w) < self.cos_tilt or height < self.rig.cfg.fall.min_height:
+            self.fell_at_s = t
+            return True
+        return False
+
+    def _record(self, t: float) -> None:
+        d, truth, plan = self.rig.plant.data, self.truth, self.plan
+        margin = self._measure_zmp()
+        com = d.subtree_com[self.trunk]
+        fz = self.rig.plant.contact_force_w[:, 2].reshape(2, POINTS_PER_FOOT).sum(axis=1)
+        rms = np.sqrt(self.err_sq / self.err_n) if self.err_n else 0.0
+        self.rows.append((t, *truth.base_pos_w, *com, *plan.com_ref[:2], *self.zmp_meas, *plan.zmp_ref, margin,
+                          float(margin >= INSIDE_MARGIN_M), *fz, rms, self.torque_totals[1]))
