@@ -17,6 +17,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from legsim import __version__
+from legsim.app.cli_views import replay_command
 from legsim.app.report import summary_table
 from legsim.app.scenarios import builtin_scenarios, load_config
 from legsim.core.config import Config
@@ -164,6 +165,9 @@ def scenarios_command() -> None:
 def config_command(scenario: ScenarioArg = "default", sets: SetOpt = None) -> None:
     """Print the fully resolved config as TOML (every key, its value and unit)."""
     typer.echo(to_toml(load_config(scenario, sets or [], None, None)[1]), nl=False)
+
+
+app.command("replay")(replay_command)
 
 
 def _rich_table(title: str, header: list[str], rows: list[list[str]]):

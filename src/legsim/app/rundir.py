@@ -18,6 +18,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from legsim.app.plots import write_plots
+from legsim.app.views import write_views
 from legsim.core.config import Config
 from legsim.core.config_io import to_toml
 from legsim.sim.loop import RunOutcome
@@ -66,7 +67,7 @@ def _rename_free(tmp: Path, out_dir: Path, name: str) -> Path:
 
 
 def fill_run_folder(folder: Path, cfg: Config, outcome: RunOutcome, traceback_text: str | None) -> None:
-    """Write a run's files into an existing ``folder``."""
+    """Write a run's files into an existing ``folder`` (the report and the replay: app/views.py)."""
     (folder / "config.toml").write_text(to_toml(cfg), encoding="utf-8")
     (folder / "summary.json").write_text(summary_json(outcome.summary), encoding="utf-8")
     if traceback_text is not None:
@@ -74,6 +75,7 @@ def fill_run_folder(folder: Path, cfg: Config, outcome: RunOutcome, traceback_te
     if outcome.columns and len(outcome.columns["time_s"]):
         write_timeseries(folder / "timeseries.parquet", outcome.columns)
         write_plots(folder / "plots", outcome.columns, cfg)
+        write_views(folder, outcome.columns, cfg, outcome.summary)
     (folder / "status").write_text(outcome.status + "\n", encoding="utf-8")
 
 

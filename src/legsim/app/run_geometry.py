@@ -1,0 +1,64 @@
+"""What the replay, the stability plots and the report derive from a run's time series: the robot's
+poses (recomputed by MuJoCo from the logged base pose and joint angles), the whole-robot COM, the
+support polygon of the feet in contact, the COM projection's margin against it and the ZMP."""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from legsim.core.config import Config
+from legsim.core.layout import JOINT_NAMES, LEGS
+from legsim.physics.contact import ContactParams
+from legsim.physics.replay_kinematics import RunPoses, run_poses
+from legsim.physics.terrain import Terrain, make_terrain
+from legsim.robots.quadruped import QuadrupedDescription, describe_quadruped
+from legsim.task.support import is_stable, support_series
+
+AXES = "xyz"
+
+
+@dataclass(frozen=True)
+class RunGeometry:
+    """Per logged row n (finite rows only): ``t`` (n,) [s], ``poses`` (RunPoses), ``foot_pos_w``
+    (n, 4, 3) [m], ``foot_force_w`` (n, 4, 3) [N], ``in_contact`` (n, 4) bool, ``hulls`` support
+    polygon per row (h, 2) [m], ``margin_m`` (n,), ``stable`` (n,) bool, ``zmp_xy`` (n, 2) [m],
+    ``joint_power_W`` (n, 12) τ·q̇ (> 0: the motor drives the joint, < 0: it brakes/regenerates)."""
+
+    t: np.ndarray
+    poses: RunPoses
+    foot_pos_w: np.ndarray
+    foot_force_w: np.ndarray
+    in_contact: np.ndarray
+    hulls: list[np.ndarray]
+    margin_m: np.ndarray
+    stable: np.ndarray
+    zmp_xy: np.ndarray
+    joint_power_W: np.ndarray
+    terrain: Terrain
+    desc: QuadrupedDescription
+
+
+def run_geometry(columns: dict[str, np.ndarray], cfg: Config) -> RunGeometry:
+    """Derive the RunGeometry of a run's columns (as in timeseries.parquet) under its config.
+    Rows whose base pose or joint angles are not finite (a diverged run's tail) are left out."""
+    qpos = np.column_stack(
+        [columns[f"base_pos_w_{a}_m"] for a in AXES]
+        + [columns[f"base_quat_q{c}"] for c in "wxyz"]
+        + [columns[f"{j}_q_rad"] for j in JOINT_NAMES]
+    )
+    keep = np.all(np.isfinite(qpos), axis=1)
+    qpos = qpos[keep]
+    qpos[:, 3:7] /= np.linalg.norm(qpos[:, 3:7], axis=1, keepdims=True)
+    desc = describe_quadruped(cfg.robot)
+    terrain = make_terrain(cfg.terrain, ContactParams(**cfg.contact.model_dump()))
+    poses = run_poses(desc, cfg.sim.physics_dt, terrain, qpos)
+    feet = np.stack([np.column_stack([columns[f"{leg}_foot_pos_w_{a}_m"] for a in AXES]) for leg in LEGS], 1)[keep]
+    forces = np.stack([np.column_stack([columns[f"{leg}_foot_force_w_{a}_N"] for a in AXES]) for leg in LEGS], 1)
+    forces = np.nan_to_num(forces[keep])
+    contact = np.column_stack([columns[f"{leg}_contact"] for leg in LEGS])[keep] > 0
+    hulls, margins, zmp = support_series(feet[..., :2], contact, forces[..., 2], poses.com_w[:, :2])
+    power = np.column_stack([columns[f"{j}_tau_Nm"] * columns[f"{j}_qd_radps"] for j in JOINT_NAMES])[keep]
+    return RunGeometry(
+        np.asarray(columns["time_s"])[keep], poses, feet, forces, contact, hulls, margins, is_stable(margins), zmp,
+        np.nan_to_num(power), terrain, desc,
+    )  # fmt: skip
