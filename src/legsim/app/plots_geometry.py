@@ -50,7 +50,7 @@ def _feet_3d(fig: Figure, geo: RunGeometry, columns) -> None:
 def _support(fig: Figure, geo: RunGeometry, columns) -> None:
     """Top view: COM ground projection and ZMP paths over support polygons; below, the COM's margin
     against the polygon with the stability threshold and the unstable intervals shaded."""
-    top, bottom = fig.subplots(2, 1, gridspec_kw=MARGINS | dict(height_ratios=(1.6, 1), hspace=0.3))
+    top, bottom = fig.subplots(2, 1, gridspec_kw=MARGINS | dict(height_ratios=(1.6, 1), hspace=0.3, right=0.76))
     dt = float(np.median(np.diff(geo.t))) if len(geo.t) > 1 else 1.0
     every = max(1, round(POLYGON_EVERY_S / dt))
     for i in range(0, len(geo.t), every):
@@ -78,7 +78,6 @@ def _support(fig: Figure, geo: RunGeometry, columns) -> None:
     bottom.set_ylabel("COM margin [cm]")
     bottom.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0))
     bottom.grid(alpha=0.3)
-    fig.subplots_adjust(right=0.78)
 
 
 def _joint_error(fig: Figure, geo: RunGeometry, columns) -> None:
