@@ -17,7 +17,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from legsim import __version__
-from legsim.app.cli_views import replay_command
+from legsim.app.cli_views import replay_command, video_command
 from legsim.app.report import summary_table
 from legsim.app.scenarios import builtin_scenarios, load_config
 from legsim.core.config import Config
@@ -168,6 +168,7 @@ def config_command(scenario: ScenarioArg = "default", sets: SetOpt = None) -> No
 
 
 app.command("replay")(replay_command)
+app.command("video")(video_command)
 
 
 def _rich_table(title: str, header: list[str], rows: list[list[str]]):

@@ -1,11 +1,11 @@
 """``legsim replay RUN``: rebuild a run folder's replay.html and open it in a browser (when there is
-a display; the path is printed either way)."""
+a display; the path is printed either way); ``legsim video RUN``: render it to an MP4."""
 
 import os
 import sys
 import webbrowser
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Optional
 
 import typer
 
@@ -54,3 +54,35 @@ def has_display() -> bool:
     if sys.platform in ("darwin", "win32"):
         return True
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def video_command(
+    run: RunArg,
+    fps: Annotated[str, typer.Option(metavar="FPS", help="Frames per second of simulated time.")] = "30",
+    width: Annotated[str, typer.Option(metavar="PX", help="Frame width, even, 16..3840.")] = "640",
+    height: Annotated[str, typer.Option(metavar="PX", help="Frame height, even, 16..2160.")] = "480",
+    out: Annotated[Optional[Path], typer.Option(help="MP4 to write (default RUN/video.mp4).")] = None,
+) -> int:
+    """Render RUN to an MP4 with MuJoCo's offscreen renderer (EGL, else OSMesa), foot forces as
+    arrows; prints its path."""
+    from legsim.app.cli import _number
+
+    fps_n, width_px, height_px = _number("--fps", fps, float), _number("--width", width, int), _number("--height", height, int)
+    if not 0 < fps_n <= 240:
+        raise LegsimInputError(f"--fps {fps}: expected a number in (0, 240]")
+    for option, value, top in (("--width", width_px, 3840), ("--height", height_px, 2160)):
+        if not (16 <= value <= top and value % 2 == 0):
+            raise LegsimInputError(f"{option} {value}: expected an even number of pixels in [16, {top}]")
+    run_config(run)
+    target = out or run / "video.mp4"
+    if target.suffix.lower() != ".mp4" or not target.parent.is_dir():
+        raise LegsimInputError(f"--out {str(target)!r}: expected a .mp4 file in an existing folder")
+    from legsim.app.video import RenderingUnavailable, render_video
+
+    try:
+        path = render_video(run, target, fps_n, width_px, height_px)
+    except RenderingUnavailable as err:
+        typer.echo(f"legsim: {err}", err=True)
+        return 1
+    typer.echo(str(path))
+    return 0

@@ -41,14 +41,7 @@ class RunGeometry:
 def run_geometry(columns: dict[str, np.ndarray], cfg: Config) -> RunGeometry:
     """Derive the RunGeometry of a run's columns (as in timeseries.parquet) under its config.
     Rows whose base pose or joint angles are not finite (a diverged run's tail) are left out."""
-    qpos = np.column_stack(
-        [columns[f"base_pos_w_{a}_m"] for a in AXES]
-        + [columns[f"base_quat_q{c}"] for c in "wxyz"]
-        + [columns[f"{j}_q_rad"] for j in JOINT_NAMES]
-    )
-    keep = np.all(np.isfinite(qpos), axis=1)
-    qpos = qpos[keep]
-    qpos[:, 3:7] /= np.linalg.norm(qpos[:, 3:7], axis=1, keepdims=True)
+    keep, qpos = qpos_rows(columns)
     desc = describe_quadruped(cfg.robot)
     terrain = make_terrain(cfg.terrain, ContactParams(**cfg.contact.model_dump()))
     poses = run_poses(desc, cfg.sim.physics_dt, terrain, qpos)
@@ -62,3 +55,17 @@ def run_geometry(columns: dict[str, np.ndarray], cfg: Config) -> RunGeometry:
         np.asarray(columns["time_s"])[keep], poses, feet, forces, contact, hulls, margins, is_stable(margins), zmp,
         np.nan_to_num(power), terrain, desc,
     )  # fmt: skip
+
+
+def qpos_rows(columns: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """(keep (rows,) bool: rows with a finite pose, qpos (kept, 19): base position [m], unit
+    quaternion (w, x, y, z), joint angles [rad] in JOINT_NAMES order) of a run's columns."""
+    qpos = np.column_stack(
+        [columns[f"base_pos_w_{a}_m"] for a in AXES]
+        + [columns[f"base_quat_q{c}"] for c in "wxyz"]
+        + [columns[f"{j}_q_rad"] for j in JOINT_NAMES]
+    )
+    keep = np.all(np.isfinite(qpos), axis=1)
+    qpos = qpos[keep]
+    qpos[:, 3:7] /= np.linalg.norm(qpos[:, 3:7], axis=1, keepdims=True)
+    return keep, qpos

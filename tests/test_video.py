@@ -1,0 +1,58 @@
+"""``legsim video`` (acceptance 3 of issue 5): an MP4 with one frame at t = 0 and one every 1/fps,
+of the requested size, foot-force arrows visible; skipped, with the reason, only where MuJoCo has
+no offscreen OpenGL (neither EGL nor OSMesa)."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import imageio_ffmpeg
+import numpy as np
+import pytest
+
+from legsim.app.video import RenderingUnavailable, frame_count, render_video
+
+DURATION_S, FPS, WIDTH, HEIGHT = 0.5, 20, 320, 240
+
+
+def legsim(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "legsim", *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=300)  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("video")
+    done = legsim("run", "stand", "--duration", str(DURATION_S), "--out", str(out), cwd=out)
+    assert done.returncode == 0, done.stderr
+    return Path(done.stdout.strip().splitlines()[-1])
+
+
+def test_frame_count():
+    """⌊T·fps⌋ + 1 frames: t = 0, 1/fps, …, T."""
+    assert frame_count(0.5, 20) == 11 and frame_count(10.0, 30) == 301 and frame_count(0.49, 20) == 10
+
+
+def test_video_frames_size_and_arrows(short_run):
+    target = short_run / "video.mp4"
+    try:
+        render_video(short_run, target, FPS, WIDTH, HEIGHT)
+    except RenderingUnavailable as err:
+        print(f"SKIP reason: {err}")
+        pytest.skip(str(err))
+    frames_counted, _ = imageio_ffmpeg.count_frames_and_secs(str(target))
+    assert frames_counted == frame_count(DURATION_S, FPS) == 11
+    reader = imageio_ffmpeg.read_frames(str(target))
+    meta = next(reader)
+    assert tuple(meta["size"]) == (WIDTH, HEIGHT)
+    frames = [np.frombuffer(f, np.uint8).reshape(HEIGHT, WIDTH, 3).astype(int) for f in reader]
+    red = (frames[-1][..., 0] > 150) & (frames[-1][..., 1] < 80) & (frames[-1][..., 2] < 80)
+    assert red.sum() > 100  # the four standing feet's force arrows (red) are drawn
+    assert not list(short_run.glob(".video*"))  # no temporary file left behind
+
+
+def test_video_command_bad_input(short_run, tmp_path):
+    done = legsim("video", str(short_run), "--fps", "0", cwd=tmp_path)
+    assert done.returncode == 2 and "--fps" in done.stderr and done.stderr.count("\n") == 1
+    done = legsim("video", str(tmp_path), cwd=tmp_path)
+    assert done.returncode == 2 and "not a run folder" in done.stderr
