@@ -235,6 +235,11 @@ def _progress_bar(duration_s: float):
         yield lambda sim_time_s: bar.update(task, completed=sim_time_s)
 
 
+from legsim.app.cli_live import live_command  # noqa: E402  (it reuses this module's options)
+
+app.command("live")(live_command)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Console entry point: runs the app and exits with its code (2 and one line on bad input)."""
     command = typer.main.get_command(app)

@@ -107,11 +107,16 @@ def _frame(geo: RunGeometry, i: int, weight: float) -> dict:
 
 
 def _terrain_grid(geo: RunGeometry) -> dict:
-    """Ground heights on a grid around the trunk's track: {x (nx,), y (ny,), z (ny, nx)} [m]; a
-    plane needs only its corners, stairs a sample either side of each riser."""
+    """Ground heights on a grid around the trunk's track: {x (nx,), y (ny,), z (ny, nx)} [m]."""
     base = geo.poses.geom_pos_w[:, 0, :2] if len(geo.t) else np.zeros((1, 2))
-    low, high = base.min(axis=0) - TERRAIN_MARGIN_M, base.max(axis=0) + TERRAIN_MARGIN_M
-    terrain = geo.terrain
+    x, y, z = terrain_grid(geo.terrain, base.min(axis=0) - TERRAIN_MARGIN_M, base.max(axis=0) + TERRAIN_MARGIN_M)
+    return {"x": _r(x), "y": _r(y), "z": _r(z)}
+
+
+def terrain_grid(terrain, low: np.ndarray, high: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Samples x (nx,), y (ny,) and heights z (ny, nx) [m] of the ground over the box low–high (2,)
+    [m]: a plane needs only its corners, stairs a sample either side of each riser, height fields
+    up to TERRAIN_MAX_SAMPLES per axis."""
     if isinstance(terrain, PlaneTerrain):
         x, y = np.array([low[0], high[0]]), np.array([low[1], high[1]])
     elif isinstance(terrain, StairsTerrain):
@@ -122,8 +127,7 @@ def _terrain_grid(geo: RunGeometry) -> dict:
     else:
         step = max(float(np.max(high - low)) / TERRAIN_MAX_SAMPLES, 0.02)
         x, y = np.arange(low[0], high[0] + step, step), np.arange(low[1], high[1] + step, step)
-    xy = np.stack(np.meshgrid(x, y), axis=-1)
-    return {"x": _r(x), "y": _r(y), "z": _r(terrain.height(xy))}
+    return x, y, terrain.height(np.stack(np.meshgrid(x, y), axis=-1))
 
 
 def _series(geo: RunGeometry, columns: dict[str, np.ndarray], cfg: Config) -> dict:

@@ -96,6 +96,14 @@ class JointPid(JointController):
         )
         return self.torque
 
+    def set_gains(self, joints: np.ndarray, kp: float | None = None, kd: float | None = None) -> None:
+        """New base kp [N·m/rad] and/or kd [N·m·s/rad] for the joints of the (n,) bool mask (the
+        schedule, if any, scales them from the next step)."""
+        for row, value in ((0, kp), (2, kd)):
+            if value is not None:
+                self._base_gains[row, joints] = value
+                self._gain_rows[row, joints] = value
+
     @property
     def current_gains(self) -> np.ndarray:
         """(3, n) kp, ki, kd in use (after scheduling)."""

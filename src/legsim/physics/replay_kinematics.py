@@ -47,30 +47,66 @@ class RunPoses:
     com_w: np.ndarray
 
 
+class PoseProbe:
+    """The robot's kinematics at given poses: ``shapes`` (its geoms, not the ground's) and
+    ``at(qpos)``; qpos (7 + 12,): base position [m], quaternion (w, x, y, z), joint angles [rad]
+    in JOINT_NAMES order."""
+
+    def __init__(self, desc, physics_dt: float, terrain: Terrain):
+        self.model = model = build_quadruped_spec(desc, physics_dt, terrain).compile()
+        self.data = mujoco.MjData(model)
+        self.geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] != 0 and int(model.geom_type[g]) in GEOM_KINDS]
+        self.shapes = [
+            GeomShape(model.geom(g).name or f"geom{g}", GEOM_KINDS[int(model.geom_type[g])], model.geom_size[g].copy(),
+                      model.geom_rgba[g].copy())
+            for g in self.geoms
+        ]  # fmt: skip
+        self.joint_ids = [model.joint(name).id for name in JOINT_NAMES]
+        self.qpos_adr = np.concatenate([np.arange(7), model.jnt_qposadr[self.joint_ids]])
+        self.trunk = model.body("trunk").id
+
+    def at(self, qpos: np.ndarray) -> "PoseProbe":
+        """Set the pose and run mj_kinematics + mj_comPos; read geom_pos_w (g, 3), geom_rot_w (g, 3, 3),
+        joint_pos_w (12, 3), com_w (3,) [m] from the properties. Returns self."""
+        self.data.qpos[self.qpos_adr] = qpos
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_comPos(self.model, self.data)
+        return self
+
+    @property
+    def geom_pos_w(self) -> np.ndarray:
+        return self.data.geom_xpos[self.geoms]
+
+    @property
+    def geom_rot_w(self) -> np.ndarray:
+        return self.data.geom_xmat[self.geoms].reshape(-1, 3, 3)
+
+    @property
+    def geom_quat_w(self) -> np.ndarray:
+        """(g, 4) geom orientations (w, x, y, z)."""
+        quats = np.empty((len(self.geoms), 4))
+        for out, mat in zip(quats, self.data.geom_xmat[self.geoms]):
+            mujoco.mju_mat2Quat(out, mat)
+        return quats
+
+    @property
+    def joint_pos_w(self) -> np.ndarray:
+        return self.data.xanchor[self.joint_ids]
+
+    @property
+    def com_w(self) -> np.ndarray:
+        return self.data.subtree_com[self.trunk]
+
+
 def run_poses(desc, physics_dt: float, terrain: Terrain, qpos: np.ndarray) -> RunPoses:
     """Kinematics of the robot ``desc`` (a QuadrupedDescription) at each row of ``qpos``
     (n, 7 + 12): base position [m], quaternion (w, x, y, z), joint angles [rad] in JOINT_NAMES
     order. Only the robot's geoms are returned (not the ground's)."""
-    model = build_quadruped_spec(desc, physics_dt, terrain).compile()
-    data = mujoco.MjData(model)
-    robot = [g for g in range(model.ngeom) if model.geom_bodyid[g] != 0 and int(model.geom_type[g]) in GEOM_KINDS]
-    shapes = [
-        GeomShape(model.geom(g).name or f"geom{g}", GEOM_KINDS[int(model.geom_type[g])], model.geom_size[g].copy(),
-                  model.geom_rgba[g].copy())
-        for g in robot
-    ]  # fmt: skip
-    joint_ids = [model.joint(name).id for name in JOINT_NAMES]
-    qpos_adr = np.concatenate([np.arange(7), model.jnt_qposadr[joint_ids]])
-    trunk = model.body("trunk").id
-    n = len(qpos)
-    geom_pos, geom_rot = np.empty((n, len(robot), 3)), np.empty((n, len(robot), 3, 3))
-    joint_pos, com = np.empty((n, len(joint_ids), 3)), np.empty((n, 3))
+    probe = PoseProbe(desc, physics_dt, terrain)
+    n, g = len(qpos), len(probe.geoms)
+    geom_pos, geom_rot = np.empty((n, g, 3)), np.empty((n, g, 3, 3))
+    joint_pos, com = np.empty((n, len(JOINT_NAMES), 3)), np.empty((n, 3))
     for i, row in enumerate(qpos):
-        data.qpos[qpos_adr] = row
-        mujoco.mj_kinematics(model, data)
-        mujoco.mj_comPos(model, data)
-        geom_pos[i] = data.geom_xpos[robot]
-        geom_rot[i] = data.geom_xmat[robot].reshape(-1, 3, 3)
-        joint_pos[i] = data.xanchor[joint_ids]
-        com[i] = data.subtree_com[trunk]
-    return RunPoses(shapes, geom_pos, geom_rot, joint_pos, com)
+        probe.at(row)
+        geom_pos[i], geom_rot[i], joint_pos[i], com[i] = probe.geom_pos_w, probe.geom_rot_w, probe.joint_pos_w, probe.com_w
+    return RunPoses(probe.shapes, geom_pos, geom_rot, joint_pos, com)

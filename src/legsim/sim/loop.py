@@ -65,9 +65,14 @@ class RunOutcome:
     traceback: str | None = None
 
 
-def run(cfg: Config, rng: np.random.Generator, progress: ProgressCallback | None = None) -> RunOutcome:
-    """Simulate ``cfg`` from the standing pose. ``rng`` is the run's only source of randomness."""
+def run(
+    cfg: Config, rng: np.random.Generator, progress: ProgressCallback | None = None,
+    on_control_tick: Callable[["Loop", float], None] | None = None,
+) -> RunOutcome:
+    """Simulate ``cfg`` from the standing pose. ``rng`` is the run's only source of randomness;
+    ``on_control_tick(loop, t)``, if given, is called before each control tick (live changes)."""
     loop = Loop(assemble(cfg), rng)
+    loop.on_control_tick = on_control_tick
     wall_start = time.perf_counter()
     trace = None
     try:
@@ -152,6 +157,8 @@ class Loop:
         self.torque_scale = np.ones(n)  # 0 for failed motors, < 1 for weakened ones
         self.motor_cmd = np.zeros(n)
         self.events: list[dict] = []
+        self.on_control_tick: Callable[["Loop", float], None] | None = None  # outside changes (app/live.py)
+        self.stop_requested = False  # set from outside (app/live.py) to end the run after this step
         self._onsets_seen = rig.plant.motors.overheat_onsets.copy()
         self.controller.reset()
         self.q_prev[:] = q0
@@ -167,6 +174,8 @@ class Loop:
                     return "fell", f"fell at t = {self.fell_at_s:.3f} s"
                 if progress is not None and (k + 1) % progress_every == 0:
                     progress((k + 1) * self.dt)
+                if self.stop_requested:
+                    return "ok", f"stopped at t = {(k + 1) * self.dt:.3f} s"
         except SimulationDiverged as err:
             return "diverged", str(err)
         self._record_final()
@@ -180,6 +189,8 @@ class Loop:
         plant.observe(self.needs_mass_matrix and control_tick)  # the truth, sampled by the sensors every step
         self.robot.sense(k, self.truth, ALL_STANCE if self.plan is None else self.plan.stance)
         if control_tick:
+            if self.on_control_tick is not None:
+                self.on_control_tick(self, t)
             self._apply_faults(t)
             self._control(k, t)
         np.multiply(self.robot.command(t, self.torque_cmd), self.torque_scale, out=self.motor_cmd)

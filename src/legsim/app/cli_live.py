@@ -1,0 +1,75 @@
+"""``legsim live [SCENARIO]``: run a scenario paced to real time with a viser page on 127.0.0.1
+(app/live.py)."""
+
+import signal
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+import typer
+from rich.console import Console
+
+from legsim.app.cli import EXIT_CODES, DurationOpt, OutOpt, ScenarioArg, SeedOpt, SetOpt, _check_out_dir, _number
+from legsim.app.scenarios import load_config
+from legsim.core.errors import LegsimInputError
+
+LIVE_DURATION_S = 60.0  # [s] default simulated time of a live session
+
+
+def live_command(
+    scenario: ScenarioArg = "default",
+    sets: SetOpt = None,
+    seed: SeedOpt = None,
+    duration: DurationOpt = None,
+    rate: Annotated[str, typer.Option(metavar="X", help="Fraction of real time, (0, 1].")] = "1",
+    port: Annotated[str, typer.Option(metavar="N", help="Port on 127.0.0.1 (the next free one if taken).")] = "8080",
+    out: OutOpt = Path("runs"),
+) -> int:
+    """Simulate in real time with a 3D page on http://127.0.0.1:PORT and controls for gains, gait,
+    velocity command and pushes; starts when a browser connects; writes a run folder at the end
+    of --duration (default 60 s), on the page's stop button or on Ctrl-C."""
+    seed_n, duration_s = _number("--seed", seed, int), _number("--duration", duration, float)
+    rate_x, port_n = _number("--rate", rate, float), _number("--port", port, int)
+    if not 0 < rate_x <= 1:
+        raise LegsimInputError(f"--rate {rate}: expected a fraction of real time in (0, 1]")
+    if not 1024 <= port_n <= 65535:
+        raise LegsimInputError(f"--port {port}: expected a port number in [1024, 65535]")
+    name, cfg = load_config(scenario, sets or [], seed_n, LIVE_DURATION_S if duration_s is None else duration_s)
+    _check_out_dir(out)
+    import threading
+
+    import viser
+
+    from legsim.app.live import Change, LiveSession, add_controls, add_ground, set_camera
+    from legsim.app.rundir import save_run
+    from legsim.app.report import summary_table
+    from legsim.physics.replay_kinematics import PoseProbe
+    from legsim.physics.terrain import make_terrain
+    from legsim.robots.quadruped import describe_quadruped
+    from legsim.sim.loop import run
+
+    server = viser.ViserServer(host="127.0.0.1", port=port_n, verbose=False)
+    terrain = make_terrain(cfg.terrain)
+    session = LiveSession(server, cfg, PoseProbe(describe_quadruped(cfg.robot), cfg.sim.physics_dt, terrain), rate_x)
+    add_ground(server, terrain)
+    set_camera(server, cfg)
+    add_controls(server, session, cfg)
+    connected = threading.Event()
+    server.on_client_connect(lambda _: connected.set())
+    typer.echo(f"legsim live: open http://127.0.0.1:{server.get_port()} (the simulation starts when a browser connects)",
+               err=True)  # fmt: skip
+    connected.wait()
+    typer.echo("live: client connected, simulating", err=True)
+    previous = signal.signal(signal.SIGINT, lambda *_: session.changes.put(Change("stop", {})))
+    try:
+        outcome = run(cfg, np.random.default_rng(cfg.sim.seed), None, session)
+        trace = outcome.traceback
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        server.stop()
+    folder = save_run(out, f"live-{name}", cfg, outcome, trace)
+    Console(stderr=True).print(summary_table(outcome.summary, title=f"legsim live {name}"))
+    if outcome.message:
+        typer.echo(f"legsim: {outcome.message}", err=True)
+    typer.echo(str(folder))
+    return EXIT_CODES[outcome.status]
