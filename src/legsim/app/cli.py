@@ -17,7 +17,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from legsim import __version__
-from legsim.app.cli_views import replay_command, video_command
+from legsim.app.cli_views import has_display, replay_command, video_command
 from legsim.app.report import summary_table
 from legsim.app.scenarios import builtin_scenarios, load_config
 from legsim.core.config import Config
@@ -57,16 +57,20 @@ def run_command(
     seed: SeedOpt = None,
     duration: DurationOpt = None,
     out: OutOpt = Path("runs"),
+    viewer: Annotated[bool, typer.Option("--viewer", help="Show the run in MuJoCo's viewer (needs a display).")] = False,
 ) -> int:
     """Simulate a scenario and write a run folder; its path is the last line printed."""
     seed_n, duration_s = _number("--seed", seed, int), _number("--duration", duration, float)
     name, cfg = load_config(scenario, sets or [], seed_n, duration_s)
     _check_out_dir(out)
+    if viewer and not has_display():
+        raise LegsimInputError("--viewer: no display (DISPLAY and WAYLAND_DISPLAY are unset); "
+                               "look at the run with `legsim replay RUN` or `legsim video RUN` instead")  # fmt: skip
     from legsim.app.rundir import (
         save_run,  # heavy (mujoco, matplotlib, pyarrow): only once input is valid
     )
 
-    outcome, traceback_text = _simulate(cfg)
+    outcome, traceback_text = _simulate(cfg, viewer)
     folder = save_run(out, name, cfg, outcome, traceback_text)
     Console().print(summary_table(outcome.summary, title=f"legsim run {name}"))
     if outcome.message:
@@ -209,14 +213,20 @@ def _number(option: str, text: str | None, kind: type[int] | type[float]) -> int
         raise LegsimInputError(f"{option} {text!r}: expected {expected}") from None
 
 
-def _simulate(cfg: Config):
+def _simulate(cfg: Config, viewer: bool = False):
     """(RunOutcome, traceback text or None): an unexpected exception becomes status ``error``,
-    with the data recorded up to it when the loop was already running."""
+    with the data recorded up to it when the loop was already running. ``viewer``: show the run
+    in MuJoCo's viewer, at real time (physics/viewer.py)."""
     from legsim.sim.loop import RunOutcome, run
 
+    hook = None
+    if viewer:
+        from legsim.physics.viewer import ViewerHook
+
+        hook = ViewerHook()
     try:
         with _progress_bar(cfg.sim.duration_s) as progress:
-            outcome = run(cfg, np.random.default_rng(cfg.sim.seed), progress)
+            outcome = run(cfg, np.random.default_rng(cfg.sim.seed), progress, hook)
             return outcome, outcome.traceback
     except LegsimInputError:  # bad input found while building the model is still bad input
         raise
@@ -224,6 +234,9 @@ def _simulate(cfg: Config):
         message = " ".join(f"{type(err).__name__}: {err}".split())
         summary = {"status": "error", "error": message, "seed": cfg.sim.seed, "legsim_version": __version__}
         return RunOutcome("error", message, {}, summary), traceback.format_exc()
+    finally:
+        if hook is not None:
+            hook.close()
 
 
 @contextmanager
