@@ -45,12 +45,12 @@ def test_gain_and_push_reach_the_simulation(tmp_path):
         assert f"http://127.0.0.1:{port}" in banner, banner
         with playwright.sync_playwright() as p:
             browser = p.chromium.launch(executable_path=CHROMIUM)
-            page = browser.new_page(viewport={"width": 960, "height": 700})
+            page = browser.new_page(viewport={"width": 800, "height": 600})
             page.goto(f"http://127.0.0.1:{port}")
             kp_hip = page.get_by_label("kp hip", exact=True)
             kp_hip.wait_for(timeout=60_000)
-            kp_hip.fill("55")
-            page.get_by_label("force [N]", exact=True).fill("70")
+            kp_hip.fill("55", force=True)  # force: no wait for idle animation frames (software WebGL)
+            page.get_by_label("force [N]", exact=True).fill("70", force=True)
             # the page renders WebGL in software here: dispatch clicks, skip the wait for an idle frame
             page.get_by_role("button", name="push", exact=True).dispatch_event("click")
             wait_for_lines(lines, (GAIN_LINE, PUSH_LINE, "push ends (trunk)"), timeout_s=120)
@@ -61,6 +61,7 @@ def test_gain_and_push_reach_the_simulation(tmp_path):
         live.kill()
         reader.join(timeout=10)
     assert live.returncode == 0, live.stderr.read()
+    print("\n".join(line for line in lines if line.startswith("live: ")))
     folder = Path(lines[-1])
     events = json.loads((folder / "summary.json").read_text())["events"]
     received = {e["event"] for e in events if 0.0 <= e["time_s"] <= DURATION_S}

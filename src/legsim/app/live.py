@@ -43,7 +43,7 @@ class LiveSession:
         self.changes: queue.Queue[Change] = queue.Queue()
         self.meshes = [
             server.scene.add_mesh_simple(f"/robot/{s.name}", *geom_mesh(s.kind, s.size), color=tuple(int(255 * c) for c in s.rgba[:3]),
-                                         flat_shading=True)
+                                         flat_shading=True, cast_shadow=False, receive_shadow=False)
             for s in probe.shapes
         ]  # fmt: skip
         self.push_until_s: float | None = None
@@ -174,4 +174,5 @@ def add_ground(server, terrain) -> None:
     cells = (np.arange(ny - 1)[:, None] * nx + np.arange(nx - 1)[None, :]).reshape(-1)
     faces = np.concatenate([np.column_stack([cells, cells + 1, cells + nx + 1]),
                             np.column_stack([cells, cells + nx + 1, cells + nx])])  # fmt: skip
-    server.scene.add_mesh_simple("/ground", vertices, faces, color=(150, 150, 140), side="double")
+    server.scene.add_mesh_simple("/ground", vertices, faces, color=(150, 150, 140), side="double", cast_shadow=False,
+                                 receive_shadow=False)  # fmt: skip

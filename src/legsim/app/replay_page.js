@@ -215,8 +215,11 @@
   Promise.all([
     Plotly.newPlot(scene, sceneTraces(first), sceneLayout(first), { displaylogo: false, responsive: true }),
     Plotly.newPlot(plots, series[0], series[1], { displaylogo: false, responsive: true }),
-  ]).then(function () { replay.timing.plotted_ms = performance.now(); return setTime(0); }).then(afterPaint)
-    .then(function () {
+  ]).then(function () {  // frame 0 is drawn: only the side panel and the clock to fill in
+    replay.timing.plotted_ms = performance.now();
+    drawSide(first, 0);
+    return afterPaint();
+  }).then(function () {
       replay.timing.ready_ms = performance.now();
       replay.ready = true;
       requestAnimationFrame(tick);
