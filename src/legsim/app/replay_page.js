@@ -39,55 +39,67 @@
     return [x, y, z];
   }
 
-  const terrain = {
-    type: "surface", x: D.terrain.x, y: D.terrain.y, z: D.terrain.z, showscale: false, hoverinfo: "skip",
-    colorscale: [[0, "rgb(150,150,140)"], [1, "rgb(205,205,195)"]], opacity: 1, name: "terrain",
-    lighting: { ambient: 0.8, diffuse: 0.4 },
-  };
+  // the ground: the sampled grid as a mesh (the robot's mesh shader serves both)
+  const terrain = (function () {
+    const T = D.terrain, nx = T.x.length, ny = T.y.length, g = { x: [], y: [], z: [], i: [], j: [], k: [] };
+    for (let r = 0; r < ny; r++) {
+      for (let c = 0; c < nx; c++) { g.x.push(T.x[c]); g.y.push(T.y[r]); g.z.push(T.z[r][c]); }
+    }
+    for (let r = 0; r + 1 < ny; r++) {
+      for (let c = 0; c + 1 < nx; c++) {
+        const a = r * nx + c;
+        g.i.push(a, a); g.j.push(a + 1, a + nx + 1); g.k.push(a + nx + 1, a + nx);
+      }
+    }
+    return { type: "mesh3d", x: g.x, y: g.y, z: g.z, i: g.i, j: g.j, k: g.k, color: "rgb(185,185,175)",
+      flatshading: true, hoverinfo: "skip", name: "terrain", lighting: { ambient: 0.85, diffuse: 0.3 } };
+  })();
 
+  // five traces (fewer GL objects draw faster): terrain; one mesh for the robot and the support
+  // polygon; force arrows; polygon outline; one marker trace for arrow tips, COM, ZMP and joints
+  const POLYGON_COLOUR = "rgb(90,200,110)", RED = "rgb(220,40,30)", BLUE = "rgb(40,90,220)";
   function sceneTraces(frame) {
-    const v = robotVertices(frame);
+    const v = robotVertices(frame), mesh = { i: faces.i.slice(), j: faces.j.slice(), k: faces.k.slice(),
+      color: faces.color.slice() };
+    const poly = frame.polygon, px = [], py = [], pz = [], base = v[0].length;
+    for (let n = 0; n < poly.length; n += 3) { px.push(poly[n]); py.push(poly[n + 1]); pz.push(poly[n + 2]); }
+    for (let n = 1; n + 1 < px.length; n++) {
+      mesh.i.push(base); mesh.j.push(base + n); mesh.k.push(base + n + 1); mesh.color.push(POLYGON_COLOUR);
+    }
     const robot = {
-      type: "mesh3d", x: v[0], y: v[1], z: v[2], i: faces.i, j: faces.j, k: faces.k, facecolor: faces.color,
-      flatshading: true, hoverinfo: "skip", name: "robot", lighting: { ambient: 0.55, diffuse: 0.8 },
+      type: "mesh3d", x: v[0].concat(px), y: v[1].concat(py), z: v[2].concat(pz), i: mesh.i, j: mesh.j, k: mesh.k,
+      facecolor: mesh.color, flatshading: true, hoverinfo: "skip", name: "robot and support polygon",
+      lighting: { ambient: 0.55, diffuse: 0.8 },
     };
-    const ax = [], ay = [], az = [], tips = { x: [], y: [], z: [], u: [], v: [], w: [] };
+    const ax = [], ay = [], az = [];
+    const marks = { x: [], y: [], z: [], color: [], size: [], symbol: [], text: [] };
+    const mark = function (p, color, size, symbol, text) {
+      marks.x.push(p[0]); marks.y.push(p[1]); marks.z.push(p[2]);
+      marks.color.push(color); marks.size.push(size); marks.symbol.push(symbol); marks.text.push(text);
+    };
     for (let l = 0; l < 4; l++) {
       const p = frame.feet.slice(3 * l, 3 * l + 3), F = frame.force.slice(3 * l, 3 * l + 3);
       const s = D.arrow_m_per_N, e = [p[0] + s * F[0], p[1] + s * F[1], p[2] + s * F[2]];
-      if (Math.hypot(F[0], F[1], F[2]) < 1.0) continue;
+      const magnitude = Math.hypot(F[0], F[1], F[2]);
+      if (magnitude < 1.0) continue;
       ax.push(p[0], e[0], null); ay.push(p[1], e[1], null); az.push(p[2], e[2], null);
-      tips.x.push(e[0]); tips.y.push(e[1]); tips.z.push(e[2]);
-      tips.u.push(F[0]); tips.v.push(F[1]); tips.w.push(F[2]);
+      mark(e, RED, 7, "diamond", D.legs[l] + " foot force " + magnitude.toFixed(0) + " N");
     }
-    const arrows = { type: "scatter3d", mode: "lines", x: ax, y: ay, z: az, line: { color: "rgb(220,40,30)", width: 6 },
+    const arrows = { type: "scatter3d", mode: "lines", x: ax, y: ay, z: az, line: { color: RED, width: 6 },
       hoverinfo: "skip", name: "foot forces" };
-    const heads = { type: "scatter3d", mode: "markers", x: tips.x, y: tips.y, z: tips.z, hoverinfo: "skip",
-      marker: { symbol: "diamond", size: 4, color: "rgb(220,40,30)" }, name: "force tips" };
-    const poly = frame.polygon, px = [], py = [], pz = [];
-    for (let n = 0; n < poly.length; n += 3) { px.push(poly[n]); py.push(poly[n + 1]); pz.push(poly[n + 2]); }
-    const fan = { i: [], j: [], k: [] };
-    for (let n = 1; n + 1 < px.length; n++) { fan.i.push(0); fan.j.push(n); fan.k.push(n + 1); }
-    const polygon = { type: "mesh3d", x: px, y: py, z: pz, i: fan.i, j: fan.j, k: fan.k, color: "rgb(40,170,70)",
-      opacity: 0.45, hoverinfo: "skip", name: "support polygon" };
     const outline = { type: "scatter3d", mode: "lines", hoverinfo: "skip", name: "support outline",
       x: px.concat(px.slice(0, 1)), y: py.concat(py.slice(0, 1)), z: pz.concat(pz.slice(0, 1)),
       line: { color: "rgb(20,120,40)", width: 4 } };
-    const com = { type: "scatter3d", mode: "markers", x: [frame.com[0]], y: [frame.com[1]], z: [frame.com[2]],
-      marker: { symbol: "diamond", size: 6, color: frame.stable ? "black" : "rgb(200,0,0)" }, name: "COM projection" };
-    const z = frame.zmp || [null, null, null];
-    const zmp = { type: "scatter3d", mode: "markers", x: [z[0]], y: [z[1]], z: [z[2]], name: "ZMP",
-      marker: { symbol: "x", size: 5, color: "magenta" } };
-    const jx = [], jy = [], jz = [], colour = [], size = [];
+    mark(frame.com, frame.stable ? "black" : "rgb(200,0,0)", 11, "diamond", "COM ground projection");
+    if (frame.zmp) mark(frame.zmp, "magenta", 9, "x", "ZMP");
     for (let n = 0; n < 12; n++) {
-      jx.push(frame.joints[3 * n]); jy.push(frame.joints[3 * n + 1]); jz.push(frame.joints[3 * n + 2]);
       const p = frame.power[n];
-      colour.push(p >= 0 ? "rgb(220,50,40)" : "rgb(40,90,220)");
-      size.push(5 + 9 * Math.min(1, Math.sqrt(Math.abs(p) / D.power_scale_W)));
+      mark(frame.joints.slice(3 * n, 3 * n + 3), p >= 0 ? RED : BLUE,
+        6 + 10 * Math.min(1, Math.sqrt(Math.abs(p) / D.power_scale_W)), "circle", D.joint_names[n] + " " + p.toFixed(1) + " W");
     }
-    const joints = { type: "scatter3d", mode: "markers", x: jx, y: jy, z: jz, name: "joint power",
-      marker: { color: colour, size: size }, text: D.joint_names, hoverinfo: "text" };
-    return [terrain, robot, arrows, heads, polygon, outline, com, zmp, joints];
+    const markers = { type: "scatter3d", mode: "markers", x: marks.x, y: marks.y, z: marks.z, text: marks.text,
+      hoverinfo: "text", name: "markers", marker: { color: marks.color, size: marks.size, symbol: marks.symbol } };
+    return [terrain, robot, arrows, outline, markers];
   }
 
   function sceneLayout(frame) {
