@@ -67,3 +67,15 @@ def test_gain_and_push_reach_the_simulation(tmp_path):
     received = {e["event"] for e in events if 0.0 <= e["time_s"] <= DURATION_S}
     assert "live: gain kp = 55" in received and "live: push 70 N towards 90 deg for 0.1 s" in received
     assert "live: push ends" in received
+
+
+@pytest.mark.parametrize(
+    "option, value, expected",
+    [("--rate", "2", "--rate 2: expected a fraction of real time in (0, 1]"),
+     ("--port", "80", "--port 80: expected a port number in [1024, 65535]")],
+)  # fmt: skip
+def test_bad_live_options(tmp_path, option, value, expected):
+    done = subprocess.run([sys.executable, "-m", "legsim", "live", option, value], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=120)  # fmt: skip
+    assert done.returncode == 2 and done.stderr == f"legsim: error: {expected}\n"
+    assert list(tmp_path.iterdir()) == []

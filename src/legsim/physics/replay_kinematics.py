@@ -75,10 +75,12 @@ class PoseProbe:
 
     @property
     def geom_pos_w(self) -> np.ndarray:
+        """(g, 3) geom centres, world [m]."""
         return self.data.geom_xpos[self.geoms]
 
     @property
     def geom_rot_w(self) -> np.ndarray:
+        """(g, 3, 3) geom orientations, local → world."""
         return self.data.geom_xmat[self.geoms].reshape(-1, 3, 3)
 
     @property
@@ -91,10 +93,12 @@ class PoseProbe:
 
     @property
     def joint_pos_w(self) -> np.ndarray:
+        """(12, 3) joint anchors, world [m]."""
         return self.data.xanchor[self.joint_ids]
 
     @property
     def com_w(self) -> np.ndarray:
+        """(3,) centre of mass of the whole robot, world [m]."""
         return self.data.subtree_com[self.trunk]
 
 
