@@ -79,3 +79,36 @@ def test_bad_live_options(tmp_path, option, value, expected):
                           text=True, timeout=120)  # fmt: skip
     assert done.returncode == 2 and done.stderr == f"legsim: error: {expected}\n"
     assert list(tmp_path.iterdir()) == []
+
+
+def test_gait_switch_acts_on_the_running_loop():
+    """Switching to ``stand`` through the session's queue keeps the default trot's robot standing:
+    every foot down over the last half second and the trunk where it started (the trot would
+    walk ~0.2 m in that time), and the change is a run event."""
+    viser = pytest.importorskip("viser")
+    import numpy as np
+
+    from legsim.app.live import Change, LiveSession
+    from legsim.app.scenarios import load_config
+    from legsim.core.layout import LEGS
+    from legsim.physics.replay_kinematics import PoseProbe
+    from legsim.physics.terrain import make_terrain
+    from legsim.robots.quadruped import describe_quadruped
+    from legsim.sim.loop import run
+
+    _, cfg = load_config("default", [], None, 2.0)
+    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+    try:
+        probe = PoseProbe(describe_quadruped(cfg.robot), cfg.sim.physics_dt, make_terrain(cfg.terrain))
+        session = LiveSession(server, cfg, probe, rate=1.0, echo=lambda *a, **k: None)
+        session.changes.put(Change("gait", {"gait": "stand"}))
+        outcome = run(cfg, np.random.default_rng(0), None, session)
+    finally:
+        server.stop()
+    assert outcome.status == "ok", outcome.message
+    c = outcome.columns
+    last = c["time_s"] >= 1.5
+    assert all((c[f"{leg}_contact"][last] > 0).all() for leg in LEGS)
+    moved = np.hypot(c["base_pos_w_x_m"][-1] - c["base_pos_w_x_m"][0], c["base_pos_w_y_m"][-1] - c["base_pos_w_y_m"][0])
+    assert moved < 0.02
+    assert {"time_s": 0.0, "event": "live: gait stand", "target": "robot"} in outcome.summary["events"]

@@ -119,15 +119,17 @@ def _find_pid(controller) -> JointPid | None:
 
 
 def _switch_gait(loop, t: float, gait: str) -> None:
-    """'stand': ramp from the trot's feet to the standing footholds and stay; 'trot': walk again
-    from the standing footholds (the trot planner restarts; the command ramps up again)."""
-    cfg = loop.rig.cfg
+    """'stand': while trotting, ramp from the trot's feet to the standing footholds, then stay;
+    'trot': walk again (not before the start-up calibration ends) from the standing footholds (the
+    trot planner restarts; the command ramps up again). Choosing the current gait changes nothing."""
+    cfg, trotting = loop.rig.cfg, t >= loop.walk_from_s
     if gait == "stand":
-        loop.posture = PosturePlanner(loop.feet_h, loop.rig.desc.legs, cfg.sim.planner_dt)
-        loop.posture.lower_to(cfg.gait.body_height, t, STAND_RAMP_S, loop.plan.foot_h)
+        if trotting:
+            loop.posture = PosturePlanner(loop.feet_h, loop.rig.desc.legs, cfg.sim.planner_dt)
+            loop.posture.lower_to(cfg.gait.body_height, t, STAND_RAMP_S, loop.plan.foot_h)
         loop.walk_from_s = np.inf
-    else:
-        loop.walk_from_s, loop.trot_t0 = t, None
+    elif not trotting:
+        loop.walk_from_s, loop.trot_t0 = max(t, loop.robot.calibration_s), None
 
 
 def add_controls(server, session: LiveSession, cfg: Config) -> None:
