@@ -26,6 +26,7 @@ from legsim.app.cli_robots import (
     robots_command,
     warn_robot_repairs,
 )
+from legsim.app.cli_views import has_display, replay_command, video_command
 from legsim.app.report import summary_table
 from legsim.app.scenarios import builtin_scenarios, load_config
 from legsim.core.config import Config
@@ -67,17 +68,21 @@ def run_command(
     out: OutOpt = Path("runs"),
     robot: RobotOpt = None,
     package_path: PackagePathOpt = None,
+    viewer: Annotated[bool, typer.Option("--viewer", help="Show the run in MuJoCo's viewer (needs a display).")] = False,
 ) -> int:
     """Simulate a scenario and write a run folder; its path is the last line printed."""
     seed_n, duration_s = _number("--seed", seed, int), _number("--duration", duration, float)
     name, cfg = load_config(scenario, [*robot_sets(robot, package_path), *(sets or [])], seed_n, duration_s)
     warn_robot_repairs(cfg)
     _check_out_dir(out)
+    if viewer and not has_display():
+        raise LegsimInputError("--viewer: no display (DISPLAY and WAYLAND_DISPLAY are unset); "
+                               "look at the run with `legsim replay RUN` or `legsim video RUN` instead")  # fmt: skip
     from legsim.app.rundir import (
         save_run,  # heavy (mujoco, matplotlib, pyarrow): only once input is valid
     )
 
-    outcome, traceback_text = _simulate(cfg)
+    outcome, traceback_text = _simulate(cfg, viewer)
     folder = save_run(out, name, cfg, outcome, traceback_text)
     Console().print(summary_table(outcome.summary, title=f"legsim run {name}"))
     if outcome.message:
@@ -190,6 +195,8 @@ def config_command(scenario: ScenarioArg = "default", sets: SetOpt = None) -> No
 
 app.command("robots")(robots_command)
 app.command("check-model")(check_model_command)
+app.command("replay")(replay_command)
+app.command("video")(video_command)
 
 
 def _rich_table(title: str, header: list[str], rows: list[list[str]]):
@@ -230,14 +237,20 @@ def _number(option: str, text: str | None, kind: type[int] | type[float]) -> int
         raise LegsimInputError(f"{option} {text!r}: expected {expected}") from None
 
 
-def _simulate(cfg: Config):
+def _simulate(cfg: Config, viewer: bool = False):
     """(RunOutcome, traceback text or None): an unexpected exception becomes status ``error``,
-    with the data recorded up to it when the loop was already running."""
+    with the data recorded up to it when the loop was already running. ``viewer``: show the run
+    in MuJoCo's viewer, at real time (physics/viewer.py)."""
     from legsim.sim.loop import RunOutcome, run
 
+    hook = None
+    if viewer:
+        from legsim.physics.viewer import ViewerHook
+
+        hook = ViewerHook()
     try:
         with _progress_bar(cfg.sim.duration_s) as progress:
-            outcome = run(cfg, np.random.default_rng(cfg.sim.seed), progress)
+            outcome = run(cfg, np.random.default_rng(cfg.sim.seed), progress, hook)
             return outcome, outcome.traceback
     except LegsimInputError:  # bad input found while building the model is still bad input
         raise
@@ -245,6 +258,9 @@ def _simulate(cfg: Config):
         message = " ".join(f"{type(err).__name__}: {err}".split())
         summary = {"status": "error", "error": message, "seed": cfg.sim.seed, "legsim_version": __version__}
         return RunOutcome("error", message, {}, summary), traceback.format_exc()
+    finally:
+        if hook is not None:
+            hook.close()
 
 
 @contextmanager
@@ -254,6 +270,11 @@ def _progress_bar(duration_s: float):
     with Progress(*columns, TimeElapsedColumn(), console=Console(stderr=True)) as bar:
         task = bar.add_task("simulate", total=duration_s)
         yield lambda sim_time_s: bar.update(task, completed=sim_time_s)
+
+
+from legsim.app.cli_live import live_command  # noqa: E402  (it reuses this module's options)
+
+app.command("live")(live_command)
 
 
 def main(argv: list[str] | None = None) -> None:
