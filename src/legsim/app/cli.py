@@ -230,6 +230,11 @@ def _progress_bar(duration_s: float):
         yield lambda sim_time_s: bar.update(task, completed=sim_time_s)
 
 
+from legsim.app.cli_campaign import sweep_command  # noqa: E402 - it reuses the helpers above
+
+app.command("sweep")(sweep_command)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Console entry point: runs the app and exits with its code (2 and one line on bad input)."""
     command = typer.main.get_command(app)

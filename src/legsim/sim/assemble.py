@@ -12,6 +12,7 @@ from legsim.physics.actuator import MotorParams
 from legsim.physics.actuator_params import actuator_extras, friction_params
 from legsim.physics.build import build_quadruped_spec
 from legsim.physics.contact import ContactParams
+from legsim.physics.model_cache import ModelCache
 from legsim.physics.plant import Plant
 from legsim.physics.terrain import make_terrain
 from legsim.robots.quadruped import QuadrupedDescription, describe_quadruped
@@ -33,11 +34,13 @@ class Rig:
     controller: JointController
 
 
-def assemble(cfg: Config) -> Rig:
-    """Build model, plant, planner and joint controller for ``cfg``."""
+def assemble(cfg: Config, models: ModelCache | None = None) -> Rig:
+    """Build model, plant, planner and joint controller for ``cfg``; with ``models`` (a campaign
+    worker's cache) the MuJoCo model is compiled once per robot, terrain and physics step."""
     desc = describe_quadruped(cfg.robot)
     terrain = make_terrain(cfg.terrain, ContactParams(**cfg.contact.model_dump()))
-    model = build_quadruped_spec(desc, cfg.sim.physics_dt, terrain).compile()
+    build = lambda: build_quadruped_spec(desc, cfg.sim.physics_dt, terrain).compile()  # noqa: E731
+    model = build() if models is None else models.get(model_key(cfg), build)
     plant = Plant(
         model,
         terrain,
@@ -51,6 +54,12 @@ def assemble(cfg: Config) -> Rig:
     planner = make_planner(cfg, desc, terrain.height if cfg.terrain.perception else None)
     joint_model = measure_joint_model(cfg, desc, plant, planner)
     return Rig(cfg, desc, plant, planner, joint_model, make_controller(cfg, joint_model))
+
+
+def model_key(cfg: Config) -> tuple:
+    """The config sections the compiled MuJoCo model depends on (robot, terrain and its contact
+    material, physics step): runs with equal keys can share one compiled model."""
+    return cfg.robot, cfg.terrain, cfg.contact, cfg.sim.physics_dt
 
 
 def measure_joint_model(cfg: Config, desc: QuadrupedDescription, plant: Plant, planner: TrotPlanner) -> JointModel:

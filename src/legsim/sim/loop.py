@@ -32,6 +32,7 @@ from legsim.core.errors import SimulationDiverged
 from legsim.core.layout import JOINT_NAMES
 from legsim.core.rotations import body_z_axis, rot_z, world_yaw_rate
 from legsim.core.state import RobotState
+from legsim.physics.model_cache import ModelCache
 from legsim.realism.faults import FaultSchedule
 from legsim.sim.assemble import Rig, assemble, standing_pose
 from legsim.sim.control_io import (
@@ -65,9 +66,11 @@ class RunOutcome:
     traceback: str | None = None
 
 
-def run(cfg: Config, rng: np.random.Generator, progress: ProgressCallback | None = None) -> RunOutcome:
-    """Simulate ``cfg`` from the standing pose. ``rng`` is the run's only source of randomness."""
-    loop = Loop(assemble(cfg), rng)
+def run(cfg: Config, rng: np.random.Generator, progress: ProgressCallback | None = None,
+        models: ModelCache | None = None) -> RunOutcome:
+    """Simulate ``cfg`` from the standing pose. ``rng`` is the run's only source of randomness;
+    ``models``: compiled models to reuse (a campaign worker's cache), else the model is built."""
+    loop = Loop(assemble(cfg, models), rng)
     wall_start = time.perf_counter()
     trace = None
     try:

@@ -1,0 +1,23 @@
+"""The end of a campaign: its report, by kind (sweep, faults, tune), and the lines printed."""
+
+from pathlib import Path
+
+import typer
+
+from legsim.app.campaign_report import sweep_section, write_report
+
+
+def finish(folder: Path, spec: dict, rows: list[dict]) -> None:
+    """Write report.md (and plots) for the campaign's kind; print the counts."""
+    kind = spec["kind"]
+    if kind == "faults":
+        from legsim.app.campaign_faults import faults_section
+
+        sections = faults_section(folder, rows)
+    elif kind == "tune":
+        sections = spec.get("report", [])
+    else:
+        sections = sweep_section(folder, rows, spec.get("keys", []))
+    write_report(folder, spec, rows, sections)
+    counts = {s: sum(r["status"] == s for r in rows) for s in ("ok", "fell", "diverged", "error")}
+    typer.echo(f"{len(rows)} runs stored: " + ", ".join(f"{n} {s}" for s, n in counts.items()), err=True)

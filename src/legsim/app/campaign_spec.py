@@ -1,0 +1,178 @@
+"""Campaign specs: the parameter values of every run of a sweep, from ``--grid`` and ``--dist``.
+
+    --grid control.pid.kp=60:140:20      60, 80, ..., 140 (start:stop:step, stop included)
+    --grid terrain.slope_deg=0,5,10      a list of values (TOML values: numbers, "strings", true)
+    --dist contact.mu_static=uniform(0.6,1.4)   with --random N: N Monte Carlo samples
+           (uniform(a,b), loguniform(a,b), normal(mean,std), randint(a,b) inclusive, choice(a,b,...))
+
+A sweep's runs are the Cartesian product grid × samples × seeds. Every run is a JSON-able task
+``{"index", "overrides", "seed", "faults"?, "config_hash"}``; its config is the base scenario
+table (scenario <- --set <- --duration) with the task's overrides and seed applied, and its
+``config_hash`` (SHA-256 of the resolved config) names its result in the store, so a resumed
+campaign skips what it already holds. All configs are validated before any run starts.
+"""
+
+import copy
+import hashlib
+import itertools
+import re
+import tomllib
+from typing import Any
+
+import numpy as np
+
+from legsim.core.config import Config
+from legsim.core.config_io import apply_override, build_config, parse_override
+from legsim.core.errors import LegsimInputError
+
+DISTRIBUTIONS = ("uniform", "loguniform", "normal", "randint", "choice")
+MAX_GRID_VALUES = 100_000  # a range with more values than this is a typo, not a sweep
+
+
+def base_table(raw: dict, sets: list[str], duration_s: float | None) -> dict:
+    """The scenario table every run starts from: ``raw`` with the ``--set`` overrides and the duration."""
+    table = copy.deepcopy(raw)
+    for assignment in sets:
+        apply_override(table, *parse_override(assignment))
+    if duration_s is not None:
+        apply_override(table, "sim.duration_s", duration_s)
+    return table
+
+
+def resolve(base: dict, task: dict) -> Config:
+    """The validated Config of one task: base table <- overrides <- faults <- seed."""
+    table = copy.deepcopy(base)
+    for key, value in task["overrides"].items():
+        apply_override(table, key, value)
+    if task.get("faults") is not None:
+        table["faults"] = task["faults"]
+    apply_override(table, "sim.seed", task["seed"])
+    return build_config(table)
+
+
+def config_hash(cfg: Config) -> str:
+    """SHA-256 (hex, first 16 digits) of the resolved config: equal configs, equal results."""
+    return hashlib.sha256(cfg.model_dump_json().encode()).hexdigest()[:16]
+
+
+def parse_grid(option: str) -> tuple[str, list]:
+    """``key=start:stop:step`` or ``key=a,b,c`` -> (key, values); an empty range is an error."""
+    key, text = _split(option, "--grid")
+    if ":" in text:
+        values = _range_values(option, text)
+    else:
+        values = [_value(v) for v in text.split(",")]
+    if not values or any(v == "" for v in values):
+        raise LegsimInputError(f"--grid {option!r}: no values; expected start:stop:step or a,b,c")
+    if len(set(map(repr, values))) != len(values):
+        raise LegsimInputError(f"--grid {option!r}: a value is repeated (every run must differ)")
+    return key, values
+
+
+def parse_dist(option: str) -> tuple[str, str, list]:
+    """``key=name(args)`` -> (key, name, args), checked: e.g. uniform(0.6,1.4) needs low < high."""
+    key, text = _split(option, "--dist")
+    match = re.fullmatch(r"(\w+)\((.*)\)", text)
+    if match is None or match.group(1) not in DISTRIBUTIONS:
+        raise LegsimInputError(
+            f"--dist {option!r}: expected key=NAME(ARGS) with NAME one of {', '.join(DISTRIBUTIONS)}, "
+            "e.g. contact.mu_static=uniform(0.6,1.4)"
+        )
+    name, args = match.group(1), [_value(a) for a in match.group(2).split(",") if a.strip()]
+    _check_dist(option, name, args)
+    return key, name, args
+
+
+def sample(name: str, args: list, rng: np.random.Generator) -> Any:
+    """One draw of a distribution checked by parse_dist (plain Python numbers, for JSON)."""
+    if name == "uniform":
+        return float(rng.uniform(args[0], args[1]))
+    if name == "loguniform":
+        return float(np.exp(rng.uniform(np.log(args[0]), np.log(args[1]))))
+    if name == "normal":
+        return float(rng.normal(args[0], args[1]))
+    if name == "randint":
+        return int(rng.integers(args[0], args[1], endpoint=True))
+    return args[int(rng.integers(len(args)))]
+
+
+def sweep_overrides(grid: list[str], dists: list[str], n_random: int | None, sample_seed: int) -> list[dict]:
+    """The override dicts of a sweep: grid product × ``n_random`` samples (one when no --random)."""
+    grid_axes = [parse_grid(option) for option in grid]
+    dist_axes = [parse_dist(option) for option in dists]
+    if dist_axes and n_random is None:
+        raise LegsimInputError("--dist needs --random N (the number of Monte Carlo samples)")
+    if n_random is not None and (n_random < 1 or not dist_axes):
+        raise LegsimInputError("--random N needs N >= 1 and at least one --dist key=NAME(ARGS)")
+    keys = [key for key, _ in grid_axes] + [key for key, _, _ in dist_axes]
+    if len(set(keys)) != len(keys):
+        raise LegsimInputError(f"a key is given twice in --grid/--dist: {', '.join(keys)}")
+    rng = np.random.default_rng(sample_seed)
+    samples = [{key: sample(name, args, rng) for key, name, args in dist_axes} for _ in range(n_random or 1)]
+    points = itertools.product(*[[(key, v) for v in values] for key, values in grid_axes])
+    return [dict(point) | drawn for point in points for drawn in samples]
+
+
+def make_tasks(base: dict, overrides: list[dict], seeds: list[int], faults: list | None = None) -> list[dict]:
+    """Tasks for every (overrides, seed) pair (``faults[i]``: run i's fault list, if given),
+    each validated; the first bad config raises LegsimInputError naming its overrides."""
+    tasks = []
+    for i, (point, seed) in enumerate(itertools.product(overrides, seeds)):
+        task = {"index": i, "overrides": point, "seed": seed}
+        if faults is not None:
+            task["faults"] = faults[i]
+        try:
+            task["config_hash"] = config_hash(resolve(base, task))
+        except LegsimInputError as err:
+            where = ", ".join(f"{k}={v!r}" for k, v in point.items()) or f"seed {seed}"
+            raise LegsimInputError(f"run {i} ({where}): {err}") from None
+        tasks.append(task)
+    return tasks
+
+
+def _split(option: str, flag: str) -> tuple[str, str]:
+    key, sep, text = option.partition("=")
+    key, text = key.strip(), text.strip()
+    if not sep or not key or any(not part for part in key.split(".")) or not text:
+        raise LegsimInputError(f"{flag} {option!r}: expected dotted.key=VALUES, e.g. control.pid.kp=60:140:20")
+    return key, text
+
+
+def _value(text: str) -> Any:
+    """A TOML value (number, "string", true/false), else the bare text."""
+    text = text.strip()
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def _range_values(option: str, text: str) -> list:
+    parts = [_value(p) for p in text.split(":")]
+    if len(parts) != 3 or not all(isinstance(p, (int, float)) and not isinstance(p, bool) for p in parts):
+        raise LegsimInputError(f"--grid {option!r}: a range is start:stop:step with three numbers")
+    start, stop, step = parts
+    if step <= 0 or stop < start:
+        raise LegsimInputError(f"--grid {option!r}: empty range; needs step > 0 and stop >= start")
+    count = int(np.floor((stop - start) / step + 1e-9)) + 1
+    if count > MAX_GRID_VALUES:
+        raise LegsimInputError(f"--grid {option!r}: {count} values, more than {MAX_GRID_VALUES}")
+    if all(isinstance(p, int) for p in parts):
+        return [start + i * step for i in range(count)]
+    return [round(start + i * step, 12) for i in range(count)]
+
+
+def _check_dist(option: str, name: str, args: list) -> None:
+    numbers = all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in args)
+    if name == "choice":
+        ok, need = len(args) >= 1, "at least one value"
+    elif name == "randint":
+        ok, need = len(args) == 2 and all(isinstance(a, int) for a in args) and args[0] <= args[1], "whole numbers a <= b"
+    elif name == "normal":
+        ok, need = len(args) == 2 and numbers and args[1] > 0, "mean and std > 0"
+    else:
+        low_ok = name == "uniform" or (numbers and len(args) == 2 and args[0] > 0)
+        ok, need = len(args) == 2 and numbers and args[0] < args[1] and low_ok, "low < high" + (
+            " and low > 0" if name == "loguniform" else "")
+    if not ok:
+        raise LegsimInputError(f"--dist {option!r}: bad {name} arguments {args}; expected {need}")

@@ -1,0 +1,125 @@
+"""``legsim sweep``: parameter sweeps and Monte Carlo campaigns, local or on Ray, resumable.
+
+Every spec error (unknown key, empty range, bad distribution, a config a run would reject) is
+found before any run starts and raised as a LegsimInputError (cli.main: one line, exit 2). The
+campaign folder's path is the last line printed; the exit code is 0 once every run is stored
+(failed runs are results too)."""
+
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+from legsim.app.cli import DurationOpt, ScenarioArg, SeedOpt, SetOpt, _check_out_dir, _number
+from legsim.app.scenarios import read_scenario
+from legsim.core.config_io import build_config
+from legsim.core.errors import LegsimInputError
+
+DEFAULT_TIME_LIMIT_S = 600.0
+WorkersOpt = Annotated[Optional[str], typer.Option(metavar="N", help="Local worker processes (default: all cores).")]
+RayOpt = Annotated[Optional[str], typer.Option(
+    "--ray", metavar="ADDRESS", help="Run on a Ray cluster: host:port, auto (a running one) or local.")]
+TimeLimitOpt = Annotated[Optional[str], typer.Option(
+    metavar="S", help=f"Per-run wall-clock limit, s (default {DEFAULT_TIME_LIMIT_S:g}); longer runs are failed.")]
+CampaignOutOpt = Annotated[Path, typer.Option(help="Folder that receives the campaign folder.")]
+
+
+def sweep_command(
+    scenario: ScenarioArg = "default",
+    grid: Annotated[Optional[list[str]], typer.Option(
+        "--grid", metavar="KEY=A:B:STEP|A,B,C", help="A grid axis, e.g. control.pid.kp=60:140:20.")] = None,
+    random: Annotated[Optional[str], typer.Option(
+        "--random", metavar="N", help="Monte Carlo samples of the --dist keys.")] = None,
+    dist: Annotated[Optional[list[str]], typer.Option(
+        "--dist", metavar="KEY=NAME(ARGS)", help="A sampled key, e.g. 'contact.mu_static=uniform(0.6,1.4)'.")] = None,
+    seeds: Annotated[str, typer.Option(metavar="N", help="Seeds per parameter point (sim.seed, +1, ...).")] = "1",
+    workers: WorkersOpt = None,
+    ray: RayOpt = None,
+    sets: SetOpt = None,
+    seed: SeedOpt = None,
+    duration: DurationOpt = None,
+    time_limit: TimeLimitOpt = None,
+    out: CampaignOutOpt = Path("runs"),
+    resume: Annotated[Optional[Path], typer.Option(
+        metavar="DIR", help="Finish the runs of this campaign folder that are not stored yet.")] = None,
+) -> int:
+    """Run a grid (--grid) and/or Monte Carlo (--random N --dist) sweep × seeds; write a campaign folder."""
+    backend = _backend(workers, ray)
+    if resume is not None:
+        if grid or dist or random or sets or seed or duration or time_limit:
+            raise LegsimInputError("--resume DIR takes the campaign from DIR/spec.json: give no other spec options")
+        return resume_campaign(resume, backend)
+    from legsim.app.campaign_spec import make_tasks, sweep_overrides
+
+    n_seeds, n_random = _count("--seeds", seeds), None if random is None else _count("--random", random)
+    name, base, base_seed = _base(scenario, sets or [], seed, duration)
+    overrides = sweep_overrides(grid or [], dist or [], n_random, base_seed)
+    tasks = make_tasks(base, overrides, [base_seed + i for i in range(n_seeds)])
+    keys = list(overrides[0])
+    options = {"grid": grid or [], "random": n_random, "dist": dist or [], "seeds": n_seeds, "set": sets or [],
+               "duration": duration}
+    spec = _spec("sweep", name, base, tasks, time_limit, options, keys=keys)
+    return start_campaign(out, f"sweep-{name}", spec, backend)
+
+
+def start_campaign(out: Path, name: str, spec: dict, backend) -> int:
+    """Create the campaign folder for a validated spec and run it."""
+    _check_out_dir(out)
+    from legsim.app import campaign_store as store
+
+    folder = store.create(out, name, spec)
+    typer.echo(f"campaign folder {folder} ({len(spec['tasks'])} runs)", err=True)
+    return _run(folder, spec, backend)
+
+
+def resume_campaign(folder: Path, backend) -> int:
+    """Run the tasks of ``folder``'s spec that are not stored yet, then rewrite its results."""
+    from legsim.app import campaign_store as store
+
+    spec = store.read_spec(folder)
+    return _run(folder, spec, backend)
+
+
+def _run(folder: Path, spec: dict, backend) -> int:
+    from legsim.app.campaign_finish import finish
+    from legsim.app.campaign_run import execute
+
+    rows = execute(folder, spec, backend)
+    finish(folder, spec, rows)
+    typer.echo(str(folder))
+    return 0
+
+
+def _base(scenario: str, sets: list[str], seed: str | None, duration: str | None) -> tuple[str, dict, int]:
+    """(scenario name, base table, base seed): the table every run starts from, validated."""
+    from legsim.app.campaign_spec import base_table
+
+    seed_n, duration_s = _number("--seed", seed, int), _number("--duration", duration, float)
+    name, raw = read_scenario(scenario)
+    base = base_table(raw, sets, duration_s)
+    cfg = build_config(base)
+    return name, base, cfg.sim.seed if seed_n is None else seed_n
+
+
+def _spec(kind: str, name: str, base: dict, tasks: list[dict], time_limit: str | None, options: dict, **extra) -> dict:
+    limit = _number("--time-limit", time_limit, float)
+    if limit is not None and limit <= 0:
+        raise LegsimInputError(f"--time-limit {time_limit!r}: expected seconds > 0")
+    return {"kind": kind, "scenario": name, "base": base, "time_limit_s": limit or DEFAULT_TIME_LIMIT_S,
+            "options": options, "tasks": tasks, **extra}
+
+
+def _backend(workers: str | None, ray: str | None):
+    from legsim.app.campaign_backend import Backend, default_workers
+
+    n = default_workers() if workers is None else _count("--workers", workers)
+    if ray is not None and not ray.strip():
+        raise LegsimInputError("--ray '': expected host:port, auto or local")
+    return Backend(n, ray)
+
+
+def _count(option: str, text: str) -> int:
+    n = _number(option, text, int)
+    if n < 1:
+        raise LegsimInputError(f"{option} {text!r}: expected a whole number >= 1")
+    return n
