@@ -9,6 +9,7 @@ tasks whose config hash is already stored, so nothing is run or stored twice.
 from contextlib import contextmanager
 from pathlib import Path
 
+import typer
 from rich.console import Console
 from rich.progress import (
     BarColumn,
@@ -33,8 +34,10 @@ def pending_tasks(folder: Path, spec: dict) -> list[dict]:
 
 def execute(folder: Path, spec: dict, backend: Backend, quiet: bool = False) -> list[dict]:
     """Run the pending tasks of the campaign in ``folder``; returns all rows (compacted)."""
+    store.remove_stale_temporaries(folder)
     tasks = pending_tasks(folder, spec)
     total, already = len(spec["tasks"]), len(spec["tasks"]) - len(tasks)
+    typer.echo(f"{already} of {total} runs already stored, {len(tasks)} to run", err=True)
     with _progress(total, already, quiet) as progress:
         def on_row(row: dict) -> None:
             store.write_row(folder, row)

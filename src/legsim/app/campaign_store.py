@@ -55,6 +55,12 @@ def stored_hashes(folder: Path) -> set[str]:
     return {p.stem for p in (folder / PARTS).glob("*.parquet")}
 
 
+def remove_stale_temporaries(folder: Path) -> None:
+    """Delete the temporary files of writes a crash interrupted (never a stored part)."""
+    for tmp in (folder / PARTS).glob(".*.tmp"):
+        tmp.unlink(missing_ok=True)
+
+
 def rows(folder: Path) -> list[dict]:
     """Every stored row, sorted by run index."""
     found = [pq.read_table(p).to_pylist()[0] for p in (folder / PARTS).glob("*.parquet")]

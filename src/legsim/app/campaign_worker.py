@@ -6,6 +6,7 @@ raises, diverges or passes its time limit gives a row with status ``error`` / ``
 its error line; the row never raises.
 """
 
+import os
 import time
 
 import numpy as np
@@ -26,7 +27,8 @@ class RunTimeLimit(Exception):
 def run_task(base: dict, task: dict, time_limit_s: float | None) -> dict:
     """The result row of one task (campaign_spec): run, config_hash, seed, the overrides by
     their dotted keys, fault columns (fault campaigns), status, error line (or None), every
-    scalar summary metric, and run_wall_s (the wall time this row took, setup included) [s]."""
+    scalar summary metric, run_wall_s (the wall time this row took, setup included) [s] and
+    worker_pid (the process that ran it)."""
     started = time.perf_counter()
     row = {"run": task["index"], "config_hash": task["config_hash"], "seed": task["seed"], **task["overrides"]}
     row |= fault_columns(task.get("faults"))
@@ -39,6 +41,7 @@ def run_task(base: dict, task: dict, time_limit_s: float | None) -> dict:
     except Exception as err:  # noqa: BLE001 - a campaign records a crashed run and goes on
         row |= {"status": "error", "error": " ".join(f"{type(err).__name__}: {err}".split())}
     row["run_wall_s"] = time.perf_counter() - started
+    row["worker_pid"] = os.getpid()
     return row
 
 
