@@ -230,9 +230,10 @@ def _progress_bar(duration_s: float):
         yield lambda sim_time_s: bar.update(task, completed=sim_time_s)
 
 
-from legsim.app.cli_campaign import sweep_command  # noqa: E402 - it reuses the helpers above
+from legsim.app.cli_campaign import campaign_app, sweep_command  # noqa: E402 - it reuses the helpers above
 
 app.command("sweep")(sweep_command)
+app.add_typer(campaign_app, name="campaign")
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -123,3 +123,34 @@ def _count(option: str, text: str) -> int:
     if n < 1:
         raise LegsimInputError(f"{option} {text!r}: expected a whole number >= 1")
     return n
+
+
+campaign_app = typer.Typer(add_completion=False, help="Fault-injection campaigns (resume with legsim sweep --resume).")
+
+
+@campaign_app.command("faults")
+def faults_command(
+    scenario: ScenarioArg = "default",
+    seeds: Annotated[str, typer.Option(metavar="N", help="Runs (seeds) per fault kind.")] = "20",
+    kinds: Annotated[Optional[str], typer.Option(
+        metavar="A,B,...", help="Fault kinds to inject (default: all), e.g. push,leg_failure.")] = None,
+    workers: WorkersOpt = None,
+    ray: RayOpt = None,
+    sets: SetOpt = None,
+    seed: SeedOpt = None,
+    duration: DurationOpt = None,
+    time_limit: TimeLimitOpt = None,
+    out: CampaignOutOpt = Path("runs"),
+) -> int:
+    """Inject one random fault per run (each kind × N seeds); report survival per fault (Wilson 95 %)."""
+    from legsim.app.campaign_faults import fault_lists, parse_kinds
+    from legsim.app.campaign_spec import make_tasks
+
+    backend = _backend(workers, ray)
+    n_seeds, fault_kinds = _count("--seeds", seeds), parse_kinds(kinds)
+    name, base, base_seed = _base(scenario, sets or [], seed, duration)
+    seed_list = [base_seed + i for i in range(n_seeds)]
+    faults = fault_lists(fault_kinds, seed_list, build_config(base).sim.duration_s, base_seed)
+    tasks = make_tasks(base, [{} for _ in fault_kinds], seed_list, faults)
+    options = {"seeds": n_seeds, "kinds": fault_kinds, "set": sets or [], "duration": duration}
+    return start_campaign(out, f"faults-{name}", _spec("faults", name, base, tasks, time_limit, options), backend)
