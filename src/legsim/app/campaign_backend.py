@@ -44,46 +44,77 @@ def warm_up(base: dict, task: dict) -> None:
     run_task(base, short, None)
 
 
-def run_local(base: dict, tasks: list[dict], workers: int, time_limit_s: float | None, on_row: RowCallback,
-              started: Callable[[], None] = lambda: None) -> None:
-    """Run ``tasks`` on ``workers`` processes; ``started()`` is called once they all exist."""
-    from legsim.app.campaign_worker import run_task
+class LocalRunner:
+    """A process pool kept open across batches (tuning asks for a few runs at a time)."""
 
-    methods = multiprocessing.get_all_start_methods()
-    context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-    if tasks and context.get_start_method() == "fork":
-        warm_up(base, tasks[0])
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        pending = {pool.submit(run_task, base, task, time_limit_s) for task in tasks}
-        started()
+    def __init__(self, base: dict, workers: int, time_limit_s: float | None, warm_task: dict | None):
+        self.base, self.workers, self.time_limit_s, self.warm_task = base, workers, time_limit_s, warm_task
+        self.pool: ProcessPoolExecutor | None = None
+
+    def __enter__(self) -> "LocalRunner":
+        methods = multiprocessing.get_all_start_methods()
+        context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+        if self.warm_task is not None and context.get_start_method() == "fork":
+            warm_up(self.base, self.warm_task)
+        self.pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=context)
+        return self
+
+    def run(self, tasks: list[dict], on_row: RowCallback, submitted: Callable[[], None] = lambda: None) -> None:
+        """Run ``tasks``; ``submitted()`` once they are queued (the worker processes exist)."""
+        from legsim.app.campaign_worker import run_task
+
+        pending = {self.pool.submit(run_task, self.base, task, self.time_limit_s) for task in tasks}
+        submitted()
         while pending:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for future in done:
                 on_row(future.result())
 
+    def __exit__(self, *exc) -> None:
+        self.pool.shutdown(cancel_futures=True)
 
-def run_ray(address: str, base: dict, tasks: list[dict], time_limit_s: float | None, on_row: RowCallback,
-            started: Callable[[], None] = lambda: None) -> None:
-    """Run ``tasks`` on the Ray cluster at ``address`` (host:port, "auto" or "local")."""
-    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
-    import ray
 
-    from legsim.app.campaign_worker import run_task
+class RayRunner:
+    """A connection to a Ray cluster kept open across batches."""
 
-    connected_here = not ray.is_initialized()
-    if connected_here and address == "local":  # a one-machine Ray instance started for this campaign
-        ray.init(include_dashboard=False, logging_level="WARNING", log_to_driver=False)
-    elif connected_here:
-        ray.init(address=address, logging_level="WARNING", log_to_driver=False)
-    try:
-        remote = ray.remote(num_cpus=1, max_retries=0)(run_task)
-        base_ref = ray.put(base)
-        pending = [remote.remote(base_ref, task, time_limit_s) for task in tasks]
-        started()
+    def __init__(self, address: str, base: dict, time_limit_s: float | None):
+        self.address, self.base, self.time_limit_s = address, base, time_limit_s
+        self.connected_here = False
+
+    def __enter__(self) -> "RayRunner":
+        os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+        import ray
+
+        from legsim.app.campaign_worker import run_task
+
+        self.connected_here = not ray.is_initialized()
+        if self.connected_here and self.address == "local":  # a one-machine Ray instance for this campaign
+            ray.init(include_dashboard=False, logging_level="WARNING", log_to_driver=False)
+        elif self.connected_here:
+            ray.init(address=self.address, logging_level="WARNING", log_to_driver=False)
+        self.remote = ray.remote(num_cpus=1, max_retries=0)(run_task)
+        self.base_ref = ray.put(self.base)
+        return self
+
+    def run(self, tasks: list[dict], on_row: RowCallback, submitted: Callable[[], None] = lambda: None) -> None:
+        import ray
+
+        pending = [self.remote.remote(self.base_ref, task, self.time_limit_s) for task in tasks]
+        submitted()
         while pending:
             done, pending = ray.wait(pending, num_returns=1)
             for ref in done:
                 on_row(ray.get(ref))
-    finally:
-        if connected_here:
+
+    def __exit__(self, *exc) -> None:
+        import ray
+
+        if self.connected_here:
             ray.shutdown()
+
+
+def runner(backend: Backend, base: dict, time_limit_s: float | None, warm_task: dict | None = None):
+    """The runner of ``backend``: a context manager whose ``run(tasks, on_row, submitted)`` runs a batch."""
+    if backend.ray is not None:
+        return RayRunner(backend.ray, base, time_limit_s)
+    return LocalRunner(base, backend.workers, time_limit_s, warm_task)

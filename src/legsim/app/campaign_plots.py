@@ -52,7 +52,8 @@ def survival_by_fault(path: Path, table: list[dict]) -> Path:
 def tuning(path: Path, values: list[float | None], feasible: list[bool], pareto: list[tuple[float, float]],
            points: list[tuple[float, float]], labels: tuple[str, str]) -> Path:
     """Left: objective per trial (feasible blue, infeasible red); right: objective vs the second
-    metric of the feasible trials with their Pareto front (both minimised)."""
+    metric of the feasible trials with their Pareto front (the objective optimised, the second
+    metric minimised)."""
     fig = Figure(figsize=(11, 4), dpi=DPI)
     ax = fig.add_subplot(1, 2, 1)
     for ok, colour in ((True, "tab:blue"), (False, "tab:red")):

@@ -21,7 +21,7 @@ from rich.progress import (
 )
 
 from legsim.app import campaign_store as store
-from legsim.app.campaign_backend import Backend, run_local, run_ray
+from legsim.app.campaign_backend import Backend, runner
 
 STATUS_KINDS = {"ok": "ok", "fell": "fell", "diverged": "failed", "error": "failed"}
 
@@ -38,15 +38,13 @@ def execute(folder: Path, spec: dict, backend: Backend, quiet: bool = False) -> 
     tasks = pending_tasks(folder, spec)
     total, already = len(spec["tasks"]), len(spec["tasks"]) - len(tasks)
     typer.echo(f"{already} of {total} runs already stored, {len(tasks)} to run", err=True)
-    with _progress(total, already, quiet) as progress:
+    with progress_bar(total, already, quiet) as progress:
         def on_row(row: dict) -> None:
             store.write_row(folder, row)
             progress.count(row)
 
-        if backend.ray is not None:
-            run_ray(backend.ray, spec["base"], tasks, spec["time_limit_s"], on_row, progress.start)
-        else:
-            run_local(spec["base"], tasks, backend.workers, spec["time_limit_s"], on_row, progress.start)
+        with runner(backend, spec["base"], spec["time_limit_s"], tasks[0] if tasks else None) as batch:
+            batch.run(tasks, on_row, progress.start)
     return store.compact(folder)
 
 
@@ -59,7 +57,7 @@ class _Counts:
         self.task = None
 
     def start(self) -> None:
-        if self.bar is not None:
+        if self.bar is not None and self.task is None:
             self.bar.start()
             self.task = self.bar.add_task("runs", total=self.total, completed=self.already, **self.counts)
 
@@ -70,7 +68,7 @@ class _Counts:
 
 
 @contextmanager
-def _progress(total: int, already: int, quiet: bool):
+def progress_bar(total: int, already: int, quiet: bool):
     """A rich bar on stderr (ETA, ok / fell / failed counts), started only once the workers exist."""
     if quiet:
         yield _Counts(None, total, already)

@@ -67,9 +67,10 @@ def rows(folder: Path) -> list[dict]:
     return sorted(found, key=lambda r: r["run"])
 
 
-def compact(folder: Path) -> list[dict]:
-    """Rebuild results.parquet and errors.txt from parts/; returns the rows."""
-    stored = rows(folder)
+def compact(folder: Path, found: list[dict] | None = None) -> list[dict]:
+    """Rebuild results.parquet and errors.txt from parts/ (or from ``found``: tuning, where a
+    repeated trial reuses a stored run); returns the rows."""
+    stored = rows(folder) if found is None else found
     _write_atomic(folder / RESULTS, table(stored))
     lines = [f"run {r['run']} ({r['config_hash']}) {r['status']}: {r['error']}" for r in stored if r["status"] in FAILED]
     _write_text_atomic(folder / ERRORS, "".join(line + "\n" for line in lines))

@@ -230,10 +230,11 @@ def _progress_bar(duration_s: float):
         yield lambda sim_time_s: bar.update(task, completed=sim_time_s)
 
 
-from legsim.app.cli_campaign import campaign_app, sweep_command  # noqa: E402 - it reuses the helpers above
+from legsim.app.cli_campaign import campaign_app, sweep_command, tune_command  # noqa: E402 - reuses the helpers above
 
 app.command("sweep")(sweep_command)
 app.add_typer(campaign_app, name="campaign")
+app.command("tune")(tune_command)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -77,6 +77,8 @@ def resume_campaign(folder: Path, backend) -> int:
     from legsim.app import campaign_store as store
 
     spec = store.read_spec(folder)
+    if spec.get("kind") == "tune":
+        raise LegsimInputError(f"--resume {str(folder)!r}: a tune campaign cannot be resumed; start it again")
     return _run(folder, spec, backend)
 
 
@@ -154,3 +156,49 @@ def faults_command(
     tasks = make_tasks(base, [{} for _ in fault_kinds], seed_list, faults)
     options = {"seeds": n_seeds, "kinds": fault_kinds, "set": sets or [], "duration": duration}
     return start_campaign(out, f"faults-{name}", _spec("faults", name, base, tasks, time_limit, options), backend)
+
+
+def tune_command(
+    scenario: ScenarioArg = "default",
+    param: Annotated[Optional[list[str]], typer.Option(
+        "--param", metavar="KEY=LOW:HIGH[:log]|A,B", help="A tuned key, e.g. control.pid.kp=40:200.")] = None,
+    objective: Annotated[str, typer.Option(help="Summary metric to optimise, e.g. cot, joint_rmse_rad, distance_m.")] = "cot",
+    trials: Annotated[str, typer.Option(metavar="N", help="Number of trials.")] = "50",
+    workers: WorkersOpt = None,
+    ray: RayOpt = None,
+    sets: SetOpt = None,
+    seed: SeedOpt = None,
+    duration: DurationOpt = None,
+    time_limit: TimeLimitOpt = None,
+    out: CampaignOutOpt = Path("runs"),
+) -> int:
+    """Tune keys with Optuna (seeded TPE, must not fall); print and save the best config as best.toml."""
+    from legsim.app.campaign_tune import parse_objective, parse_param
+
+    backend = _backend(workers, ray)
+    metric, direction = parse_objective(objective)
+    if not param:
+        raise LegsimInputError("legsim tune needs at least one --param KEY=LOW:HIGH, e.g. control.pid.kp=40:200")
+    params, n_trials = [parse_param(p) for p in param], _count("--trials", trials)
+    name, base, base_seed = _base(scenario, sets or [], seed, duration)
+    _check_params(base, params, base_seed)
+    options = {"param": param, "objective": metric, "trials": n_trials, "set": sets or [], "duration": duration}
+    spec = _spec("tune", name, base, [], time_limit, options, objective=metric, direction=direction)
+    _check_out_dir(out)
+    from legsim.app.campaign_tune_run import run_tuning
+
+    folder = run_tuning(out, name, spec, params, n_trials, base_seed, backend)
+    typer.echo(str(folder))
+    return 0
+
+
+def _check_params(base: dict, params: list, seed: int) -> None:
+    """Each range's ends (each choice) must give a valid config: say which before any run."""
+    from legsim.app.campaign_spec import resolve
+
+    for key, kind, args in params:
+        for value in args:
+            try:
+                resolve(base, {"overrides": {key: value}, "seed": seed})
+            except LegsimInputError as err:
+                raise LegsimInputError(f"--param {key}={value!r}: {err}") from None
