@@ -1,16 +1,18 @@
 """Where a campaign's runs execute: a local process pool or a Ray cluster, same run function.
 
-Both call ``campaign_worker.run_task(base, task, time_limit_s)`` and hand each row to
-``on_row`` in the driver as soon as it is done (the driver stores it), in completion order.
+A runner (``runner(backend, ...)``, a context manager) runs batches of tasks: its
+``run(tasks, on_row, submitted)`` calls ``campaign_worker.run_task(base, task, time_limit_s)``
+for each on the backend and hands each row to ``on_row`` in the driver as soon as it is done
+(the driver stores it), in completion order.
 
 Local: a ``fork`` pool (``spawn`` where fork does not exist) of long-lived worker processes,
-started before any thread (the progress bar) exists. The driver warms up first (imports and the
-numba kernels, loaded from their on-disk cache), so forked workers start warm; each worker then
-keeps its own compiled MuJoCo models (campaign_worker.MODELS).
+forked at the first batch, before any thread (the progress bar) exists. The driver warms up
+first (imports and the numba kernels, loaded from their on-disk cache), so forked workers start
+warm; each worker then keeps its own compiled MuJoCo models (campaign_worker.MODELS).
 
-Ray: ``ray.init(address)`` ("auto" finds a running cluster, "local" starts one
-on this machine), a local one without the dashboard and with usage
-statistics off (nothing is sent anywhere); each task is a ``ray.remote`` call of run_task.
+Ray: ``ray.init(address)`` ("auto" finds a running cluster, "local" starts a one-machine
+instance without the dashboard); usage statistics are off (RAY_USAGE_STATS_ENABLED=0: nothing
+is sent anywhere); each task is a ``ray.remote`` call of run_task.
 """
 
 import multiprocessing

@@ -57,11 +57,11 @@ def config_hash(cfg: Config) -> str:
 
 def parse_grid(option: str) -> tuple[str, list]:
     """``key=start:stop:step`` or ``key=a,b,c`` -> (key, values); an empty range is an error."""
-    key, text = _split(option, "--grid")
+    key, text = split_option(option, "--grid")
     if ":" in text:
         values = _range_values(option, text)
     else:
-        values = [_value(v) for v in text.split(",")]
+        values = [toml_value(v) for v in text.split(",")]
     if not values or any(v == "" for v in values):
         raise LegsimInputError(f"--grid {option!r}: no values; expected start:stop:step or a,b,c")
     if len(set(map(repr, values))) != len(values):
@@ -71,14 +71,14 @@ def parse_grid(option: str) -> tuple[str, list]:
 
 def parse_dist(option: str) -> tuple[str, str, list]:
     """``key=name(args)`` -> (key, name, args), checked: e.g. uniform(0.6,1.4) needs low < high."""
-    key, text = _split(option, "--dist")
+    key, text = split_option(option, "--dist")
     match = re.fullmatch(r"(\w+)\((.*)\)", text)
     if match is None or match.group(1) not in DISTRIBUTIONS:
         raise LegsimInputError(
             f"--dist {option!r}: expected key=NAME(ARGS) with NAME one of {', '.join(DISTRIBUTIONS)}, "
             "e.g. contact.mu_static=uniform(0.6,1.4)"
         )
-    name, args = match.group(1), [_value(a) for a in match.group(2).split(",") if a.strip()]
+    name, args = match.group(1), [toml_value(a) for a in match.group(2).split(",") if a.strip()]
     _check_dist(option, name, args)
     return key, name, args
 
@@ -130,7 +130,7 @@ def make_tasks(base: dict, overrides: list[dict], seeds: list[int], faults: list
     return tasks
 
 
-def _split(option: str, flag: str) -> tuple[str, str]:
+def split_option(option: str, flag: str) -> tuple[str, str]:
     key, sep, text = option.partition("=")
     key, text = key.strip(), text.strip()
     if not sep or not key or any(not part for part in key.split(".")) or not text:
@@ -138,7 +138,7 @@ def _split(option: str, flag: str) -> tuple[str, str]:
     return key, text
 
 
-def _value(text: str) -> Any:
+def toml_value(text: str) -> Any:
     """A TOML value (number, "string", true/false), else the bare text."""
     text = text.strip()
     try:
@@ -148,7 +148,7 @@ def _value(text: str) -> Any:
 
 
 def _range_values(option: str, text: str) -> list:
-    parts = [_value(p) for p in text.split(":")]
+    parts = [toml_value(p) for p in text.split(":")]
     if len(parts) != 3 or not all(isinstance(p, (int, float)) and not isinstance(p, bool) for p in parts):
         raise LegsimInputError(f"--grid {option!r}: a range is start:stop:step with three numbers")
     start, stop, step = parts

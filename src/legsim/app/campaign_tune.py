@@ -15,7 +15,7 @@ scenario ``legsim run`` takes as it is.
 
 import optuna
 
-from legsim.app.campaign_spec import _split, _value, config_hash, resolve
+from legsim.app.campaign_spec import config_hash, resolve, split_option, toml_value
 from legsim.core.errors import LegsimInputError
 
 MINIMIZE = ("cost_of_transport", "energy_J", "joint_rmse_rad", "roll_rms_deg", "pitch_rms_deg", "roll_max_deg",
@@ -39,15 +39,15 @@ def parse_objective(name: str) -> tuple[str, str]:
 
 def parse_param(option: str) -> tuple[str, str, list]:
     """``key=lo:hi`` (float), ``key=lo:hi:log`` or ``key=a,b,...`` -> (key, kind, args)."""
-    key, text = _split(option, "--param")
+    key, text = split_option(option, "--param")
     if ":" not in text:
-        choices = [_value(v) for v in text.split(",")]
+        choices = [toml_value(v) for v in text.split(",")]
         if len(choices) < 2:
             raise LegsimInputError(f"--param {option!r}: a categorical parameter needs at least two values")
         return key, "categorical", choices
     parts = text.split(":")
     log = len(parts) == 3 and parts[2].strip() == "log"
-    bounds = [_value(p) for p in parts[:2]]
+    bounds = [toml_value(p) for p in parts[:2]]
     numbers = all(isinstance(b, (int, float)) and not isinstance(b, bool) for b in bounds)
     if len(parts) not in (2, 3) or (len(parts) == 3 and not log) or not numbers or not bounds[0] < bounds[1]:
         raise LegsimInputError(f"--param {option!r}: expected key=LOW:HIGH (LOW < HIGH), key=LOW:HIGH:log or key=A,B")
