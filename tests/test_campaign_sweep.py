@@ -94,6 +94,8 @@ def test_bad_distributions(option, bad):
     (["--dist", "contact.mu_static=uniform(1,2)"], ["--random"]),
     (["--grid", "contact.mu_static=-1,1"], ["run 0", "contact.mu_static", ">= 0"]),
     (["--workers", "0"], ["--workers", ">= 1"]),
+    (["--resume", "nowhere"], ["--resume 'nowhere'", "not a campaign folder: no spec.json"]),
+    (["--resume", "nowhere", "--grid", "control.pid.kp=1,2"], ["--resume DIR", "no other spec options"]),
 ])
 def test_bad_spec_is_one_line_exit_2_before_any_run(tmp_path, capsys, args, words):
     with pytest.raises(SystemExit) as exit_info:
