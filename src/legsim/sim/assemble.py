@@ -39,8 +39,11 @@ def assemble(cfg: Config, models: ModelCache | None = None) -> Rig:
     worker's cache) the MuJoCo model is compiled once per robot, terrain and physics step."""
     desc = describe_quadruped(cfg.robot)
     terrain = make_terrain(cfg.terrain, ContactParams(**cfg.contact.model_dump()))
-    build = lambda: build_quadruped_spec(desc, cfg.sim.physics_dt, terrain).compile()  # noqa: E731
-    model = build() if models is None else models.get(model_key(cfg), build)
+
+    def compile_model():
+        return build_quadruped_spec(desc, cfg.sim.physics_dt, terrain).compile()
+
+    model = compile_model() if models is None else models.get(model_key(cfg), compile_model)
     plant = Plant(
         model,
         terrain,
