@@ -275,6 +275,11 @@ def _progress_bar(duration_s: float):
 from legsim.app.cli_live import live_command  # noqa: E402  (it reuses this module's options)
 
 app.command("live")(live_command)
+from legsim.app.cli_campaign import campaign_app, sweep_command, tune_command  # noqa: E402 - reuses the helpers above
+
+app.command("sweep")(sweep_command)
+app.add_typer(campaign_app, name="campaign")
+app.command("tune")(tune_command)
 
 
 def main(argv: list[str] | None = None) -> None:

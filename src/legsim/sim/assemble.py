@@ -11,6 +11,7 @@ from legsim.core.layout import JOINT_NAMES, LEGS
 from legsim.physics.actuator import MotorParams
 from legsim.physics.actuator_params import actuator_extras, friction_params
 from legsim.physics.contact import ContactParams
+from legsim.physics.model_cache import ModelCache
 from legsim.physics.plant import Plant
 from legsim.physics.terrain import make_terrain
 from legsim.robots.quadruped import QuadrupedDescription
@@ -33,11 +34,12 @@ class Rig:
     controller: JointController
 
 
-def assemble(cfg: Config) -> Rig:
-    """Build model, plant, planner and joint controller for ``cfg``."""
+def assemble(cfg: Config, models: ModelCache | None = None) -> Rig:
+    """Build model, plant, planner and joint controller for ``cfg``; with ``models`` (a campaign
+    worker's cache) the MuJoCo model is compiled once per robot, terrain and physics step."""
     terrain = make_terrain(cfg.terrain, ContactParams(**cfg.contact.model_dump()))
     desc, spec = build_robot(cfg, terrain)  # robot.source: sim/robot_source.py
-    model = spec.compile()
+    model = spec.compile() if models is None else models.get(model_key(cfg), spec.compile)
     plant = Plant(
         model,
         terrain,
@@ -51,6 +53,13 @@ def assemble(cfg: Config) -> Rig:
     planner = make_planner(cfg, desc, terrain.height if cfg.terrain.perception else None)
     joint_model = measure_joint_model(cfg, desc, plant, planner)
     return Rig(cfg, desc, plant, planner, joint_model, make_controller(cfg, joint_model))
+
+
+def model_key(cfg: Config) -> str:
+    """The config the compiled MuJoCo model depends on (robot and its file options, terrain and
+    its contact material, physics step) as one string: runs with equal keys can share a model."""
+    sections = (cfg.robot, cfg.robot_file, cfg.terrain, cfg.contact)
+    return "\n".join(s.model_dump_json() for s in sections) + f"\n{cfg.sim.physics_dt!r}"
 
 
 def measure_joint_model(cfg: Config, desc: QuadrupedDescription, plant: Plant, planner: TrotPlanner) -> JointModel:

@@ -34,6 +34,7 @@ from legsim.core.errors import SimulationDiverged
 from legsim.core.layout import JOINT_NAMES
 from legsim.core.rotations import body_z_axis, rot_z, world_yaw_rate
 from legsim.core.state import RobotState
+from legsim.physics.model_cache import ModelCache
 from legsim.realism.faults import FaultSchedule
 from legsim.sim.assemble import Rig, assemble, standing_pose
 from legsim.sim.control_io import (
@@ -69,16 +70,17 @@ class RunOutcome:
 
 def run(
     cfg: Config, rng: np.random.Generator, progress: ProgressCallback | None = None,
-    on_control_tick: Callable[["Loop", float], None] | None = None,
+    on_control_tick: Callable[["Loop", float], None] | None = None, models: ModelCache | None = None,
 ) -> RunOutcome:
     """Simulate ``cfg`` from the standing pose. ``rng`` is the run's only source of randomness;
     ``on_control_tick(loop, t)``, if given, is called before each control tick (live changes,
-    the quadruped's loop only)."""
+    the quadruped's loop only); ``models``: compiled models to reuse (a campaign worker's
+    cache), else the model is built."""
     if cfg.robot.source == "builtin:biped":  # the biped has its own loop (sim/biped_loop.py)
         from legsim.sim.biped_loop import run_biped
 
         return run_biped(cfg, rng, progress)
-    loop = Loop(assemble(cfg), rng)
+    loop = Loop(assemble(cfg, models), rng)
     loop.on_control_tick = on_control_tick
     wall_start = time.perf_counter()
     trace = None
