@@ -14,12 +14,14 @@ import pytest
 
 from legsim.app import campaign_store as store
 from legsim.app import cli
+from legsim.app.scenarios import load_config, read_scenario
 from legsim.app.campaign_spec import (
     base_table,
     config_hash,
     make_tasks,
     parse_dist,
     parse_grid,
+    resolve,
     sample,
     sweep_overrides,
 )
@@ -96,6 +98,8 @@ def test_bad_distributions(option, bad):
     (["--workers", "0"], ["--workers", ">= 1"]),
     (["--resume", "nowhere"], ["--resume 'nowhere'", "not a campaign folder: no spec.json"]),
     (["--resume", "nowhere", "--grid", "control.pid.kp=1,2"], ["--resume DIR", "no other spec options"]),
+    (["--robot", "hexapod", "--grid", "control.pid.kp=60,80"], ["robot.source 'hexapod'"]),
+    (["--robot", "builtin:hexapod", "--grid", "control.pid.kp=60,80"], ["unknown built-in robot", "builtin:small"]),
 ])
 def test_bad_spec_is_one_line_exit_2_before_any_run(tmp_path, capsys, args, words):
     with pytest.raises(SystemExit) as exit_info:
@@ -199,3 +203,16 @@ def _wait_for_parts(out: Path, at_least: int, proc: subprocess.Popen) -> Path:
         assert proc.poll() is None, proc.stderr.read().decode()
         time.sleep(0.02)
     raise AssertionError("the sweep stored no runs in time")
+
+
+def test_each_run_gets_the_defaults_its_robot_brings():
+    """A sweep over robot.source resolves each run like `legsim run --robot`: the zoo pack's
+    tables under the scenario (defaults <- robot <- scenario <- --set <- the run's overrides)."""
+    _, raw = read_scenario("default")
+    base = base_table(raw, ["control.pid.kd=0.3"], 1.0)
+    points = [{"robot.source": f"builtin:{name}"} for name in ("small", "large")]
+    for task in make_tasks(base, points, [0]):
+        name = task["overrides"]["robot.source"].removeprefix("builtin:")
+        _, expected = load_config("default", [f"robot.source=\"builtin:{name}\"", "control.pid.kd=0.3"], 0, 1.0)
+        assert resolve(base, task) == expected
+        assert resolve(base, task).control.pid.kd == 0.3

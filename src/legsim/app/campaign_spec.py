@@ -21,8 +21,9 @@ from typing import Any
 
 import numpy as np
 
+from legsim.app.scenarios import build_robot_config
 from legsim.core.config import Config
-from legsim.core.config_io import apply_override, build_config, parse_override
+from legsim.core.config_io import apply_override, parse_override
 from legsim.core.errors import LegsimInputError
 
 DISTRIBUTIONS = ("uniform", "loguniform", "normal", "randint", "choice")
@@ -47,7 +48,7 @@ def resolve(base: dict, task: dict) -> Config:
     if task.get("faults") is not None:
         table["faults"] = task["faults"]
     apply_override(table, "sim.seed", task["seed"])
-    return build_config(table)
+    return build_robot_config(table)
 
 
 def config_hash(cfg: Config) -> str:

@@ -12,8 +12,7 @@ import typer
 
 from legsim.app.cli import DurationOpt, ScenarioArg, SeedOpt, SetOpt, _check_out_dir, _number
 from legsim.app.cli_robots import PackagePathOpt, RobotOpt, robot_sets
-from legsim.app.scenarios import read_scenario
-from legsim.core.config_io import build_config
+from legsim.app.scenarios import build_robot_config, read_scenario
 from legsim.core.errors import LegsimInputError
 
 DEFAULT_TIME_LIMIT_S = 600.0
@@ -103,7 +102,7 @@ def _base(scenario: str, sets: list[str], seed: str | None, duration: str | None
     seed_n, duration_s = _number("--seed", seed, int), _number("--duration", duration, float)
     name, raw = read_scenario(scenario)
     base = base_table(raw, sets, duration_s)
-    cfg = build_config(base)
+    cfg = build_robot_config(base)
     return name, base, cfg.sim.seed if seed_n is None else seed_n
 
 
@@ -147,6 +146,8 @@ def faults_command(
     duration: DurationOpt = None,
     time_limit: TimeLimitOpt = None,
     out: CampaignOutOpt = Path("runs"),
+    robot: RobotOpt = None,
+    package_path: PackagePathOpt = None,
 ) -> int:
     """Inject one random fault per run (each kind × N seeds); report survival per fault (Wilson 95 %)."""
     from legsim.app.campaign_faults import fault_lists, parse_kinds
@@ -154,11 +155,12 @@ def faults_command(
 
     backend = _backend(workers, ray)
     n_seeds, fault_kinds = _count("--seeds", seeds), parse_kinds(kinds)
-    name, base, base_seed = _base(scenario, sets or [], seed, duration)
+    sets = [*robot_sets(robot, package_path), *(sets or [])]
+    name, base, base_seed = _base(scenario, sets, seed, duration)
     seed_list = [base_seed + i for i in range(n_seeds)]
-    faults = fault_lists(fault_kinds, seed_list, build_config(base).sim.duration_s, base_seed)
+    faults = fault_lists(fault_kinds, seed_list, build_robot_config(base).sim.duration_s, base_seed)
     tasks = make_tasks(base, [{} for _ in fault_kinds], seed_list, faults)
-    options = {"seeds": n_seeds, "kinds": fault_kinds, "set": sets or [], "duration": duration}
+    options = {"seeds": n_seeds, "kinds": fault_kinds, "set": sets, "duration": duration}
     return start_campaign(out, f"faults-{name}", _spec("faults", name, base, tasks, time_limit, options), backend)
 
 
@@ -175,6 +177,8 @@ def tune_command(
     duration: DurationOpt = None,
     time_limit: TimeLimitOpt = None,
     out: CampaignOutOpt = Path("runs"),
+    robot: RobotOpt = None,
+    package_path: PackagePathOpt = None,
 ) -> int:
     """Tune keys with Optuna (seeded TPE, must not fall); print and save the best config as best.toml."""
     from legsim.app.campaign_tune import parse_objective, parse_param
@@ -184,9 +188,10 @@ def tune_command(
     if not param:
         raise LegsimInputError("legsim tune needs at least one --param KEY=LOW:HIGH, e.g. control.pid.kp=40:200")
     params, n_trials = [parse_param(p) for p in param], _count("--trials", trials)
-    name, base, base_seed = _base(scenario, sets or [], seed, duration)
+    sets = [*robot_sets(robot, package_path), *(sets or [])]
+    name, base, base_seed = _base(scenario, sets, seed, duration)
     _check_params(base, params, base_seed)
-    options = {"param": param, "objective": metric, "trials": n_trials, "set": sets or [], "duration": duration}
+    options = {"param": param, "objective": metric, "trials": n_trials, "set": sets, "duration": duration}
     spec = _spec("tune", name, base, [], time_limit, options, objective=metric, direction=direction)
     _check_out_dir(out)
     from legsim.app.campaign_tune_run import run_tuning

@@ -41,8 +41,8 @@ def live_command(
     import viser
 
     from legsim.app.live import Change, LiveSession, add_controls, add_ground, set_camera
-    from legsim.app.rundir import save_run
     from legsim.app.report import summary_table
+    from legsim.app.rundir import save_run
     from legsim.physics.replay_kinematics import PoseProbe
     from legsim.physics.terrain import make_terrain
     from legsim.robots.quadruped import describe_quadruped

@@ -41,7 +41,13 @@ def load_config(
         apply_override(raw, "sim.seed", seed)
     if duration is not None:
         apply_override(raw, "sim.duration_s", duration)
-    return name, build_config(merge_tables(robot_defaults(raw), raw))
+    return name, build_robot_config(raw)
+
+
+def build_robot_config(raw: dict) -> Config:
+    """The validated Config of a raw table with the defaults its robot brings laid under it
+    (defaults <- robot <- table; sim/robot_source.py). Raises LegsimInputError."""
+    return build_config(merge_tables(robot_defaults(raw), raw))
 
 
 def merge_tables(base: dict, over: dict) -> dict:
