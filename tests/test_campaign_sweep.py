@@ -14,7 +14,6 @@ import pytest
 
 from legsim.app import campaign_store as store
 from legsim.app import cli
-from legsim.app.scenarios import load_config, read_scenario
 from legsim.app.campaign_spec import (
     base_table,
     config_hash,
@@ -28,8 +27,8 @@ from legsim.app.campaign_spec import (
 from legsim.app.campaign_worker import run_task
 from legsim.app.scenarios import load_config, read_scenario
 from legsim.core.errors import LegsimInputError
-from legsim.sim.metrics import WALL_CLOCK_FIELDS
 from legsim.sim.loop import run
+from legsim.sim.metrics import WALL_CLOCK_FIELDS
 
 SHORT_S = "0.2"  # [s] simulated time of each test run
 VOLATILE = {*WALL_CLOCK_FIELDS, "run_wall_s", "worker_pid"}  # wall-clock columns: differ between any two runs
