@@ -69,6 +69,12 @@ def test_monte_carlo_samples_follow_their_distribution():
     assert points == sweep_overrides(["control.pid.kp=60,80"], ["contact.mu_static=uniform(0.6,1.4)"], 3, 1)
 
 
+def test_a_quoted_colon_is_a_string_value_not_a_range():
+    assert parse_grid('robot.source="builtin:small","builtin:large"') == (
+        "robot.source", ["builtin:small", "builtin:large"])
+    assert parse_grid("control.pid.kp=60:100:20") == ("control.pid.kp", [60, 80, 100])
+
+
 @pytest.mark.parametrize("option, bad", [
     ("control.pid.kp=140:60:20", "empty range"), ("control.pid.kp=60:140:0", "empty range"),
     ("control.pid.kp=60:140", "three numbers"), ("control.pid.kp=", "dotted.key=VALUES"),

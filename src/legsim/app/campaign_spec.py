@@ -57,9 +57,10 @@ def config_hash(cfg: Config) -> str:
 
 
 def parse_grid(option: str) -> tuple[str, list]:
-    """``key=start:stop:step`` or ``key=a,b,c`` -> (key, values); an empty range is an error."""
+    """``key=start:stop:step`` or ``key=a,b,c`` -> (key, values); an empty range is an error. A
+    colon inside quotes is part of a string value (``robot.source="builtin:small","builtin:large"``)."""
     key, text = split_option(option, "--grid")
-    if ":" in text:
+    if ":" in text and not any(quote in text for quote in "\"'"):
         values = _range_values(option, text)
     else:
         values = [toml_value(v) for v in text.split(",")]
