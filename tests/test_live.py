@@ -92,14 +92,13 @@ def test_gait_switch_acts_on_the_running_loop():
     from legsim.app.scenarios import load_config
     from legsim.core.layout import LEGS
     from legsim.physics.replay_kinematics import PoseProbe
-    from legsim.physics.terrain import make_terrain
-    from legsim.robots.quadruped import describe_quadruped
+    from legsim.app.run_geometry import robot_model
     from legsim.sim.loop import run
 
     _, cfg = load_config("default", [], None, 2.0)
     server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
     try:
-        probe = PoseProbe(describe_quadruped(cfg.robot), cfg.sim.physics_dt, make_terrain(cfg.terrain))
+        probe = PoseProbe(robot_model(cfg)[2])
         session = LiveSession(server, cfg, probe, rate=1.0, echo=lambda *a, **k: None)
         session.changes.put(Change("gait", {"gait": "stand"}))
         outcome = run(cfg, np.random.default_rng(0), None, session)

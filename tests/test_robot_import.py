@@ -188,3 +188,28 @@ def test_bad_robot_file_in_run_writes_nothing(tmp_path, capsys):
 def test_unknown_builtin_robot(capsys):
     code, _, err = legsim(capsys, "run", "--robot", "builtin:dog", "--duration", "0.1")
     assert code == 2 and "unknown built-in robot" in err and "builtin:quadruped" in err
+
+
+def test_replay_and_video_draw_the_imported_robot_itself():
+    """The replay, plots and video rebuild the run's own model (app/run_geometry.robot_model), so
+    an imported robot is drawn as itself: the same bodies and geoms as the model the run steps,
+    and at the run's standing pose the same whole-robot centre of mass (subtree COM of the body
+    on the free joint)."""
+    from legsim.app.run_geometry import robot_model
+    from legsim.app.scenarios import load_config
+    from legsim.physics.replay_kinematics import PoseProbe
+    from legsim.sim.assemble import assemble, standing_pose
+
+    _, cfg = load_config("default", [f"robot.source={json.dumps(str(A1))}"], None, None)
+    rig = assemble(cfg)
+    _, _, model = robot_model(cfg)
+    assert (model.nbody, model.ngeom, model.njnt) == (rig.plant.model.nbody, rig.plant.model.ngeom, rig.plant.model.njnt)
+    qpos, _ = standing_pose(rig)
+    probe = PoseProbe(model)
+    probe.at(np.concatenate([qpos[:7], qpos[rig.plant.qpos_idx]]))
+    data = mujoco.MjData(rig.plant.model)
+    data.qpos[:] = qpos
+    mujoco.mj_kinematics(rig.plant.model, data)
+    mujoco.mj_comPos(rig.plant.model, data)
+    np.testing.assert_allclose(probe.com_w, data.subtree_com[probe.trunk], atol=1e-12)
+    assert model.body(probe.trunk).name == rig.plant.model.body(probe.trunk).name

@@ -43,14 +43,13 @@ def live_command(
     from legsim.app.live import Change, LiveSession, add_controls, add_ground, set_camera
     from legsim.app.report import summary_table
     from legsim.app.rundir import save_run
+    from legsim.app.run_geometry import robot_model
     from legsim.physics.replay_kinematics import PoseProbe
-    from legsim.physics.terrain import make_terrain
-    from legsim.robots.quadruped import describe_quadruped
     from legsim.sim.loop import run
 
     server = viser.ViserServer(host="127.0.0.1", port=port_n, verbose=False)
-    terrain = make_terrain(cfg.terrain)
-    session = LiveSession(server, cfg, PoseProbe(describe_quadruped(cfg.robot), cfg.sim.physics_dt, terrain), rate_x)
+    _, terrain, model = robot_model(cfg)
+    session = LiveSession(server, cfg, PoseProbe(model), rate_x)
     add_ground(server, terrain)
     set_camera(server, cfg)
     add_controls(server, session, cfg)

@@ -11,7 +11,8 @@ from legsim.core.layout import JOINT_NAMES, LEGS
 from legsim.physics.contact import ContactParams
 from legsim.physics.replay_kinematics import RunPoses, run_poses
 from legsim.physics.terrain import Terrain, make_terrain
-from legsim.robots.quadruped import QuadrupedDescription, describe_quadruped
+from legsim.robots.quadruped import QuadrupedDescription
+from legsim.sim.robot_source import build_robot
 from legsim.task.support import is_stable, support_series
 
 AXES = "xyz"
@@ -42,9 +43,8 @@ def run_geometry(columns: dict[str, np.ndarray], cfg: Config) -> RunGeometry:
     """Derive the RunGeometry of a run's columns (as in timeseries.parquet) under its config.
     Rows whose base pose or joint angles are not finite (a diverged run's tail) are left out."""
     keep, qpos = qpos_rows(columns)
-    desc = describe_quadruped(cfg.robot)
-    terrain = make_terrain(cfg.terrain, ContactParams(**cfg.contact.model_dump()))
-    poses = run_poses(desc, cfg.sim.physics_dt, terrain, qpos)
+    desc, terrain, model = robot_model(cfg)
+    poses = run_poses(model, qpos)
     feet = np.stack([np.column_stack([columns[f"{leg}_foot_pos_w_{a}_m"] for a in AXES]) for leg in LEGS], 1)[keep]
     forces = np.stack([np.column_stack([columns[f"{leg}_foot_force_w_{a}_N"] for a in AXES]) for leg in LEGS], 1)
     forces = np.nan_to_num(forces[keep])
@@ -55,6 +55,14 @@ def run_geometry(columns: dict[str, np.ndarray], cfg: Config) -> RunGeometry:
         np.asarray(columns["time_s"])[keep], poses, feet, forces, contact, hulls, margins, is_stable(margins), zmp,
         np.nan_to_num(power), terrain, desc,
     )  # fmt: skip
+
+
+def robot_model(cfg: Config):
+    """(description, terrain, compiled MjModel) of the run's robot on its terrain: the same model
+    the run stepped (robot.source: built-in or imported, sim/robot_source.py)."""
+    terrain = make_terrain(cfg.terrain, ContactParams(**cfg.contact.model_dump()))
+    desc, spec = build_robot(cfg, terrain)
+    return desc, terrain, spec.compile()
 
 
 def qpos_rows(columns: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:

@@ -58,14 +58,11 @@ def _child(run: Path, out: Path, fps: float, width: int, height: int) -> None:
     import imageio_ffmpeg
 
     from legsim.app.cli_views import run_config
-    from legsim.app.run_geometry import qpos_rows
+    from legsim.app.run_geometry import qpos_rows, robot_model
     from legsim.app.views import read_run
     from legsim.core.constants import GRAVITY
     from legsim.core.layout import LEGS
-    from legsim.physics.contact import ContactParams
     from legsim.physics.render import render_frames
-    from legsim.physics.terrain import make_terrain
-    from legsim.robots.quadruped import describe_quadruped
 
     cfg = run_config(run)
     columns, _ = read_run(run)
@@ -76,12 +73,10 @@ def _child(run: Path, out: Path, fps: float, width: int, height: int) -> None:
     axes = "xyz"
     feet = np.stack([[columns[f"{leg}_foot_pos_w_{a}_m"] for a in axes] for leg in LEGS]).transpose(2, 0, 1)[keep]
     forces = np.stack([[columns[f"{leg}_foot_force_w_{a}_N"] for a in axes] for leg in LEGS]).transpose(2, 0, 1)[keep]
-    desc = describe_quadruped(cfg.robot)
-    terrain = make_terrain(cfg.terrain, ContactParams(**cfg.contact.model_dump()))
+    desc, _, model = robot_model(cfg)
     m_per_N = ARROW_PER_WEIGHT_M / (desc.total_mass * GRAVITY)
     try:
-        frames = render_frames(desc, cfg.sim.physics_dt, terrain, qpos[rows], feet[rows], np.nan_to_num(forces[rows]),
-                               m_per_N, width, height)  # fmt: skip
+        frames = render_frames(model, qpos[rows], feet[rows], np.nan_to_num(forces[rows]), m_per_N, width, height)
         first = next(frames)
     except Exception as err:  # no GL context: the parent tries the next backend
         print(f"{type(err).__name__}: {' '.join(str(err).split())}", file=sys.stderr)

@@ -1,4 +1,4 @@
-"""Offscreen frames of a logged run with MuJoCo's renderer: the model rebuilt from the config, set
+"""Offscreen frames of a logged run with MuJoCo's renderer: the run's model (rebuilt from its config), set
 to each logged pose, the foot contact forces drawn as arrows (length ∝ force), a camera that
 follows the trunk.
 
@@ -11,8 +11,6 @@ import mujoco
 import numpy as np
 
 from legsim.core.layout import JOINT_NAMES
-from legsim.physics.build import build_quadruped_spec
-from legsim.physics.terrain import Terrain
 
 ARROW_RGBA = np.array([0.9, 0.15, 0.1, 1.0], dtype=np.float32)
 ARROW_WIDTH_M = 0.025  # wider than a shank: a standing leg's arrow runs up along it
@@ -22,14 +20,14 @@ CAMERA = dict(distance=1.6, azimuth=135.0, elevation=-20.0)  # [m], [deg], [deg]
 
 
 def render_frames(
-    desc, physics_dt: float, terrain: Terrain, qpos: np.ndarray, feet_w: np.ndarray, forces_w: np.ndarray,
+    model: mujoco.MjModel, qpos: np.ndarray, feet_w: np.ndarray, forces_w: np.ndarray,
     arrow_m_per_N: float, width: int, height: int,
 ) -> Iterator[np.ndarray]:
-    """Yield one (height, width, 3) uint8 image per row of qpos (n, 19): base position [m],
+    """Yield one (height, width, 3) uint8 image of the run's compiled ``model`` (its offscreen
+    buffer is resized) per row of qpos (n, 19): base position [m],
     quaternion (w, x, y, z), joint angles [rad]; feet_w (n, 4, 3) [m] and forces_w (n, 4, 3) [N]
     are drawn as arrows from each foot. Raises mujoco.FatalError (or the GL backend's error) when
     no offscreen context can be made."""  # fmt: skip
-    model = build_quadruped_spec(desc, physics_dt, terrain).compile()
     model.vis.global_.offwidth, model.vis.global_.offheight = max(width, 640), max(height, 480)
     model.vis.headlight.ambient[:] = HEADLIGHT["ambient"]
     model.vis.headlight.diffuse[:] = HEADLIGHT["diffuse"]

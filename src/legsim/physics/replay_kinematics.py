@@ -1,7 +1,8 @@
 """Poses of a logged run, recomputed by MuJoCo: the robot's geoms and joint anchors and the
 whole-robot centre of mass at each logged row, for the replay, the plots and the video.
 
-The model is rebuilt from the run's config (the same MjSpec as the run); qpos is the logged base
+The model is the run's own, rebuilt from its config (app/run_geometry.robot_model: the same
+MjSpec as the run, built-in or imported); qpos is the logged base
 position and quaternion followed by the 12 joint angles, and ``mj_kinematics`` + ``mj_comPos``
 give geom_xpos / geom_xmat, the bodies' joint anchors and subtree_com of the trunk (the COM of the
 whole robot)."""
@@ -12,8 +13,6 @@ import mujoco
 import numpy as np
 
 from legsim.core.layout import JOINT_NAMES
-from legsim.physics.build import build_quadruped_spec
-from legsim.physics.terrain import Terrain
 
 GEOM_KINDS = {
     int(mujoco.mjtGeom.mjGEOM_BOX): "box",
@@ -50,10 +49,10 @@ class RunPoses:
 class PoseProbe:
     """The robot's kinematics at given poses: ``shapes`` (its geoms, not the ground's) and
     ``at(qpos)``; qpos (7 + 12,): base position [m], quaternion (w, x, y, z), joint angles [rad]
-    in JOINT_NAMES order."""
+    in JOINT_NAMES order, of the compiled ``model`` of a run."""
 
-    def __init__(self, desc, physics_dt: float, terrain: Terrain):
-        self.model = model = build_quadruped_spec(desc, physics_dt, terrain).compile()
+    def __init__(self, model: mujoco.MjModel):
+        self.model = model
         self.data = mujoco.MjData(model)
         self.geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] != 0 and int(model.geom_type[g]) in GEOM_KINDS]
         self.shapes = [
@@ -63,7 +62,7 @@ class PoseProbe:
         ]  # fmt: skip
         self.joint_ids = [model.joint(name).id for name in JOINT_NAMES]
         self.qpos_adr = np.concatenate([np.arange(7), model.jnt_qposadr[self.joint_ids]])
-        self.trunk = model.body("trunk").id
+        self.trunk = root_body(model)
 
     def at(self, qpos: np.ndarray) -> "PoseProbe":
         """Set the pose and run mj_kinematics + mj_comPos; read geom_pos_w (g, 3), geom_rot_w (g, 3, 3),
@@ -102,11 +101,17 @@ class PoseProbe:
         return self.data.subtree_com[self.trunk]
 
 
-def run_poses(desc, physics_dt: float, terrain: Terrain, qpos: np.ndarray) -> RunPoses:
-    """Kinematics of the robot ``desc`` (a QuadrupedDescription) at each row of ``qpos``
-    (n, 7 + 12): base position [m], quaternion (w, x, y, z), joint angles [rad] in JOINT_NAMES
-    order. Only the robot's geoms are returned (not the ground's)."""
-    probe = PoseProbe(desc, physics_dt, terrain)
+def root_body(model: mujoco.MjModel) -> int:
+    """Id of the body on the free joint (the trunk, whatever its name in an imported file)."""
+    free = np.flatnonzero(model.jnt_type == int(mujoco.mjtJoint.mjJNT_FREE))
+    return int(model.jnt_bodyid[free[0]])
+
+
+def run_poses(model: mujoco.MjModel, qpos: np.ndarray) -> RunPoses:
+    """Kinematics of the run's compiled ``model`` at each row of ``qpos`` (n, 7 + 12): base
+    position [m], quaternion (w, x, y, z), joint angles [rad] in JOINT_NAMES order. Only the
+    robot's geoms are returned (not the ground's)."""
+    probe = PoseProbe(model)
     n, g = len(qpos), len(probe.geoms)
     geom_pos, geom_rot = np.empty((n, g, 3)), np.empty((n, g, 3, 3))
     joint_pos, com = np.empty((n, len(JOINT_NAMES), 3)), np.empty((n, 3))
