@@ -183,8 +183,10 @@ app.add_typer(study_app, name="study")
 @app.command("scenarios")
 def scenarios_command() -> None:
     """List the built-in scenarios, one line each."""
-    for name, description in builtin_scenarios().items():
-        typer.echo(f"{name:<10} {description}")
+    scenarios = builtin_scenarios()
+    width = max(map(len, scenarios))
+    for name, description in scenarios.items():
+        typer.echo(f"{name:<{width}}  {description}")
 
 
 @app.command("config")
