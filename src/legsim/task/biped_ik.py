@@ -17,6 +17,7 @@ seeds a damped-least-squares refinement on the 6-D pose error.
 """
 
 import numpy as np
+from numba import njit
 
 from legsim.core.biped_geometry import BipedLegGeometry
 
@@ -24,17 +25,23 @@ DLS_DAMPING = 1e-4
 DLS_ITERATIONS = 30
 
 
-def rot_x(a: float) -> np.ndarray:
+@njit(cache=True)
+def rot_x(a):
+    """(3, 3) rotation by a [rad] about x."""
     c, s = np.cos(a), np.sin(a)
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
 
 
-def rot_y(a: float) -> np.ndarray:
+@njit(cache=True)
+def rot_y(a):
+    """(3, 3) rotation by a [rad] about y."""
     c, s = np.cos(a), np.sin(a)
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
-def rot_z(a: float) -> np.ndarray:
+@njit(cache=True)
+def rot_z(a):
+    """(3, 3) rotation by a [rad] about z."""
     c, s = np.cos(a), np.sin(a)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
@@ -70,26 +77,38 @@ def leg_ik(sole_pos_b: np.ndarray, sole_rot_b: np.ndarray, geo: BipedLegGeometry
     """Joint angles (6,) [rad] that put the sole at sole_pos_b (3,) [m] with rotation sole_rot_b
     (3, 3), both in the torso frame; and whether the closed form was exact (False: the pose was out
     of reach and the result is the damped-least-squares best fit)."""
-    a, b = geo.thigh_length, geo.shank_length
-    ankle = sole_pos_b + sole_rot_b @ np.array([0.0, 0.0, geo.ankle_height])
-    r = sole_rot_b.T @ (geo.hip_pos_b[leg] - ankle)
-    c = float(np.linalg.norm(r))
-    cos_knee = (c * c - a * a - b * b) / (2.0 * a * b)
-    exact = -1.0 <= cos_knee <= 1.0
-    knee = float(np.arccos(np.clip(cos_knee, -1.0, 1.0)))
-    roll = float(np.arctan2(r[1], r[2]))
-    if abs(roll) > np.pi / 2:  # the hip below the ankle in the foot frame: r = (v_x, v_z sin q5, v_z cos q5), v_z < 0
-        roll -= np.copysign(np.pi, roll)
-    v_z = r[1] * np.sin(roll) + r[2] * np.cos(roll)
-    pitch = float(np.arctan2(-r[0], v_z) - np.arctan2(a * np.sin(knee), a * np.cos(knee) + b))
-    m = sole_rot_b @ rot_x(roll).T @ rot_y(knee + pitch).T
-    yaw = float(np.arctan2(-m[0, 1], m[1, 1]))
-    hip_roll = float(np.arctan2(m[2, 1], np.hypot(m[0, 1], m[1, 1])))
-    hip_pitch = float(np.arctan2(-m[2, 0], m[2, 2]))
-    q = np.array([yaw, hip_roll, hip_pitch, knee, pitch, roll])
+    q = np.empty(6)
+    exact = closed_form_ik(sole_pos_b, sole_rot_b, geo.hip_pos_b[leg], geo.thigh_length, geo.shank_length,
+                           geo.ankle_height, q)
     if not exact:
         q = leg_ik_dls(sole_pos_b, sole_rot_b, geo, leg, q)
     return q, exact
+
+
+@njit(cache=True)
+def closed_form_ik(sole_pos_b, sole_rot_b, hip_pos_b, a, b, ankle_height, q):
+    """The module's closed form into q (6,) [rad] for the sole pose sole_pos_b (3,) [m], sole_rot_b
+    (3, 3) (torso frame), hip point hip_pos_b (3,) [m], thigh a, shank b, ankle height [m]; returns
+    whether it is exact (the knee's cosine in [−1, 1]; else the knee is clamped)."""
+    r = np.empty(3)
+    for i in range(3):  # r = R_footᵀ (p_hip − p_ankle), p_ankle = sole + R_foot (0, 0, ankle_height)
+        r[i] = 0.0
+        for j in range(3):
+            r[i] += sole_rot_b[j, i] * (hip_pos_b[j] - (sole_pos_b[j] + sole_rot_b[j, 2] * ankle_height))
+    c = np.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+    cos_knee = (c * c - a * a - b * b) / (2.0 * a * b)
+    knee = np.arccos(min(max(cos_knee, -1.0), 1.0))
+    roll = np.arctan2(r[1], r[2])
+    if abs(roll) > np.pi / 2:  # the hip below the ankle in the foot frame: r = (v_x, v_z sin q5, v_z cos q5), v_z < 0
+        roll -= np.copysign(np.pi, roll)
+    v_z = r[1] * np.sin(roll) + r[2] * np.cos(roll)
+    pitch = np.arctan2(-r[0], v_z) - np.arctan2(a * np.sin(knee), a * np.cos(knee) + b)
+    m = sole_rot_b @ rot_x(roll).T @ rot_y(knee + pitch).T
+    q[0] = np.arctan2(-m[0, 1], m[1, 1])
+    q[1] = np.arctan2(m[2, 1], np.hypot(m[0, 1], m[1, 1]))
+    q[2] = np.arctan2(-m[2, 0], m[2, 2])
+    q[3], q[4], q[5] = knee, pitch, roll
+    return -1.0 <= cos_knee <= 1.0
 
 
 def pose_error(q: np.ndarray, sole_pos_b: np.ndarray, sole_rot_b: np.ndarray, geo: BipedLegGeometry, leg: int) -> np.ndarray:
