@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
+from numba import njit
 
 from legsim.core.biped_geometry import BipedLegGeometry
 from legsim.task.balance import capture_point
@@ -148,10 +149,17 @@ class BipedWalker:
         return np.array([[x, y, self.ground(x, y)] for x, y in xy])
 
     def _joints(self, com: np.ndarray, feet: np.ndarray) -> np.ndarray:
+        """(12,) joint angles [rad] for the COM reference com (3,) and soles feet (2, 3) world [m]."""
         torso = com - self.com_offset
         q = np.empty(12)
         for leg in range(2):
             pitch, roll = self.ankle_offset[leg]
-            rot = rot_z(self.yaw_rel[leg]) @ self.sole_rot @ rot_y(pitch) @ rot_x(roll)
+            rot = sole_rotation(self.yaw_rel[leg], self.sole_rot, pitch, roll)
             q[6 * leg:6 * leg + 6], _ = leg_ik(feet[leg] - torso, rot, self.geo, leg)
         return q
+
+
+@njit(cache=True)
+def sole_rotation(yaw_rad, ground_rot, pitch_rad, roll_rad):
+    """(3, 3) sole rotation Rz(yaw) R_ground Ry(pitch) Rx(roll), torso frame; ground_rot (3, 3)."""
+    return rot_z(yaw_rad) @ ground_rot @ rot_y(pitch_rad) @ rot_x(roll_rad)
