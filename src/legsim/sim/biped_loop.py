@@ -23,8 +23,9 @@ from legsim.core.errors import SimulationDiverged
 from legsim.core.rotations import body_z_axis
 from legsim.sim.biped_assemble import BipedRig, assemble_biped
 from legsim.sim.biped_metrics import biped_summary
+from legsim.sim.biped_record import write_row
 from legsim.sim.control_io import accumulate_torque, interpolate_reference
-from legsim.task.balance import center_of_pressure, support_margin
+from legsim.task.balance import center_of_pressure
 
 LOADED_FOOT_N = 1.0  # [N] a foot whose contact forces sum above this belongs to the support polygon
 INSIDE_MARGIN_M = 0.002  # [m] the ZMP counts as inside when at least this far from the polygon's edge
@@ -55,7 +56,8 @@ def run_biped(cfg: Config, rng: np.random.Generator, progress: Callable[[float],
     wall = time.perf_counter()
     status, message = loop.run(progress)
     wall_s = time.perf_counter() - wall
-    columns = {name: np.array(values) for name, values in zip(COLUMNS, zip(*loop.rows))} if loop.rows else {}
+    rows = loop.rows[:loop.rows_done]
+    columns = {name: rows[:, i].copy() for i, name in enumerate(COLUMNS)} if loop.rows_done else {}
     summary = biped_summary(cfg, columns, loop, status, wall_s)
     return RunOutcome(status, message, columns, summary)
 
@@ -89,10 +91,10 @@ class BipedLoop:
         self.plan = None
         self.com_prev: np.ndarray | None = None
         self.com_vel = np.zeros(3)
-        self.rows: list[tuple] = []
+        self.rows = np.zeros(((self.n_steps - 1) // self.log_every + 1, len(COLUMNS)))  # log rows, COLUMNS order
+        self.rows_done = 0
         self.fell_at_s: float | None = None
         self.err_sq, self.err_n = 0.0, 0
-        self.zmp_meas = np.full(2, np.nan)
         self.cos_tilt = float(np.cos(np.deg2rad(cfg.fall.tilt_deg)))
         self.steps_done = 0
         self.stance_points = np.ones(len(plant.site_ids), dtype=bool)
@@ -152,18 +154,9 @@ class BipedLoop:
         if self.com_prev is not None:
             self.com_vel = (com - self.com_prev) / dt
         self.com_prev = com
-        self.zmp_meas, _ = center_of_pressure(self.rig.plant.point_w, self.rig.plant.contact_force_w)
-        self.plan = self.rig.walker.update(t, com[:2], self.com_vel[:2], self.zmp_meas, float(self.truth.base_rpy[2]))
+        zmp_meas, _ = center_of_pressure(self.rig.plant.point_w, self.rig.plant.contact_force_w)
+        self.plan = self.rig.walker.update(t, com[:2], self.com_vel[:2], zmp_meas, float(self.truth.base_rpy[2]))
         self.stance_points = np.repeat(self.plan.stance, POINTS_PER_FOOT)
-
-    def _measure_zmp(self) -> float:
-        """COP of the contact forces into zmp_meas; returns its margin in the loaded feet's polygon [m]."""
-        plant = self.rig.plant
-        forces, points = plant.contact_force_w, plant.point_w
-        self.zmp_meas, _ = center_of_pressure(points, forces)
-        per_foot = forces[:, 2].reshape(2, POINTS_PER_FOOT).sum(axis=1)
-        loaded = np.repeat(per_foot > LOADED_FOOT_N, POINTS_PER_FOOT)
-        return support_margin(self.truth.foot_pos_w[loaded, :2], self.zmp_meas[0], self.zmp_meas[1])
 
     def _control(self, t: float) -> None:
         plan, ref, fb, truth = self.plan, self.ref, self.fb, self.truth
@@ -190,10 +183,9 @@ class BipedLoop:
         return False
 
     def _record(self, t: float) -> None:
-        d, truth, plan = self.rig.plant.data, self.truth, self.plan
-        margin = self._measure_zmp()
-        com = d.subtree_com[self.trunk]
-        fz = self.rig.plant.contact_force_w[:, 2].reshape(2, POINTS_PER_FOOT).sum(axis=1)
+        plant, plan = self.rig.plant, self.plan
         rms = np.sqrt(self.err_sq / self.err_n) if self.err_n else 0.0
-        self.rows.append((t, *truth.base_pos_w, *com, *plan.com_ref[:2], *self.zmp_meas, *plan.zmp_ref, margin,
-                          float(margin >= INSIDE_MARGIN_M), *fz, rms, self.torque_totals[1]))
+        write_row(self.rows[self.rows_done], t, self.truth.base_pos_w, plant.data.subtree_com[self.trunk], plan.com_ref,
+                  plan.zmp_ref, plant.point_w, plant.contact_force_w, self.truth.foot_pos_w, POINTS_PER_FOOT,
+                  LOADED_FOOT_N, INSIDE_MARGIN_M, rms, self.torque_totals[1])
+        self.rows_done += 1
