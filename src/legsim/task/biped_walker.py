@@ -24,7 +24,7 @@ from numba import njit
 
 from legsim.core.biped_geometry import BipedLegGeometry
 from legsim.task.balance import capture_point
-from legsim.task.biped_ik import leg_ik, rot_x, rot_y, rot_z
+from legsim.task.biped_ik import closed_form_ik, leg_ik_dls, rot_x, rot_y, rot_z
 from legsim.task.biped_swing import swing_position
 from legsim.task.footsteps import FootstepPlan, plan_footsteps, step_at, zmp_reference
 from legsim.task.zmp_preview import preview_gains, preview_step, zmp_of
@@ -150,12 +150,12 @@ class BipedWalker:
 
     def _joints(self, com: np.ndarray, feet: np.ndarray) -> np.ndarray:
         """(12,) joint angles [rad] for the COM reference com (3,) and soles feet (2, 3) world [m]."""
-        torso = com - self.com_offset
-        q = np.empty(12)
-        for leg in range(2):
-            pitch, roll = self.ankle_offset[leg]
-            rot = sole_rotation(self.yaw_rel[leg], self.sole_rot, pitch, roll)
-            q[6 * leg:6 * leg + 6], _ = leg_ik(feet[leg] - torso, rot, self.geo, leg)
+        geo, q, rots = self.geo, np.empty(12), np.empty((2, 3, 3))
+        soles_b = feet - (com - self.com_offset)
+        exact = legs_closed_form(soles_b, self.yaw_rel, self.sole_rot, self.ankle_offset, geo.hip_pos_b,
+                                 geo.thigh_length, geo.shank_length, geo.ankle_height, q, rots)
+        for leg in np.flatnonzero(~exact):  # out of reach: the damped-least-squares best fit
+            q[6 * leg:6 * leg + 6] = leg_ik_dls(soles_b[leg], rots[leg], geo, leg, q[6 * leg:6 * leg + 6])
         return q
 
 
@@ -163,3 +163,15 @@ class BipedWalker:
 def sole_rotation(yaw_rad, ground_rot, pitch_rad, roll_rad):
     """(3, 3) sole rotation Rz(yaw) R_ground Ry(pitch) Rx(roll), torso frame; ground_rot (3, 3)."""
     return rot_z(yaw_rad) @ ground_rot @ rot_y(pitch_rad) @ rot_x(roll_rad)
+
+
+@njit(cache=True)
+def legs_closed_form(soles_b, yaw_rel, ground_rot, ankle_offset, hip_pos_b, a, b, ankle_height, q, rots):
+    """Both legs' closed-form IK into q (12,) [rad] and their sole rotations into rots (2, 3, 3):
+    soles_b (2, 3) torso frame [m], yaw_rel (2,) [rad], ground_rot (3, 3), ankle_offset (2, 2)
+    pitch, roll [rad], hip_pos_b (2, 3) [m], thigh a, shank b, ankle height [m]. Returns (2,) exact."""
+    exact = np.empty(2, dtype=np.bool_)
+    for leg in range(2):
+        rots[leg] = sole_rotation(yaw_rel[leg], ground_rot, ankle_offset[leg, 0], ankle_offset[leg, 1])
+        exact[leg] = closed_form_ik(soles_b[leg], rots[leg], hip_pos_b[leg], a, b, ankle_height, q[6 * leg:6 * leg + 6])
+    return exact

@@ -14,6 +14,7 @@ velocity [m/s], acceleration [m/s²].
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from scipy.linalg import solve_discrete_are
 
 from legsim.task.lipm import cart_table
@@ -59,8 +60,13 @@ def preview_gains(dt: float, com_height_m: float, preview_s: float = 1.6, q: flo
 def preview_step(gains: PreviewGains, state: np.ndarray, zmp_future: np.ndarray) -> np.ndarray:
     """Advance the cart-table state one step. state (2, 3) (x and y rows), zmp_future (N, 2)
     p_ref(k+1..k+N) [m]. Returns the new state (2, 3)."""
-    u = -state @ gains.K + gains.f @ zmp_future  # (2,) jerk [m/s³]
-    return state @ gains.A.T + np.outer(u, gains.B)
+    return _preview_step(gains.K, gains.f, gains.A, gains.B, state, zmp_future)
+
+
+@njit(cache=True)
+def _preview_step(K, f, A, B, state, zmp_future):
+    u = -state @ K + f @ zmp_future  # (2,) jerk [m/s³]
+    return state @ A.T + np.outer(u, B)
 
 
 def zmp_of(gains: PreviewGains, state: np.ndarray) -> np.ndarray:
