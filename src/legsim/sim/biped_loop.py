@@ -98,6 +98,7 @@ class BipedLoop:
         self.cos_tilt = float(np.cos(np.deg2rad(cfg.fall.tilt_deg)))
         self.steps_done = 0
         self.stance_points = np.ones(len(plant.site_ids), dtype=bool)
+        self.push_at_step = self._push_schedule()
         self._preload_motors()
 
     def _preload_motors(self) -> None:
@@ -110,6 +111,23 @@ class BipedLoop:
         motor = plant.motors.params
         plant.motors.current[:] = torque / (motor.kt * motor.gear_ratio)
         plant.motors.lagged_current[:] = plant.motors.current
+
+    def _push_schedule(self) -> dict[int, np.ndarray]:
+        """Pushes from the fault schedule (kind = "push"), step index -> trunk force (3,) [N] from
+        that step on: force_N along direction_deg at the step within dt/2 of at_s, zeros at the one
+        within dt/2 of at_s + duration_s (in fault order, a later fault's force winning)."""
+        pushes = [f for f in self.rig.cfg.faults if f.kind == "push"]
+        near = {round(s / self.dt) + d for f in pushes for s in (f.at_s, f.at_s + f.duration_s) for d in (-1, 0, 1)}
+        schedule: dict[int, np.ndarray] = {}
+        for k in sorted(k for k in near if 0 <= k < self.n_steps):
+            t = k * self.dt
+            for f in pushes:
+                if abs(t - f.at_s) < 0.5 * self.dt:
+                    angle = np.deg2rad(f.direction_deg)
+                    schedule[k] = f.force_N * np.array([np.cos(angle), np.sin(angle), 0.0])
+                elif abs(t - (f.at_s + f.duration_s)) < 0.5 * self.dt:
+                    schedule[k] = np.zeros(3)
+        return schedule
 
     def run(self, progress) -> tuple[str, str | None]:
         every = max(1, round(0.1 / self.dt))
@@ -126,7 +144,7 @@ class BipedLoop:
     def _step(self, k: int) -> bool:
         plant, t = self.rig.plant, k * self.dt
         plant.begin_step()
-        self._pushes(t)
+        self._pushes(k)
         if k % self.control_every == 0:
             if k % self.planner_every == 0:
                 self._replan(t)
@@ -137,16 +155,11 @@ class BipedLoop:
             self._record(t)
         return k % self.planner_every == 0 and self.rig.cfg.fall.enabled and self._fallen(t)
 
-    def _pushes(self, t: float) -> None:
-        """Pushes from the fault schedule (kind = "push"): force_n along direction_deg for duration_s."""
-        for f in self.rig.cfg.faults:
-            if f.kind != "push":
-                continue
-            if abs(t - f.at_s) < 0.5 * self.dt:
-                angle = np.deg2rad(f.direction_deg)
-                self.rig.plant.set_trunk_force(f.force_N * np.array([np.cos(angle), np.sin(angle), 0.0]))
-            elif abs(t - (f.at_s + f.duration_s)) < 0.5 * self.dt:
-                self.rig.plant.set_trunk_force(np.zeros(3))
+    def _pushes(self, k: int) -> None:
+        """Pushes from the fault schedule that start or end at step k (see _push_schedule)."""
+        force = self.push_at_step.get(k)
+        if force is not None:
+            self.rig.plant.set_trunk_force(force)
 
     def _replan(self, t: float) -> None:
         d, dt = self.rig.plant.data, self.rig.cfg.sim.planner_dt

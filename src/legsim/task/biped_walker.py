@@ -80,6 +80,7 @@ class BipedWalker:
         self.omega = np.sqrt(9.81 / params.com_height)
         self.plan: FootstepPlan = plan_footsteps(params.speed, params.step_s, params.double_support_fraction,
                                                  params.step_width, params.start_s, params.end_s, params.zmp_outward)
+        self._footholds = np.array([self._on_ground(xy) for xy in self.plan.feet_xy])  # (n + 1, 2, 3) world [m]
         self.cart = np.zeros((2, 3))
         self.cart[:, 0] = self.plan.feet_xy[0].mean(axis=0)
         self.ankle_offset = np.zeros((2, 2))  # per leg: pitch, roll [rad]
@@ -126,14 +127,14 @@ class BipedWalker:
         k, since = step_at(plan, t)
         stance = np.ones(2, dtype=bool)
         if k < 0 or k >= plan.n_steps:
-            return stance, self._on_ground(plan.feet_xy[0 if k < 0 else -1])
-        feet = self._on_ground(plan.feet_xy[k])
+            return stance, self._footholds[0 if k < 0 else -1].copy()
+        feet = self._footholds[k].copy()
         single = since - plan.double_support_s
         if single >= 0.0:
             swing = 1 - plan.support[k]
             stance[swing] = False
             s = single / (plan.step_s - plan.double_support_s)
-            target = self._on_ground(plan.feet_xy[k + 1])[swing]
+            target = self._footholds[k + 1, swing]
             feet[swing] = swing_position(feet[swing], target, s, p.step_height)
         return stance, feet
 
