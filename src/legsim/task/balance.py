@@ -25,6 +25,7 @@ def center_of_pressure(points_w: np.ndarray, forces_w: np.ndarray) -> tuple[np.n
     return fz @ points_w[:, :2] / total, total
 
 
+@njit(cache=True)
 def capture_point(com_xy: np.ndarray, com_vel_xy: np.ndarray, com_height_m: float) -> np.ndarray:
     """ξ = x + ẋ/ω (2,) [m], ω = √(g/z_c)."""
     return com_xy + com_vel_xy / np.sqrt(GRAVITY / com_height_m)

@@ -27,7 +27,7 @@ from legsim.task.balance import capture_point
 from legsim.task.biped_ik import closed_form_ik, leg_ik_dls, rot_x, rot_y, rot_z
 from legsim.task.biped_swing import swing_position
 from legsim.task.footsteps import FootstepPlan, plan_footsteps, step_at, zmp_reference
-from legsim.task.zmp_preview import preview_gains, preview_step, zmp_of
+from legsim.task.zmp_preview import preview_gains, preview_kernel
 
 ANKLE_OFFSET_LIMIT = 0.15  # [rad] bound on the ankle-strategy offsets
 YAW_TAU_S = 0.15  # [s] time constant of the heading hold
@@ -95,18 +95,12 @@ class BipedWalker:
         p = self.p
         k = int(round(t / self.dt))
         future = self._zmp_samples(k + 1, k + 1 + self.gains.horizon)
-        xi_ref = self.cart[:, 0] + self.cart[:, 1] / self.omega
-        xi_err = capture_point(com_xy, com_vel_xy, p.com_height) - xi_ref
-        zmp_cmd = zmp_of(self.gains, self.cart) + p.capture_gain * xi_err
-        future = future + p.capture_gain * xi_err
-        self.cart = preview_step(self.gains, self.cart, future)
+        g = self.gains
+        self.cart, zmp_cmd = corrected_preview(g.K, g.f, g.A, g.B, g.C, self.cart, future, com_xy, com_vel_xy,
+                                               p.com_height, self.omega, p.capture_gain)
         stance, feet = self._feet(t + self.dt)
-        self._turn_feet(stance, torso_yaw)
-        if np.all(np.isfinite(zmp_meas)) and p.ankle_gain > 0:
-            err = zmp_cmd - zmp_meas
-            step = p.ankle_gain * self.dt * np.array([err[0], -err[1]])
-            self.ankle_offset[stance] = np.clip(self.ankle_offset[stance] + step, -ANKLE_OFFSET_LIMIT, ANKLE_OFFSET_LIMIT)
-            self.ankle_offset[~stance] *= 0.9  # swing ankle returns to the pattern
+        hold_heading_and_ankles(stance, torso_yaw, zmp_cmd, zmp_meas, p.ankle_gain, self.dt, self.yaw_rel,
+                                self.ankle_offset)
         com = np.array([*self.cart[:, 0], p.com_height + self.ground(*self.cart[:, 0])])
         q_next = self._joints(com, feet)
         previous = self._next if self._next is not None else (t, q_next, stance, com, zmp_cmd)
@@ -137,13 +131,6 @@ class BipedWalker:
             target = self._footholds[k + 1, swing]
             feet[swing] = swing_position(feet[swing], target, s, p.step_height)
         return stance, feet
-
-    def _turn_feet(self, stance: np.ndarray, torso_yaw: float) -> None:
-        """Heading hold: the swing sole turns to world yaw 0 (relative −ψ_measured), a stance sole's
-        relative yaw returns to 0, which turns the torso back to the heading; both first-order, YAW_TAU_S."""
-        rate = min(1.0, self.dt / YAW_TAU_S)
-        target = np.where(stance, 0.0, -torso_yaw)
-        self.yaw_rel += rate * (target - self.yaw_rel)
 
     def _on_ground(self, xy: np.ndarray) -> np.ndarray:
         """(n, 3) points on the ground under xy (n, 2) [m]."""
@@ -176,3 +163,38 @@ def legs_closed_form(soles_b, yaw_rel, ground_rot, ankle_offset, hip_pos_b, a, b
         rots[leg] = sole_rotation(yaw_rel[leg], ground_rot, ankle_offset[leg, 0], ankle_offset[leg, 1])
         exact[leg] = closed_form_ik(soles_b[leg], rots[leg], hip_pos_b[leg], a, b, ankle_height, q[6 * leg:6 * leg + 6])
     return exact
+
+
+@njit(cache=True)
+def corrected_preview(K, f, A, B, C, cart, future, com_xy, com_vel_xy, com_height, omega, capture_gain):
+    """Steps 1-2 of the module docstring: the preview step on the ZMP reference future (N, 2) [m]
+    shifted by k_ξ (ξ_meas − ξ_ref), for the cart state (2, 3), measured COM com_xy (2,) [m] and its
+    velocity (2,) [m/s]; gains K, f, A, B, C as zmp_preview.PreviewGains. Returns the new state
+    (2, 3) and the corrected ZMP command of the current state (2,) [m]."""
+    xi_ref = cart[:, 0] + cart[:, 1] / omega
+    xi_err = capture_point(com_xy, com_vel_xy, com_height) - xi_ref
+    zmp_cmd = cart @ C + capture_gain * xi_err
+    return preview_kernel(K, f, A, B, cart, future + capture_gain * xi_err), zmp_cmd
+
+
+@njit(cache=True)
+def hold_heading_and_ankles(stance, torso_yaw, zmp_cmd, zmp_meas, ankle_gain, dt, yaw_rel, ankle_offset):
+    """Steps 3-4 of the module docstring, in place. Heading hold: the swing sole's yaw relative to the
+    torso, yaw_rel (2,) [rad], turns to −ψ_measured (world yaw 0), a stance sole's returns to 0 (which
+    turns the torso back), both first-order with YAW_TAU_S. Ankle strategy (zmp_meas (2,) finite and
+    ankle_gain > 0): the stance legs' ankle_offset (2, 2) (pitch, roll) [rad] integrate
+    k_a dt (e_x, −e_y), e = zmp_cmd − zmp_meas [m], within ±ANKLE_OFFSET_LIMIT; a swing ankle's decay ×0.9."""
+    rate = min(1.0, dt / YAW_TAU_S)
+    for leg in range(2):
+        target = 0.0 if stance[leg] else -torso_yaw
+        yaw_rel[leg] += rate * (target - yaw_rel[leg])
+    if not (np.isfinite(zmp_meas[0]) and np.isfinite(zmp_meas[1])) or ankle_gain <= 0:
+        return
+    step = (ankle_gain * dt * (zmp_cmd[0] - zmp_meas[0]), ankle_gain * dt * -(zmp_cmd[1] - zmp_meas[1]))
+    for leg in range(2):
+        for axis in range(2):
+            if stance[leg]:
+                ankle_offset[leg, axis] = min(max(ankle_offset[leg, axis] + step[axis], -ANKLE_OFFSET_LIMIT),
+                                              ANKLE_OFFSET_LIMIT)
+            else:
+                ankle_offset[leg, axis] *= 0.9

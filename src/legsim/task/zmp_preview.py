@@ -60,11 +60,12 @@ def preview_gains(dt: float, com_height_m: float, preview_s: float = 1.6, q: flo
 def preview_step(gains: PreviewGains, state: np.ndarray, zmp_future: np.ndarray) -> np.ndarray:
     """Advance the cart-table state one step. state (2, 3) (x and y rows), zmp_future (N, 2)
     p_ref(k+1..k+N) [m]. Returns the new state (2, 3)."""
-    return _preview_step(gains.K, gains.f, gains.A, gains.B, state, zmp_future)
+    return preview_kernel(gains.K, gains.f, gains.A, gains.B, state, zmp_future)
 
 
 @njit(cache=True)
-def _preview_step(K, f, A, B, state, zmp_future):
+def preview_kernel(K, f, A, B, state, zmp_future):
+    """preview_step on the gains' arrays K (3,), f (N,), A (3, 3), B (3,)."""
     u = -state @ K + f @ zmp_future  # (2,) jerk [m/s³]
     return state @ A.T + np.outer(u, B)
 
