@@ -99,6 +99,7 @@ class BipedLoop:
         self.steps_done = 0
         self.stance_points = np.ones(len(plant.site_ids), dtype=bool)
         self.push_at_step = self._push_schedule()
+        self.feedforward_on, self.fall_enabled = cfg.control.feedforward != "none", cfg.fall.enabled
         self._preload_motors()
 
     def _preload_motors(self) -> None:
@@ -144,7 +145,9 @@ class BipedLoop:
     def _step(self, k: int) -> bool:
         plant, t = self.rig.plant, k * self.dt
         plant.begin_step()
-        self._pushes(k)
+        push = self.push_at_step.get(k)
+        if push is not None:
+            plant.set_trunk_force(push)
         if k % self.control_every == 0:
             if k % self.planner_every == 0:
                 self._replan(t)
@@ -153,13 +156,7 @@ class BipedLoop:
         self.steps_done = k + 1
         if k % self.log_every == 0:
             self._record(t)
-        return k % self.planner_every == 0 and self.rig.cfg.fall.enabled and self._fallen(t)
-
-    def _pushes(self, k: int) -> None:
-        """Pushes from the fault schedule that start or end at step k (see _push_schedule)."""
-        force = self.push_at_step.get(k)
-        if force is not None:
-            self.rig.plant.set_trunk_force(force)
+        return k % self.planner_every == 0 and self.fall_enabled and self._fallen(t)
 
     def _replan(self, t: float) -> None:
         d, dt = self.rig.plant.data, self.rig.cfg.sim.planner_dt
@@ -180,7 +177,7 @@ class BipedLoop:
         read_encoders(truth.q, self._noise[self._draw], self.encoder_noise, self.encoder_lsb, self.q_prev,
                       self.inv_control_dt, fb.q, fb.qd)
         self._draw += 1
-        if self.rig.cfg.control.feedforward != "none":
+        if self.feedforward_on:
             gravity_feedforward(truth.bias, truth.foot_jac_w, self.stance_points, self.mass, self.dofs, out=self.ff)
         self.torque = self.controller.step(ref, fb, self.ff)
         self.err_sq += self.controller.error_sq
