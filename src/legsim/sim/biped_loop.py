@@ -23,8 +23,9 @@ from legsim.core.errors import SimulationDiverged
 from legsim.core.rotations import body_z_axis
 from legsim.sim.biped_assemble import BipedRig, assemble_biped
 from legsim.sim.biped_metrics import biped_summary
+from legsim.sim.biped_record import write_row
 from legsim.sim.control_io import accumulate_torque, interpolate_reference
-from legsim.task.balance import center_of_pressure, support_margin
+from legsim.task.balance import center_of_pressure
 
 LOADED_FOOT_N = 1.0  # [N] a foot whose contact forces sum above this belongs to the support polygon
 INSIDE_MARGIN_M = 0.002  # [m] the ZMP counts as inside when at least this far from the polygon's edge
@@ -55,7 +56,8 @@ def run_biped(cfg: Config, rng: np.random.Generator, progress: Callable[[float],
     wall = time.perf_counter()
     status, message = loop.run(progress)
     wall_s = time.perf_counter() - wall
-    columns = {name: np.array(values) for name, values in zip(COLUMNS, zip(*loop.rows))} if loop.rows else {}
+    rows = loop.rows[:loop.rows_done]
+    columns = {name: rows[:, i].copy() for i, name in enumerate(COLUMNS)} if loop.rows_done else {}
     summary = biped_summary(cfg, columns, loop, status, wall_s)
     return RunOutcome(status, message, columns, summary)
 
@@ -89,13 +91,15 @@ class BipedLoop:
         self.plan = None
         self.com_prev: np.ndarray | None = None
         self.com_vel = np.zeros(3)
-        self.rows: list[tuple] = []
+        self.rows = np.zeros(((self.n_steps - 1) // self.log_every + 1, len(COLUMNS)))  # log rows, COLUMNS order
+        self.rows_done = 0
         self.fell_at_s: float | None = None
         self.err_sq, self.err_n = 0.0, 0
-        self.zmp_meas = np.full(2, np.nan)
         self.cos_tilt = float(np.cos(np.deg2rad(cfg.fall.tilt_deg)))
         self.steps_done = 0
         self.stance_points = np.ones(len(plant.site_ids), dtype=bool)
+        self.push_at_step = self._push_schedule()
+        self.feedforward_on, self.fall_enabled = cfg.control.feedforward != "none", cfg.fall.enabled
         self._preload_motors()
 
     def _preload_motors(self) -> None:
@@ -108,6 +112,23 @@ class BipedLoop:
         motor = plant.motors.params
         plant.motors.current[:] = torque / (motor.kt * motor.gear_ratio)
         plant.motors.lagged_current[:] = plant.motors.current
+
+    def _push_schedule(self) -> dict[int, np.ndarray]:
+        """Pushes from the fault schedule (kind = "push"), step index -> trunk force (3,) [N] from
+        that step on: force_N along direction_deg at the step within dt/2 of at_s, zeros at the one
+        within dt/2 of at_s + duration_s (in fault order, a later fault's force winning)."""
+        pushes = [f for f in self.rig.cfg.faults if f.kind == "push"]
+        near = {round(s / self.dt) + d for f in pushes for s in (f.at_s, f.at_s + f.duration_s) for d in (-1, 0, 1)}
+        schedule: dict[int, np.ndarray] = {}
+        for k in sorted(k for k in near if 0 <= k < self.n_steps):
+            t = k * self.dt
+            for f in pushes:
+                if abs(t - f.at_s) < 0.5 * self.dt:
+                    angle = np.deg2rad(f.direction_deg)
+                    schedule[k] = f.force_N * np.array([np.cos(angle), np.sin(angle), 0.0])
+                elif abs(t - (f.at_s + f.duration_s)) < 0.5 * self.dt:
+                    schedule[k] = np.zeros(3)
+        return schedule
 
     def run(self, progress) -> tuple[str, str | None]:
         every = max(1, round(0.1 / self.dt))
@@ -124,7 +145,9 @@ class BipedLoop:
     def _step(self, k: int) -> bool:
         plant, t = self.rig.plant, k * self.dt
         plant.begin_step()
-        self._pushes(t)
+        push = self.push_at_step.get(k)
+        if push is not None:
+            plant.set_trunk_force(push)
         if k % self.control_every == 0:
             if k % self.planner_every == 0:
                 self._replan(t)
@@ -133,18 +156,7 @@ class BipedLoop:
         self.steps_done = k + 1
         if k % self.log_every == 0:
             self._record(t)
-        return k % self.planner_every == 0 and self.rig.cfg.fall.enabled and self._fallen(t)
-
-    def _pushes(self, t: float) -> None:
-        """Pushes from the fault schedule (kind = "push"): force_n along direction_deg for duration_s."""
-        for f in self.rig.cfg.faults:
-            if f.kind != "push":
-                continue
-            if abs(t - f.at_s) < 0.5 * self.dt:
-                angle = np.deg2rad(f.direction_deg)
-                self.rig.plant.set_trunk_force(f.force_N * np.array([np.cos(angle), np.sin(angle), 0.0]))
-            elif abs(t - (f.at_s + f.duration_s)) < 0.5 * self.dt:
-                self.rig.plant.set_trunk_force(np.zeros(3))
+        return k % self.planner_every == 0 and self.fall_enabled and self._fallen(t)
 
     def _replan(self, t: float) -> None:
         d, dt = self.rig.plant.data, self.rig.cfg.sim.planner_dt
@@ -152,18 +164,9 @@ class BipedLoop:
         if self.com_prev is not None:
             self.com_vel = (com - self.com_prev) / dt
         self.com_prev = com
-        self.zmp_meas, _ = center_of_pressure(self.rig.plant.point_w, self.rig.plant.contact_force_w)
-        self.plan = self.rig.walker.update(t, com[:2], self.com_vel[:2], self.zmp_meas, float(self.truth.base_rpy[2]))
+        zmp_meas, _ = center_of_pressure(self.rig.plant.point_w, self.rig.plant.contact_force_w)
+        self.plan = self.rig.walker.update(t, com[:2], self.com_vel[:2], zmp_meas, float(self.truth.base_rpy[2]))
         self.stance_points = np.repeat(self.plan.stance, POINTS_PER_FOOT)
-
-    def _measure_zmp(self) -> float:
-        """COP of the contact forces into zmp_meas; returns its margin in the loaded feet's polygon [m]."""
-        plant = self.rig.plant
-        forces, points = plant.contact_force_w, plant.point_w
-        self.zmp_meas, _ = center_of_pressure(points, forces)
-        per_foot = forces[:, 2].reshape(2, POINTS_PER_FOOT).sum(axis=1)
-        loaded = np.repeat(per_foot > LOADED_FOOT_N, POINTS_PER_FOOT)
-        return support_margin(self.truth.foot_pos_w[loaded, :2], self.zmp_meas[0], self.zmp_meas[1])
 
     def _control(self, t: float) -> None:
         plan, ref, fb, truth = self.plan, self.ref, self.fb, self.truth
@@ -174,7 +177,7 @@ class BipedLoop:
         read_encoders(truth.q, self._noise[self._draw], self.encoder_noise, self.encoder_lsb, self.q_prev,
                       self.inv_control_dt, fb.q, fb.qd)
         self._draw += 1
-        if self.rig.cfg.control.feedforward != "none":
+        if self.feedforward_on:
             gravity_feedforward(truth.bias, truth.foot_jac_w, self.stance_points, self.mass, self.dofs, out=self.ff)
         self.torque = self.controller.step(ref, fb, self.ff)
         self.err_sq += self.controller.error_sq
@@ -190,10 +193,9 @@ class BipedLoop:
         return False
 
     def _record(self, t: float) -> None:
-        d, truth, plan = self.rig.plant.data, self.truth, self.plan
-        margin = self._measure_zmp()
-        com = d.subtree_com[self.trunk]
-        fz = self.rig.plant.contact_force_w[:, 2].reshape(2, POINTS_PER_FOOT).sum(axis=1)
+        plant, plan = self.rig.plant, self.plan
         rms = np.sqrt(self.err_sq / self.err_n) if self.err_n else 0.0
-        self.rows.append((t, *truth.base_pos_w, *com, *plan.com_ref[:2], *self.zmp_meas, *plan.zmp_ref, margin,
-                          float(margin >= INSIDE_MARGIN_M), *fz, rms, self.torque_totals[1]))
+        write_row(self.rows[self.rows_done], t, self.truth.base_pos_w, plant.data.subtree_com[self.trunk], plan.com_ref,
+                  plan.zmp_ref, plant.point_w, plant.contact_force_w, self.truth.foot_pos_w, POINTS_PER_FOOT,
+                  LOADED_FOOT_N, INSIDE_MARGIN_M, rms, self.torque_totals[1])
+        self.rows_done += 1
