@@ -123,12 +123,10 @@ class TrotPlanner:
     def _time_to_touchdown(self, phase: float) -> np.ndarray:
         """(4,) time left until each swing leg touches down (0 in stance) [s]."""
         gait = self.params.gait
-        left = [
-            0.0 if is_stance(leg_phase(phase, off), gait.duty_factor)
-            else (1.0 - swing_progress_of(leg_phase(phase, off), gait.duty_factor)) * gait.swing_duration_s
-            for off in gait.phase_offset
-        ]
-        return np.array(left)
+        left = np.empty(4)
+        _swing_time_left(phase, np.asarray(gait.phase_offset, dtype=float), gait.duty_factor, gait.swing_duration_s,
+                         left)
+        return left
 
     def _perceive(self, base_pos_w: np.ndarray, yaw: float, travel_h: np.ndarray) -> None:
         """Update h_ref from the ground under the hips, shift the stance and lift-off points by
@@ -192,6 +190,14 @@ def _plan_tick(
         for row, ahead in ((i, 0.0), (i + 4, frequency * dt)):
             progress = swing_progress_of(leg_phase(phase, phase_offset[i]) + ahead, duty)
             feet[row] = swing_point(liftoff[i], touchdown[i], progress, step_height, land_vel, swing_s)
+
+
+@njit(cache=True)
+def _swing_time_left(phase, phase_offset, duty, swing_s, out):
+    """out (4,): (1 − swing progress)·swing_s for legs in swing, 0 in stance [s]."""
+    for i in range(4):
+        leg = leg_phase(phase, phase_offset[i])
+        out[i] = 0.0 if is_stance(leg, duty) else (1.0 - swing_progress_of(leg, duty)) * swing_s
 
 
 @njit(cache=True)
