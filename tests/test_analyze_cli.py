@@ -9,6 +9,7 @@ from contextlib import redirect_stderr, redirect_stdout
 from pathlib import Path
 
 import pytest
+from cli_runner import legsim_inline
 
 from legsim.app import cli
 from legsim.app.scenarios import load_config
@@ -22,12 +23,7 @@ FOLDER = re.compile(r"^analyze-joint-(?P<controller>\w+)-\d{8}T\d{6}Z(-\d+)?$")
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
-def legsim(argv: list[str], capsys) -> tuple[int, str, str]:
-    """(exit code, stdout, stderr) of ``legsim ARGV`` run in-process."""
-    with pytest.raises(SystemExit) as exit_info:
-        cli.main(argv)
-    captured = capsys.readouterr()
-    return exit_info.value.code, captured.out, captured.err
+legsim = legsim_inline
 
 
 @pytest.fixture(scope="module")

@@ -4,15 +4,9 @@ import json
 
 import numpy as np
 import pytest
+from cli_runner import legsim_inline
 
-from legsim.app import cli
-
-
-def legsim(argv: list[str], capsys) -> tuple[int, str, str]:
-    with pytest.raises(SystemExit) as exit_info:
-        cli.main(argv)
-    captured = capsys.readouterr()
-    return exit_info.value.code, captured.out, captured.err
+legsim = legsim_inline
 
 
 def test_hip_step_analysis_tunes_both_loops_to_65_degrees(tmp_path, capsys):

@@ -4,13 +4,13 @@ complete run folder whose path is the last stdout line; diverged / crashed runs 
 import json
 import re
 import subprocess
-import sys
 import tomllib
 from pathlib import Path
 
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
+from cli_runner import legsim_process
 
 from legsim.app import cli
 from legsim.app.rundir import publish, summary_json
@@ -31,9 +31,7 @@ REQUIRED_SUMMARY_KEYS = {
 
 def legsim(*args: str, cwd: Path) -> subprocess.CompletedProcess:
     """Run ``python -m legsim ARGS`` as a user would, in ``cwd``."""
-    return subprocess.run(
-        [sys.executable, "-m", "legsim", *args], cwd=cwd, capture_output=True, text=True, timeout=120
-    )
+    return legsim_process(*args, cwd=cwd, timeout_s=120)
 
 
 @pytest.fixture(scope="module")

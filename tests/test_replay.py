@@ -8,14 +8,13 @@ The expected stability is recomputed here independently of legsim's geometry cod
 matplotlib's point-in-polygon test."""
 
 import io
-import subprocess
-import sys
 from pathlib import Path
 
 import mujoco
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
+from cli_runner import legsim_process
 from matplotlib.path import Path as PolygonPath
 from PIL import Image
 from scipy.spatial import ConvexHull
@@ -35,15 +34,10 @@ TIP_OVER = [
 ]  # fmt: skip
 
 
-def legsim(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "legsim", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=300)  # fmt: skip
-
-
 @pytest.fixture(scope="module")
 def tipped_run(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("replay")
-    done = legsim("run", *TIP_OVER, "--out", str(out), cwd=out)
+    done = legsim_process("run", *TIP_OVER, "--out", str(out), cwd=out)
     assert done.returncode == 0, done.stderr
     return Path(done.stdout.strip().splitlines()[-1])
 
@@ -141,9 +135,9 @@ def test_slider_moves_robot_and_stability_matches_data(page, tipped_run):
 def test_replay_command_rebuilds_and_prints_path(tipped_run, tmp_path):
     page_file = tipped_run / "replay.html"
     page_file.unlink()
-    done = legsim("replay", str(tipped_run), cwd=tmp_path)  # no display here: prints the path only
+    done = legsim_process("replay", str(tipped_run), cwd=tmp_path)  # no display here: prints the path only
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip().splitlines()[-1] == str(page_file)
     assert page_file.stat().st_size < 15e6
-    bad = legsim("replay", str(tmp_path), cwd=tmp_path)
+    bad = legsim_process("replay", str(tmp_path), cwd=tmp_path)
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "not a run folder" in bad.stderr

@@ -2,28 +2,22 @@
 of the requested size, foot-force arrows visible; skipped, with the reason, only where MuJoCo has
 no offscreen OpenGL (neither EGL nor OSMesa)."""
 
-import subprocess
-import sys
 from pathlib import Path
 
 import imageio_ffmpeg
 import numpy as np
 import pytest
+from cli_runner import legsim_process
 
 from legsim.app.video import RenderingUnavailable, frame_count, render_video
 
 DURATION_S, FPS, WIDTH, HEIGHT = 0.5, 20, 320, 240
 
 
-def legsim(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "legsim", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=300)  # fmt: skip
-
-
 @pytest.fixture(scope="module")
 def short_run(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("video")
-    done = legsim("run", "stand", "--duration", str(DURATION_S), "--out", str(out), cwd=out)
+    done = legsim_process("run", "stand", "--duration", str(DURATION_S), "--out", str(out), cwd=out)
     assert done.returncode == 0, done.stderr
     return Path(done.stdout.strip().splitlines()[-1])
 
@@ -52,7 +46,7 @@ def test_video_frames_size_and_arrows(short_run):
 
 
 def test_video_command_bad_input(short_run, tmp_path):
-    done = legsim("video", str(short_run), "--fps", "0", cwd=tmp_path)
+    done = legsim_process("video", str(short_run), "--fps", "0", cwd=tmp_path)
     assert done.returncode == 2 and "--fps" in done.stderr and done.stderr.count("\n") == 1
-    done = legsim("video", str(tmp_path), cwd=tmp_path)
+    done = legsim_process("video", str(tmp_path), cwd=tmp_path)
     assert done.returncode == 2 and "not a run folder" in done.stderr
