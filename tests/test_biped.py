@@ -63,6 +63,10 @@ def test_walks_20_s():
     assert s["distance_m"] >= 2.5
     assert s["zmp_inside_fraction"] >= 0.99
     assert abs(out.columns["torso_y"][-1]) < 0.25  # no sideways drift worth the name
+    # the comparison table's columns: CoT = E / (m g d), torque statistics as the quadruped's
+    assert s["cost_of_transport"] == pytest.approx(s["energy_J"] / (s["total_mass_kg"] * 9.81 * s["distance_m"]), rel=1e-3)
+    assert 0.0 <= s["torque_saturation_frac"] < 0.05 and 0.0 < s["torque_variation_Nm_per_s"] < 1e4
+    assert 0.0 < s["roll_rms_deg"] <= s["roll_max_deg"] < 10.0 and 0.0 < s["pitch_rms_deg"] <= s["pitch_max_deg"] < 10.0
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3, 4])

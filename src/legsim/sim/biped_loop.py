@@ -95,6 +95,8 @@ class BipedLoop:
         self.rows_done = 0
         self.fell_at_s: float | None = None
         self.err_sq, self.err_n = 0.0, 0
+        self.attitude_sq_rad2 = np.zeros(2)  # Σ roll², Σ pitch² over the log rows [rad²]
+        self.attitude_max_rad = np.zeros(2)  # max |roll|, |pitch| [rad]
         self.cos_tilt = float(np.cos(np.deg2rad(cfg.fall.tilt_deg)))
         self.steps_done = 0
         self.stance_points = np.ones(len(plant.site_ids), dtype=bool)
@@ -199,3 +201,6 @@ class BipedLoop:
                   plan.zmp_ref, plant.point_w, plant.contact_force_w, self.truth.foot_pos_w, POINTS_PER_FOOT,
                   LOADED_FOOT_N, INSIDE_MARGIN_M, rms, self.torque_totals[1])
         self.rows_done += 1
+        roll_pitch = self.truth.base_rpy[:2]
+        self.attitude_sq_rad2 += roll_pitch * roll_pitch
+        np.maximum(self.attitude_max_rad, np.abs(roll_pitch), out=self.attitude_max_rad)

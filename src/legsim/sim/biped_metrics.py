@@ -4,6 +4,7 @@ torque and speed."""
 import numpy as np
 
 from legsim import __version__
+from legsim.core.constants import GRAVITY
 
 SETTLE_S = 0.1  # [s]
 
@@ -21,6 +22,8 @@ def biped_summary(cfg, columns: dict, loop, status: str, wall_s: float) -> dict:
     if not columns:
         return out
     t = columns["time_s"]
+    out.update(_torque_statistics(loop, cfg.sim.control_dt))
+    out.update(_attitude_statistics(loop))
     walking = t >= SETTLE_S  # the stability state over the run once the first contact transient is over
     x0 = columns["torso_x"][0]
     out.update({
@@ -35,4 +38,27 @@ def biped_summary(cfg, columns: dict, loop, status: str, wall_s: float) -> dict:
         "peak_torque_cmd_Nm": float(columns["tau_peak_nm"][-1]),
         "final_height_m": float(columns["torso_z"][-1]),
     })
+    distance, weight = out["distance_m"], loop.rig.desc.total_mass * GRAVITY
+    out["cost_of_transport"] = out["energy_J"] / (weight * distance) if distance > 0 else None  # E / (m g d)
     return out
+
+
+def _attitude_statistics(loop) -> dict:
+    """Torso roll and pitch, RMS and peak over the log rows [deg]."""
+    rms = np.sqrt(loop.attitude_sq_rad2 / max(loop.rows_done, 1))
+    return {
+        "roll_rms_deg": float(np.degrees(rms[0])), "pitch_rms_deg": float(np.degrees(rms[1])),
+        "roll_max_deg": float(np.degrees(loop.attitude_max_rad[0])),
+        "pitch_max_deg": float(np.degrees(loop.attitude_max_rad[1])),
+    }
+
+
+def _torque_statistics(loop, control_dt_s: float) -> dict:
+    """torque_saturation_frac: joint samples with the command at its limit; torque_variation_Nm_per_s:
+    mean |dτ_cmd/dt| per joint at the control rate (the quadruped's summary defines both the same way)."""
+    variation, _, saturated = loop.torque_totals
+    samples = loop.err_n  # joint samples: 12 per control tick
+    return {
+        "torque_saturation_frac": saturated / samples if samples else 0.0,
+        "torque_variation_Nm_per_s": variation / (samples * control_dt_s) if samples else 0.0,
+    }
