@@ -17,7 +17,6 @@ from legsim.sim.loop import run
 
 MODELS = ModelCache()  # this process's compiled models
 FAILED = ("error", "diverged")
-ROW_KEYS = ("run", "config_hash", "seed", "status", "error")
 
 
 class RunTimeLimit(Exception):

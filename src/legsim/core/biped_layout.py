@@ -11,6 +11,5 @@ BIPED_JOINT_KINDS = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", 
 BIPED_JOINT_NAMES = tuple(f"{leg}_{kind}" for leg in BIPED_LEGS for kind in BIPED_JOINT_KINDS)
 BIPED_JOINT_AXES = {"hip_yaw": 2, "hip_roll": 0, "hip_pitch": 1, "knee": 1, "ankle_pitch": 1, "ankle_roll": 0}
 CORNERS = ("FL", "FR", "RL", "RR")
-CORNER_SIGNS = np.array([[1.0, 1.0], [1.0, -1.0], [-1.0, 1.0], [-1.0, -1.0]])  # (4, 2) x, y half-size signs
 BIPED_SIDE = np.array([1.0, -1.0])  # +1 left (+y), -1 right
 POINTS_PER_FOOT = len(CORNERS)
