@@ -10,14 +10,18 @@ import mujoco
 import numpy as np
 import pybullet_data
 import pytest
+from robot_files import quadruped_urdf, write
 
 from legsim.app import cli
+from legsim.app.run_geometry import robot_model
+from legsim.app.scenarios import load_config
 from legsim.core.config_robot_file import RobotFileConfig
 from legsim.physics.model_file import read_robot_file
 from legsim.physics.model_import import balanced_moments
+from legsim.physics.replay_kinematics import PoseProbe
 from legsim.robots.leg_mapping import leg_of
+from legsim.sim.assemble import assemble, standing_pose
 from legsim.sim.robot_source import import_robot
-from robot_files import quadruped_urdf, write
 
 A1 = Path(pybullet_data.getDataPath()) / "a1" / "a1.urdf"
 CUBE_OBJ = "\n".join(
@@ -71,7 +75,20 @@ def test_default_robot_check_model_reports_cond_and_margin(capsys):
     standing = report["standing"]
     assert code == 0
     assert standing["torque_margin"] == pytest.approx(0.125 * 9 * 28 / standing["max_torque_nm"])
-    assert 1 < report["mass_matrix"]["cond_joint_min"] <= report["mass_matrix"]["cond_joint_max"] < 100
+    mm = report["mass_matrix"]
+    # oracle: numpy's 2-norm condition number of the joint block of MuJoCo's dense M at the grid's
+    # middle posture (abad 0, hip 0.4, knee -1.5 rad on every leg) lies within the reported range
+    _, cfg = load_config("default", [], None, None)
+    rig = assemble(cfg)
+    plant = rig.plant
+    qpos, _ = standing_pose(rig)
+    qpos[plant.qpos_idx] = np.tile([0.0, 0.4, -1.5], 4)
+    plant.set_state(qpos)
+    plant.begin_step()
+    m = plant.observe(mass_matrix=True).mass_matrix
+    middle = np.linalg.cond(m[np.ix_(plant.dof_idx, plant.dof_idx)])
+    assert mm["cond_joint_min"] <= middle * (1 + 1e-9) and middle <= mm["cond_joint_max"] * (1 + 1e-9)
+    assert 1 < mm["cond_joint_min"] and mm["cond_joint_max"] < 100 and mm["postures_joint_cond_above_100"] == 0
 
 
 def test_too_weak_robot_fails_check_model(capsys):
@@ -195,11 +212,6 @@ def test_replay_and_video_draw_the_imported_robot_itself():
     an imported robot is drawn as itself: the same bodies and geoms as the model the run steps,
     and at the run's standing pose the same whole-robot centre of mass (subtree COM of the body
     on the free joint)."""
-    from legsim.app.run_geometry import robot_model
-    from legsim.app.scenarios import load_config
-    from legsim.physics.replay_kinematics import PoseProbe
-    from legsim.sim.assemble import assemble, standing_pose
-
     _, cfg = load_config("default", [f"robot.source={json.dumps(str(A1))}"], None, None)
     rig = assemble(cfg)
     _, _, model = robot_model(cfg)
