@@ -14,6 +14,7 @@ import math
 import mujoco
 import numpy as np
 import pytest
+from hinge import LINK_INERTIA, hinge_spec
 
 from legsim.control.backlash import backlash_offset
 from legsim.physics.actuator import ActuatorExtras, MotorBank, MotorParams
@@ -33,21 +34,13 @@ class GearedHinge:
     controller reads the state at the start of the step, then finish (drive, mj_step2)."""
 
     def __init__(self, link_friction: float = 0.0):
-        spec = mujoco.MjSpec()
-        spec.option.timestep = DT
-        spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
-        spec.option.gravity = [0.0, 0.0, 0.0]
-        link = spec.worldbody.add_body(name="link")
-        link.explicitinertial = True
-        link.mass, link.ipos, link.inertia = 1.0, [0.1, 0.0, 0.0], [1e-4, 1e-3, 1e-3]
-        joint = link.add_joint(name="j", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, 0.0, 1.0])
+        spec, joint = hinge_spec(DT)
         joint.frictionloss = link_friction  # MuJoCo's exact Coulomb constraint holds the link when free
         joint.solimp_friction = [0.9999, 0.9999, 0.001, 0.5, 2.0]
         joint.solref_friction = [0.002, 1.0]
-        spec.add_actuator(name="j", target="j", trntype=mujoco.mjtTrn.mjTRN_JOINT).set_to_motor()
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
-        self.link_inertia = 1e-3 + 1.0 * 0.1**2
+        self.link_inertia = LINK_INERTIA
         self.bank = MotorBank(MOTOR, 1, DT, ActuatorExtras(backlash=BacklashParams(WIDTH, ROTOR)))
         self.idx = np.zeros(1, dtype=np.int64)
         self.smooth = np.zeros(1)

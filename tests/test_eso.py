@@ -123,14 +123,12 @@ def test_ladrc_tracks_a_step_with_zero_steady_state_error_under_a_constant_distu
     assert ladrc.error_sq == pytest.approx((0.1 - fb.q[0]) ** 2, abs=1e-20)
 
 
-def test_ladrc_transfer_function_matches_the_implemented_controller():
-    """The derived C(z) = K z(zI − G)⁻¹L_d / (1 + K(zI − G)⁻¹H) against a recorded run with r = 0
-    and y = −e for a finite random e: Σ u_k z^(−k) = C(z)·Σ e_k z^(−k), evaluated at |z| = 1.05
-    where the 4000-sample truncation of the (integrating) response is negligible."""
-    ladrc = make_ladrc(20.0, 0.05, observer_bandwidth_rad_s=np.array([60.0]))
+def _assert_run_matches_transfer_function(ladrc, seed: int) -> None:
+    """Record u for y = −e with a finite random e (r = 0) and check Σ u_k z^(−k) = C(z)·Σ e_k z^(−k)
+    at |z| = 1.05, where the 4000-sample truncation of the (integrating) response is negligible."""
     ref, fb, tau_ff = JointReference.zeros(1), JointFeedback.zeros(1), np.zeros(1)
     e = np.zeros(4000)
-    e[1:20] = np.random.default_rng(0).normal(scale=1e-3, size=19)
+    e[1:20] = np.random.default_rng(seed).normal(scale=1e-3, size=19)
     u = np.empty_like(e)
     for k in range(len(e)):
         fb.q[0] = -e[k]
@@ -138,6 +136,14 @@ def test_ladrc_transfer_function_matches_the_implemented_controller():
     z = 1.05 * np.exp(1j * np.array([1e-3, 0.1, 1.0, 3.0]))
     powers = z[None, :] ** -np.arange(len(e))[:, None]
     np.testing.assert_allclose(powers.T @ u, ladrc.transfer_function(z)[0] * (powers.T @ e), rtol=1e-9)
+
+
+def test_ladrc_transfer_function_matches_the_implemented_controller():
+    """The derived C(z) = K z(zI − G)⁻¹L_d / (1 + K(zI − G)⁻¹H) against a recorded run with r = 0
+    and y = −e for a finite random e: Σ u_k z^(−k) = C(z)·Σ e_k z^(−k), evaluated at |z| = 1.05
+    where the 4000-sample truncation of the (integrating) response is negligible."""
+    ladrc = make_ladrc(20.0, 0.05, observer_bandwidth_rad_s=np.array([60.0]))
+    _assert_run_matches_transfer_function(ladrc, seed=0)
     omega = np.array([5.0, 500.0])
     np.testing.assert_allclose(ladrc.frequency_response(omega), ladrc.transfer_function(np.exp(1j * omega * DT)))
 
@@ -167,19 +173,11 @@ def test_ladrc_with_input_delay_matches_its_transfer_function_and_rejects_a_dela
     delay = 3
     ladrc = make_ladrc(20.0, 0.05, observer_bandwidth_rad_s=np.array([60.0]), input_delay_steps=delay)
     assert ladrc.parameters()["input_delay_steps"] == delay
-    ref, fb, tau_ff = JointReference.zeros(1), JointFeedback.zeros(1), np.zeros(1)
-    e = np.zeros(4000)
-    e[1:20] = np.random.default_rng(1).normal(scale=1e-3, size=19)
-    u = np.empty_like(e)
-    for k in range(len(e)):
-        fb.q[0] = -e[k]
-        u[k] = ladrc.step(ref, fb, tau_ff)[0]
-    z = 1.05 * np.exp(1j * np.array([1e-3, 0.1, 1.0, 3.0]))
-    powers = z[None, :] ** -np.arange(len(e))[:, None]
-    np.testing.assert_allclose(powers.T @ u, ladrc.transfer_function(z)[0] * (powers.T @ e), rtol=1e-9)
+    _assert_run_matches_transfer_function(ladrc, seed=1)
 
     inertia, load = 0.05, 2.0
     ladrc = make_ladrc(20.0, inertia, observer_bandwidth_rad_s=np.array([200.0]), input_delay_steps=delay)
+    ref, fb, tau_ff = JointReference.zeros(1), JointFeedback.zeros(1), np.zeros(1)
     ref.q[0] = 0.1
     q, qd, pending = 0.0, 0.0, [0.0] * delay
     for _ in range(3000):

@@ -17,6 +17,7 @@ friction-loss constraint switched between F_s and F_c at the same stick speed.
 import mujoco
 import numpy as np
 import pytest
+from hinge import hinge_spec
 
 from legsim.physics.joint_friction import FrictionParams, JointFriction
 
@@ -27,16 +28,7 @@ ARMATURE = 6.0e-5 * 9.0**2  # [kg·m²] reflected rotor inertia I_rotor·N²
 
 def hinge() -> tuple[mujoco.MjModel, mujoco.MjData]:
     """Vertical hinge, 1 kg at 0.1 m: J = 1e-3 + 1·0.1² + armature = 0.01586 kg·m²."""
-    spec = mujoco.MjSpec()
-    spec.option.timestep = DT
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
-    spec.option.gravity = [0.0, 0.0, 0.0]
-    link = spec.worldbody.add_body(name="link")
-    link.explicitinertial = True
-    link.mass, link.ipos, link.inertia = 1.0, [0.1, 0.0, 0.0], [1e-4, 1e-3, 1e-3]
-    link.add_joint(name="j", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, 0.0, 1.0], armature=ARMATURE)
-    spec.add_actuator(name="j", target="j", trntype=mujoco.mjtTrn.mjTRN_JOINT).set_to_motor()
-    model = spec.compile()
+    model = hinge_spec(DT, ARMATURE)[0].compile()
     return model, mujoco.MjData(model)
 
 
