@@ -9,19 +9,7 @@ and prints both real-time factors and their ratio. One core, an otherwise idle m
 
 import argparse
 
-import numpy as np
-
-from legsim.app.scenarios import load_config
-from legsim.sim.loop import run
-
-
-def rtf(scenario: str, duration_s: float) -> float:
-    """Real-time factor of one run of ``scenario`` (model building excluded)."""
-    _, cfg = load_config(scenario, [], 0, duration_s)
-    outcome = run(cfg, np.random.default_rng(0))
-    assert outcome.status == "ok", outcome.message
-    summary = outcome.summary
-    return summary["realtime_factor"]
+from scenario_rtf import best_rtf, rtf
 
 
 def main() -> None:
@@ -30,8 +18,8 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3, help="measurements of each (best is kept)")
     args = parser.parse_args()
     rtf("biped", 0.5), rtf("default", 0.5)  # warm-up: numba kernels load from their cache
-    biped = max(rtf("biped", args.duration) for _ in range(args.repeats))
-    quadruped = max(rtf("default", args.duration) for _ in range(args.repeats))
+    biped = best_rtf("biped", args.duration, args.repeats)
+    quadruped = best_rtf("default", args.duration, args.repeats)
     print(f"biped walk      : {biped:8.1f}x real time")
     print(f"quadruped trot  : {quadruped:8.1f}x real time")
     print(f"ratio           : {biped / quadruped:8.2f} (biped / quadruped)")

@@ -7,17 +7,7 @@
 
 import argparse
 
-import numpy as np
-
-from legsim.app.scenarios import load_config
-from legsim.sim.loop import run
-
-
-def rtf(scenario: str, duration_s: float) -> float:
-    _, cfg = load_config(scenario, [], None, duration_s)
-    outcome = run(cfg, np.random.default_rng(cfg.sim.seed))
-    assert outcome.status == "ok", f"{scenario}: {outcome.message}"
-    return outcome.summary["realtime_factor"]
+from scenario_rtf import best_rtf, rtf
 
 
 def main() -> None:
@@ -27,8 +17,8 @@ def main() -> None:
     args = parser.parse_args()
     for scenario in ("ideal", "default"):
         rtf(scenario, 0.5)  # warm-up: numba kernels load from their cache
-    ideal = max(rtf("ideal", args.duration) for _ in range(args.repeats))
-    realistic = max(rtf("default", args.duration) for _ in range(args.repeats))
+    ideal = best_rtf("ideal", args.duration, args.repeats)
+    realistic = best_rtf("default", args.duration, args.repeats)
     print(f"ideal (realism off) : {ideal:6.1f}x real time")
     print(f"default (realism on): {realistic:6.1f}x real time")
     print(f"ratio               : {realistic / ideal:6.3f} (target >= 0.7)")
