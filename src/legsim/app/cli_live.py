@@ -42,8 +42,8 @@ def live_command(
 
     from legsim.app.live import Change, LiveSession, add_controls, add_ground, set_camera
     from legsim.app.report import summary_table
-    from legsim.app.rundir import save_run
     from legsim.app.run_geometry import robot_model
+    from legsim.app.rundir import save_run
     from legsim.physics.replay_kinematics import PoseProbe
     from legsim.sim.loop import run
 

@@ -15,6 +15,7 @@ from legsim.app.rundir import fill_run_folder, folder_name, publish
 from legsim.core.config import JOINT_CONTROLLERS, Config
 from legsim.core.errors import LegsimInputError
 from legsim.sim.loop import RunOutcome
+from legsim.sim.robot_source import runs_quadruped_loop
 
 # (column title, summary key, scale, format); scale turns fractions into percent
 COLUMNS = (
@@ -101,7 +102,7 @@ def save_comparison(out_dir: Path, scenario: str, runs: list[ControllerRun]) -> 
         for run in runs:
             (folder / run.controller).mkdir()
             fill_run_folder(folder / run.controller, run.cfg, run.outcome, run.traceback)
-        if runs[0].cfg.robot.source != "builtin:biped":  # the overlays draw the quadruped's signals
+        if runs_quadruped_loop(runs[0].cfg):  # the overlays draw the quadruped loop's signals
             write_overlay_plots(folder / "plots", {r.controller: r.outcome.columns for r in runs})
 
     return publish(out_dir, "compare-" + folder_name(scenario), fill)

@@ -22,6 +22,7 @@ from legsim.app.views import write_views
 from legsim.core.config import Config
 from legsim.core.config_io import to_toml
 from legsim.sim.loop import RunOutcome
+from legsim.sim.robot_source import runs_quadruped_loop
 
 
 def save_run(
@@ -74,7 +75,7 @@ def fill_run_folder(folder: Path, cfg: Config, outcome: RunOutcome, traceback_te
         (folder / "error.txt").write_text(traceback_text, encoding="utf-8")
     if outcome.columns and len(outcome.columns["time_s"]):
         write_timeseries(folder / "timeseries.parquet", outcome.columns)
-        if cfg.robot.source != "builtin:biped":  # plots and replay draw the quadruped's signals
+        if runs_quadruped_loop(cfg):  # plots and replay draw the quadruped loop's signals
             write_plots(folder / "plots", outcome.columns, cfg)
             write_views(folder, outcome.columns, cfg, outcome.summary)
     (folder / "status").write_text(outcome.status + "\n", encoding="utf-8")

@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from legsim.core.leg_geometry import LegGeometry
 from legsim.core.layout import N_LEGS
+from legsim.core.leg_geometry import LegGeometry
 
 STRUCTURE_TOL_M = 1e-6  # [m] and [-] for unit axes
 

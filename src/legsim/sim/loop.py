@@ -47,6 +47,7 @@ from legsim.sim.fault_effects import apply_fault
 from legsim.sim.metrics import Accumulators, summarize
 from legsim.sim.recorder import Recorder
 from legsim.sim.robot_side import RobotSide
+from legsim.sim.robot_source import own_loop
 from legsim.task.kinematics import leg_fk, leg_jacobian
 from legsim.task.planner import Plan
 from legsim.task.posture import ALL_STANCE, PosturePlanner
@@ -76,10 +77,9 @@ def run(
     ``on_control_tick(loop, t)``, if given, is called before each control tick (live changes,
     the quadruped's loop only); ``models``: compiled models to reuse (a campaign worker's
     cache), else the model is built."""
-    if cfg.robot.source == "builtin:biped":  # the biped has its own loop (sim/biped_loop.py)
-        from legsim.sim.biped_loop import run_biped
-
-        return run_biped(cfg, rng, progress)
+    robot_loop = own_loop(cfg)  # e.g. the biped's (sim/biped_loop.py)
+    if robot_loop is not None:
+        return robot_loop(cfg, rng, progress)
     loop = Loop(assemble(cfg, models), rng)
     loop.on_control_tick = on_control_tick
     wall_start = time.perf_counter()

@@ -31,11 +31,14 @@ PACK_DIR = files("legsim") / "robots"
 @dataclass(frozen=True)
 class RobotKind:
     """description: one line for ``legsim robots``; defaults: raw config -> config tables;
-    build: (cfg, terrain) -> (description, MjSpec)."""
+    build: (cfg, terrain) -> (description, MjSpec); run: a loop of its own, (cfg, rng, progress)
+    -> RunOutcome, or None for the quadruped's loop (sim/loop.py), whose signals the plots, the
+    replay and the comparison overlays draw."""
 
     description: str
     defaults: Callable[[dict], dict]
     build: Callable[[Config, Any], tuple[Any, Any]]
+    run: Callable[..., Any] | None = None
 
 
 BUILTIN_ROBOTS: dict[str, RobotKind] = {}
@@ -66,6 +69,16 @@ def robot_defaults(raw: dict) -> dict:
     if not isinstance(source, str):
         return {}  # build_config reports the bad type
     return robot_kind(source).defaults(raw)
+
+
+def own_loop(cfg: Config) -> Callable[..., Any] | None:
+    """The loop ``cfg.robot.source`` runs in when it is not the quadruped's (RobotKind.run)."""
+    return robot_kind(cfg.robot.source).run
+
+
+def runs_quadruped_loop(cfg: Config) -> bool:
+    """Whether the run has the quadruped loop's signals (plots, replay, overlays draw them)."""
+    return own_loop(cfg) is None
 
 
 def build_robot(cfg: Config, terrain) -> tuple[Any, Any]:
@@ -108,9 +121,15 @@ def _build_biped_as_quadruped(cfg: Config, terrain) -> tuple[Any, Any]:
     )
 
 
+def _run_biped(cfg: Config, rng, progress):
+    from legsim.sim.biped_loop import run_biped
+
+    return run_biped(cfg, rng, progress)
+
+
 register_robot("biped", RobotKind(
     "Nao-sized biped, ~5 kg, 12 DOF, ZMP preview walking (scenarios biped, biped_stand, biped_slope, biped_push)",
-    lambda raw: {}, _build_biped_as_quadruped,
+    lambda raw: {}, _build_biped_as_quadruped, _run_biped,
 ))
 
 
