@@ -155,23 +155,3 @@ def test_reversal_above_breakaway_does_not_stick():
     expected = (-1.0 - np.sign(qd) * FRICTION.coulomb_torque - FRICTION.viscous * qd) / inertia
     assert np.count_nonzero(sign_prev != np.sign(qd)) == 1
     np.testing.assert_allclose(accel[same_sign], expected[same_sign], rtol=0.01)
-
-
-def test_solve_uses_the_damped_metric_and_restores_mujoco():
-    """JointFriction.solve gives x = (M + dt·D)⁻¹ y (the metric of MuJoCo's implicit-damping Euler
-    step; 1×1 here) for a stuck, a slow and a fast joint, and leaves MuJoCo's M and its factor
-    exactly as they were."""
-    model, data = hinge()
-    friction = JointFriction(model, data, np.array([0]), FRICTION)
-    for speed in (0.0, 0.5, 5.0):
-        data.qvel[0] = speed
-        friction.reset()
-        friction.update()
-        mujoco.mj_step1(model, data)
-        before = (data.M.copy(), data.qLD.copy(), data.qLDiagInv.copy())
-        y, x = np.array([[0.3], [-1.0]]), np.zeros((2, 1))
-        friction.solve(x, y)
-        dense = joint_inertia(model, data) + DT * model.dof_damping[0]
-        np.testing.assert_allclose(x[:, 0], y[:, 0] / dense, rtol=1e-12)
-        for array, saved in zip((data.M, data.qLD, data.qLDiagInv), before):
-            np.testing.assert_array_equal(array, saved)

@@ -6,9 +6,10 @@ the outward normal n under it; penetration δ = r - d, contact point p = c - r n
 frame R (rows t1, t2, n) from n, the translational Jacobian J (world) of the body's material
 point at p, and J_l = R J in the contact frame.
 
-Dynamics (after the smooth forces are known): with M X = [J_lᵀ | f] solved by MuJoCo's own
-factorisation (f = passive - bias + actuation), W = J_l M⁻¹ J_lᵀ, v_now = J_l q̇ and
-v_free = v_now + h J_l M⁻¹ f; the contact layer then gives F and the generalized force J_lᵀ F.
+Dynamics (after the smooth forces f = passive - bias + actuation are known): in the metric of
+MuJoCo's implicit-damping Euler step M̃ = M + h·D (:mod:`legsim.physics.mass_factor`),
+W = J_l M̃⁻¹ J_lᵀ, v_now = J_l q̇ and v_free = v_now + h J_l M̃⁻¹ f; the contact layer then gives
+F and the generalized force J_lᵀ F.
 """
 
 import numpy as np
@@ -17,6 +18,7 @@ from numba import njit
 from legsim.physics.contact import solve_contacts
 from legsim.physics.ground_query import ground_distance
 from legsim.physics.jacobian import point_jacobians
+from legsim.physics.mass_factor import factor_damped, solve_lt
 
 
 @njit(cache=True)
@@ -52,28 +54,40 @@ def contact_geometry(
 
 @njit(cache=True)
 def contact_step(
-    solved, jac_l, qvel, depth, frames, mode, offset, slip_dir, params, dt, force_l, force_w, qfrc, slide_speed
+    metric, jac_l, smooth, qvel, depth, frames, mode, offset, slip_dir, params, dt, force_l, force_w, qfrc,
+    slide_speed,
 ):
-    """solved: (3n + 1, nv) rows of M⁻¹[J_lᵀ | f]ᵀ; mode, offset, slip_dir: the contact layer's
-    state. Writes force_l, force_w (n, 3) [N], qfrc (nv,) = J_lᵀ F [N, N·m] and
+    """metric: (data.M, M_rowadr, M_rownnz, M_colind, dof_damping, ld scratch (nM,), d⁻¹ scratch
+    (nv,)) of :mod:`legsim.physics.mass_factor`; jac_l: (3n, nv) contact Jacobians in the contact
+    frames; smooth: (nv,) f = passive − bias + actuation; mode, offset, slip_dir: the contact
+    layer's state. Writes force_l, force_w (n, 3) [N], qfrc (nv,) = J_lᵀ F [N, N·m] and
     slide_speed (n,) tangential speed of points in contact [m/s]; returns the distance slid
     during the step, Σ slide_speed·h [m].
 
     Only penetrating points take part in the solve (a point above the ground cannot push this
-    step), so a trot solves two contacts, not four."""
+    step), so a trot solves two contacts, not four. With M̃ = M + h·D = Lᵀ d L and Y = L⁻ᵀ[J_lᵀ | f]:
+    W = Yᵀ d⁻¹ Y over the active rows and J_l M̃⁻¹ f = Yᵀ d⁻¹ y_f."""
+    mass, rowadr, rownnz, colind, damping, ld, diag_inv = metric
+    factor_damped(mass, rowadr, rownnz, colind, damping, dt, ld, diag_inv)
     n, nv = depth.shape[0], jac_l.shape[1]
     active = np.flatnonzero(depth > 0.0)
     m = active.shape[0]
     rows = np.empty(3 * m, dtype=np.int64)
     for k in range(m):
         rows[3 * k : 3 * k + 3] = 3 * active[k] + np.arange(3)
+    reduced, scaled = np.empty((3 * m + 1, nv)), np.empty((3 * m + 1, nv))  # Y rows, Y rows · d⁻¹
+    for r in range(3 * m + 1):
+        reduced[r] = jac_l[rows[r]] if r < 3 * m else smooth
+        solve_lt(ld, rowadr, rownnz, colind, reduced[r])
+        for q in range(nv):
+            scaled[r, q] = reduced[r, q] * diag_inv[q]
     delassus = np.empty((3 * m, 3 * m))
     v_now, v_free = np.empty((m, 3)), np.empty((m, 3))
     for r in range(3 * m):
-        for c in range(3 * m):
-            delassus[r, c] = _dot(jac_l[rows[r]], solved[rows[c]], nv)
+        for c in range(r, 3 * m):
+            delassus[r, c] = delassus[c, r] = _dot(reduced[r], scaled[c], nv)
         v_now[r // 3, r % 3] = _dot(jac_l[rows[r]], qvel, nv)
-        v_free[r // 3, r % 3] = v_now[r // 3, r % 3] + dt * _dot(jac_l[rows[r]], solved[3 * n], nv)
+        v_free[r // 3, r % 3] = v_now[r // 3, r % 3] + dt * _dot(scaled[r], reduced[3 * m], nv)
     sub_mode, sub_offset, sub_slip = mode[active], offset[active], slip_dir[active]
     sub_force = np.zeros((m, 3))
     solve_contacts(depth[active], v_now, v_free, delassus, sub_mode, sub_offset, sub_slip, params, dt, sub_force)
@@ -98,8 +112,9 @@ def contact_step(
     return slid
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath={"reassoc", "contract"})
 def _dot(a, b, n):
+    """Σ a_k b_k over the first n entries (reassociated: the sum vectorises)."""
     total = 0.0
     for k in range(n):
         total += a[k] * b[k]

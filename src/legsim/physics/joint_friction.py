@@ -38,8 +38,9 @@ anyway. The update must run before mj_step1: the passive force −D·q̇ (step1)
 integration (mj_step2) must see the same D. It owns dof_damping of its joints.
 
 Whoever predicts the step's motion from M⁻¹ (the contact layer) must use (M + dt·D)⁻¹ instead
-(``solve``): a stuck joint is then as stiff for the prediction as it is in the step; with M alone
-the contact forces of a standing robot alternate from step to step (±1-3 N of 119 N measured).
+(:mod:`legsim.physics.mass_factor`): a stuck joint is then as stiff for the prediction as it is in
+the step; with M alone the contact forces of a standing robot alternate from step to step (±1-3 N
+of 119 N measured).
 """
 
 from dataclasses import dataclass
@@ -75,11 +76,6 @@ class JointFriction:
         all_diag_adr = (model.M_rowadr + model.M_rownnz - 1).astype(np.int64)  # diagonal of data.M, (nv,)
         self._args = (data.qvel, self.dof_idx, data.M, all_diag_adr[self.dof_idx], model.dof_damping, self._constants,
                       self.speed_prev, self.torque)
-        self._model, self._data = model, data
-        factor = (data.qLD, data.qLDiagInv)
-        saved = np.zeros(2 * model.nv + len(data.qLD))  # M's diagonal and factor, restored after the solve
-        self._shift_args = (data.M, all_diag_adr, model.dof_damping, *factor, saved)
-        self._dt = model.opt.timestep
         self.reset()
 
     def reset(self) -> None:
@@ -93,38 +89,10 @@ class JointFriction:
                                                      p.coulomb_torque / np.maximum(speed, p.stick_speed))
         self.torque[:] = 0.0
 
-    def solve(self, x: np.ndarray, y: np.ndarray) -> None:
-        """x = (M + dt·D)⁻¹ y for rows y (k, nv): the metric MuJoCo's Euler step integrates with
-        (after mj_step1, which computes M; MuJoCo's own factor of M is restored afterwards)."""
-        _shift_diagonal(*self._shift_args, self._dt)
-        mujoco.mj_factorM(self._model, self._data)
-        mujoco.mj_solveM(self._model, self._data, x, y)
-        _shift_diagonal(*self._shift_args, 0.0)
-
     def update(self) -> None:
         """Set dof_damping for the coming step (call before mj_step1); fills ``torque`` with the
         friction of the step that just ended."""
         _update_damping(*self._args)
-
-
-@njit(cache=True)
-def _shift_diagonal(mass, diag_adr, damping, ld, ld_diag_inv, saved, dt):
-    """dt > 0: save M's diagonal and MuJoCo's factor of M into ``saved`` and add dt·D to the
-    diagonal; dt = 0: restore them."""
-    nv, nld = diag_adr.shape[0], ld.shape[0]
-    for i in range(nv):
-        if dt > 0.0:
-            saved[i] = mass[diag_adr[i]]
-            saved[nv + i] = ld_diag_inv[i]
-            mass[diag_adr[i]] += dt * damping[i]
-        else:
-            mass[diag_adr[i]] = saved[i]
-            ld_diag_inv[i] = saved[nv + i]
-    for i in range(nld):
-        if dt > 0.0:
-            saved[2 * nv + i] = ld[i]
-        else:
-            ld[i] = saved[2 * nv + i]
 
 
 @njit(cache=True)

@@ -7,7 +7,8 @@ One physics step is split around MuJoCo's own pipeline:
 2. the loop reads ``observe()`` and, on control ticks, computes a torque command.
 3. ``finish_step(torque_cmd)``: drivers and motors turn the command into joint torques; the
    contact layer solves for the contact forces that make the Kelvin-Voigt/stiction laws hold at the
-   end of the step given everything else (W = J M⁻¹ Jᵀ); Jᵀ F goes into qfrc_applied; mj_step2
+   end of the step given everything else (W = J (M + h·D)⁻¹ Jᵀ, D the joint damping that MuJoCo
+   integrates implicitly); Jᵀ F goes into qfrc_applied; mj_step2
    (actuation, MuJoCo's own constraints for trunk/leg collisions and joint limits, Euler).
 
 The plant also keeps running totals over all steps since ``set_state``: electrical energy drawn
@@ -66,7 +67,7 @@ class Plant:
         self.frames = np.zeros((n, 3, 3))  # per point, rows t1, t2, n from the ground under it
         self.foot_normal_w = self.frames[:, 2]  # (n, 3) view: ground normal under each point
         self.point_w, self.depth = np.zeros((n, 3)), np.zeros(n)  # contact points [m], penetration [m]
-        self._rhs, self._solved = np.zeros((3 * n + 1, nv)), np.zeros((3 * n + 1, nv))
+        self._rhs = np.zeros((3 * n + 1, nv))  # contact Jacobian rows, then the smooth force f
         self.trunk_body = model.body("trunk").id if "trunk" in [model.body(i).name for i in range(model.nbody)] else 0
         self.trunk_force_w, self._push_qfrc, self.pushing = np.zeros(3), np.zeros(nv), False
         self._jac_l = self._rhs[:-1]  # (3n, nv) contact Jacobians in the contact frames
@@ -181,8 +182,10 @@ class Plant:
         )
         self._drive_args = (d.qvel, self.dof_idx, d.ctrl, self.actuator_ids, d.qfrc_passive, d.qfrc_bias, self._rhs[-1])
         self._prepare_args = (d.qpos, self.qpos_idx, d.qvel, self.dof_idx, m.dof_armature)
+        metric = (d.M, *(index.astype(np.int64) for index in (m.M_rowadr, m.M_rownnz, m.M_colind)), m.dof_damping,
+                  np.zeros(m.nC), np.zeros(m.nv))  # M, its layout, D and the factor's scratch (mass_factor)
         self._contact_args = (
-            self._solved, self._jac_l, d.qvel, self.depth, self.frames, layer.mode, layer.offset, layer.slip_dir,
+            metric, self._jac_l, self._rhs[-1], d.qvel, self.depth, self.frames, layer.mode, layer.offset, layer.slip_dir,
             layer.param_array, self.dt, self.contact_force_l, self.contact_force_w, d.qfrc_applied,
             self.tangential_speed,
         )
@@ -194,10 +197,6 @@ class Plant:
             for array in (self.contact_force_l, self.contact_force_w, self.tangential_speed, self.data.qfrc_applied):
                 array[:] = 0.0
             return
-        if self.friction is None:
-            mujoco.mj_solveM(self.model, self.data, self._solved, self._rhs)
-        else:  # (M + dt·D)⁻¹: the metric of MuJoCo's implicit-damping step, which carries the joint friction
-            self.friction.solve(self._solved, self._rhs)
         self.slip_m += contact_step(*self._contact_args)
 
     def _describe_bad(self, bad_qvel: int, bad_qpos: int) -> str:
