@@ -1,7 +1,19 @@
 """Small dense linear algebra for compiled kernels: the 3 × 3 inverse by the adjugate (no LAPACK
-call, no allocation), shared by the task-space sliding mode and the attitude EKF."""
+call, no allocation), shared by the task-space sliding mode and the attitude EKF, and the 3 × 3
+product (numba's ``@`` calls BLAS, ~1 µs a product at this size), used by the biped's leg IK."""
 
+import numpy as np
 from numba import njit
+
+
+@njit(cache=True)
+def matmul3(a, b):
+    """(3, 3) a·b of two 3 × 3 matrices, as scalar loops."""
+    out = np.empty((3, 3))
+    for r in range(3):
+        for c in range(3):
+            out[r, c] = a[r, 0] * b[0, c] + a[r, 1] * b[1, c] + a[r, 2] * b[2, c]
+    return out
 
 
 @njit(cache=True)

@@ -20,6 +20,7 @@ import numpy as np
 from numba import njit
 
 from legsim.core.biped_geometry import BipedLegGeometry
+from legsim.core.linalg3 import matmul3
 
 DLS_DAMPING = 1e-4
 DLS_ITERATIONS = 30
@@ -103,7 +104,7 @@ def closed_form_ik(sole_pos_b, sole_rot_b, hip_pos_b, a, b, ankle_height, q):
         roll -= np.copysign(np.pi, roll)
     v_z = r[1] * np.sin(roll) + r[2] * np.cos(roll)
     pitch = np.arctan2(-r[0], v_z) - np.arctan2(a * np.sin(knee), a * np.cos(knee) + b)
-    m = sole_rot_b @ rot_x(roll).T @ rot_y(knee + pitch).T
+    m = matmul3(matmul3(sole_rot_b, rot_x(-roll)), rot_y(-(knee + pitch)))  # R_foot Rx(q5)ᵀ Ry(q3 + q4)ᵀ
     q[0] = np.arctan2(-m[0, 1], m[1, 1])
     q[1] = np.arctan2(m[2, 1], np.hypot(m[0, 1], m[1, 1]))
     q[2] = np.arctan2(-m[2, 0], m[2, 2])

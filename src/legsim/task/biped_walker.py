@@ -23,6 +23,7 @@ import numpy as np
 from numba import njit
 
 from legsim.core.biped_geometry import BipedLegGeometry
+from legsim.core.linalg3 import matmul3
 from legsim.task.balance import capture_point
 from legsim.task.biped_ik import closed_form_ik, leg_ik_dls, rot_x, rot_y, rot_z
 from legsim.task.biped_swing import swing_position
@@ -150,7 +151,7 @@ class BipedWalker:
 @njit(cache=True)
 def sole_rotation(yaw_rad, ground_rot, pitch_rad, roll_rad):
     """(3, 3) sole rotation Rz(yaw) R_ground Ry(pitch) Rx(roll), torso frame; ground_rot (3, 3)."""
-    return rot_z(yaw_rad) @ ground_rot @ rot_y(pitch_rad) @ rot_x(roll_rad)
+    return matmul3(matmul3(rot_z(yaw_rad), ground_rot), matmul3(rot_y(pitch_rad), rot_x(roll_rad)))
 
 
 @njit(cache=True)
@@ -171,10 +172,12 @@ def corrected_preview(K, f, A, B, C, cart, future, com_xy, com_vel_xy, com_heigh
     shifted by k_ξ (ξ_meas − ξ_ref), for the cart state (2, 3), measured COM com_xy (2,) [m] and its
     velocity (2,) [m/s]; gains K, f, A, B, C as zmp_preview.PreviewGains. Returns the new state
     (2, 3) and the corrected ZMP command of the current state (2,) [m]."""
-    xi_ref = cart[:, 0] + cart[:, 1] / omega
-    xi_err = capture_point(com_xy, com_vel_xy, com_height) - xi_ref
-    zmp_cmd = cart @ C + capture_gain * xi_err
-    return preview_kernel(K, f, A, B, cart, future + capture_gain * xi_err), zmp_cmd
+    xi_err = capture_point(com_xy, com_vel_xy, com_height) - (cart[:, 0] + cart[:, 1] / omega)  # ξ_meas − ξ_ref
+    shift = capture_gain * xi_err
+    zmp_cmd = np.empty(2)
+    for axis in range(2):
+        zmp_cmd[axis] = cart[axis, 0] * C[0] + cart[axis, 1] * C[1] + cart[axis, 2] * C[2] + shift[axis]
+    return preview_kernel(K, f, A, B, cart, future + shift), zmp_cmd
 
 
 @njit(cache=True)

@@ -65,9 +65,18 @@ def preview_step(gains: PreviewGains, state: np.ndarray, zmp_future: np.ndarray)
 
 @njit(cache=True)
 def preview_kernel(K, f, A, B, state, zmp_future):
-    """preview_step on the gains' arrays K (3,), f (N,), A (3, 3), B (3,)."""
-    u = -state @ K + f @ zmp_future  # (2,) jerk [m/s³]
-    return state @ A.T + np.outer(u, B)
+    """preview_step on the gains' arrays K (3,), f (N,), A (3, 3), B (3,), as scalar loops (numba's
+    ``@`` calls BLAS, ~1 µs a product at these sizes)."""
+    out = np.empty((2, 3))
+    for axis in range(2):
+        u = 0.0  # jerk [m/s³]: −K x + Σ f_j p_ref(k + j)
+        for j in range(f.shape[0]):
+            u += f[j] * zmp_future[j, axis]
+        for c in range(3):
+            u -= K[c] * state[axis, c]
+        for r in range(3):
+            out[axis, r] = A[r, 0] * state[axis, 0] + A[r, 1] * state[axis, 1] + A[r, 2] * state[axis, 2] + B[r] * u
+    return out
 
 
 def zmp_of(gains: PreviewGains, state: np.ndarray) -> np.ndarray:
