@@ -32,7 +32,7 @@ INSIDE_MARGIN_M = 0.002  # [m] the ZMP counts as inside when at least this far f
 NOISE_BLOCK = 1000  # control ticks of encoder noise drawn at once
 COLUMNS = ("time_s", "torso_x", "torso_y", "torso_z", "com_x", "com_y", "com_z", "com_ref_x", "com_ref_y",
            "zmp_x", "zmp_y", "zmp_ref_x", "zmp_ref_y", "zmp_margin_m", "zmp_inside", "fz_left", "fz_right",
-           "tracking_rms_rad", "tau_peak_nm")
+           "tracking_rms_rad", "tau_peak_nm", "roll_rad", "pitch_rad")
 
 
 @njit(cache=True)
@@ -95,8 +95,6 @@ class BipedLoop:
         self.rows_done = 0
         self.fell_at_s: float | None = None
         self.err_sq, self.err_n = 0.0, 0
-        self.attitude_sq_rad2 = np.zeros(2)  # Σ roll², Σ pitch² over the log rows [rad²]
-        self.attitude_max_rad = np.zeros(2)  # max |roll|, |pitch| [rad]
         self.cos_tilt = float(np.cos(np.deg2rad(cfg.fall.tilt_deg)))
         self.steps_done = 0
         self.stance_points = np.ones(len(plant.site_ids), dtype=bool)
@@ -197,10 +195,7 @@ class BipedLoop:
     def _record(self, t: float) -> None:
         plant, plan = self.rig.plant, self.plan
         rms = np.sqrt(self.err_sq / self.err_n) if self.err_n else 0.0
-        write_row(self.rows[self.rows_done], t, self.truth.base_pos_w, plant.data.subtree_com[self.trunk], plan.com_ref,
-                  plan.zmp_ref, plant.point_w, plant.contact_force_w, self.truth.foot_pos_w, POINTS_PER_FOOT,
-                  LOADED_FOOT_N, INSIDE_MARGIN_M, rms, self.torque_totals[1])
+        write_row(self.rows[self.rows_done], t, self.truth.base_pos_w, self.truth.base_rpy,
+                  plant.data.subtree_com[self.trunk], plan.com_ref, plan.zmp_ref, plant.point_w, plant.contact_force_w,
+                  self.truth.foot_pos_w, POINTS_PER_FOOT, LOADED_FOOT_N, INSIDE_MARGIN_M, rms, self.torque_totals[1])
         self.rows_done += 1
-        roll_pitch = self.truth.base_rpy[:2]
-        self.attitude_sq_rad2 += roll_pitch * roll_pitch
-        np.maximum(self.attitude_max_rad, np.abs(roll_pitch), out=self.attitude_max_rad)

@@ -23,7 +23,7 @@ def biped_summary(cfg, columns: dict, loop, status: str, wall_s: float) -> dict:
         return out
     t = columns["time_s"]
     out.update(_torque_statistics(loop, cfg.sim.control_dt))
-    out.update(_attitude_statistics(loop))
+    out.update(_attitude_statistics(columns))
     walking = t >= SETTLE_S  # the stability state over the run once the first contact transient is over
     x0 = columns["torso_x"][0]
     out.update({
@@ -43,14 +43,14 @@ def biped_summary(cfg, columns: dict, loop, status: str, wall_s: float) -> dict:
     return out
 
 
-def _attitude_statistics(loop) -> dict:
+def _attitude_statistics(columns: dict) -> dict:
     """Torso roll and pitch, RMS and peak over the log rows [deg]."""
-    rms = np.sqrt(loop.attitude_sq_rad2 / max(loop.rows_done, 1))
-    return {
-        "roll_rms_deg": float(np.degrees(rms[0])), "pitch_rms_deg": float(np.degrees(rms[1])),
-        "roll_max_deg": float(np.degrees(loop.attitude_max_rad[0])),
-        "pitch_max_deg": float(np.degrees(loop.attitude_max_rad[1])),
-    }
+    out = {}
+    for name, key in (("roll", "roll_rad"), ("pitch", "pitch_rad")):
+        angle_deg = np.degrees(columns[key])
+        out[f"{name}_rms_deg"] = float(np.sqrt(np.mean(angle_deg**2)))
+        out[f"{name}_max_deg"] = float(np.max(np.abs(angle_deg)))
+    return out
 
 
 def _torque_statistics(loop, control_dt_s: float) -> dict:

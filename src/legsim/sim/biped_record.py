@@ -13,9 +13,10 @@ from legsim.task.balance import support_margin
 
 
 @njit(cache=True)
-def write_row(row, t_s, base_pos_w, com_w, com_ref_w, zmp_ref_w, points_w, forces_w, foot_pos_w,
+def write_row(row, t_s, base_pos_w, base_rpy, com_w, com_ref_w, zmp_ref_w, points_w, forces_w, foot_pos_w,
               points_per_foot, loaded_n, inside_margin_m, tracking_rms_rad, tau_peak_nm):
-    """Fill row (19,) in COLUMNS order. t_s [s]; base_pos_w, com_w (3,) [m]; com_ref_w (≥ 2,),
+    """Fill row (21,) in COLUMNS order. t_s [s]; base_pos_w (3,) [m]; base_rpy (3,) torso roll,
+    pitch, yaw [rad]; com_w (3,) [m]; com_ref_w (≥ 2,),
     zmp_ref_w (2,) [m]; points_w, forces_w (n, 3) contact points [m] and forces [N] (COP);
     foot_pos_w (n, 3) sole corners [m] (polygon), n = 2·points_per_foot; loaded_n [N];
     inside_margin_m [m]; tracking_rms_rad [rad]; tau_peak_nm [N·m]."""
@@ -47,3 +48,4 @@ def write_row(row, t_s, base_pos_w, com_w, com_ref_w, zmp_ref_w, points_w, force
     row[14] = 1.0 if margin >= inside_margin_m else 0.0
     row[15], row[16] = fz_feet[0], fz_feet[1]
     row[17], row[18] = tracking_rms_rad, tau_peak_nm
+    row[19], row[20] = base_rpy[0], base_rpy[1]
