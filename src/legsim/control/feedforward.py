@@ -24,12 +24,14 @@ def gravity_feedforward(bias, foot_jac_w, stance, total_mass, joint_dofs, out=No
     stance: (4,) bool support legs; total_mass [kg]; joint_dofs: (12,) dof indices of the joints.
     Returns (12,) feed-forward joint torques [N·m], written into ``out`` when given."""
     torque = np.empty(len(joint_dofs)) if out is None else out
-    _gravity_feedforward(bias, foot_jac_w, stance, total_mass * GRAVITY, joint_dofs, torque)
+    gravity_feedforward_into(bias, foot_jac_w, stance, total_mass * GRAVITY, joint_dofs, torque)
     return torque
 
 
 @njit(cache=True)
-def _gravity_feedforward(bias, foot_jac_w, stance, weight, joint_dofs, torque):
+def gravity_feedforward_into(bias, foot_jac_w, stance, weight, joint_dofs, torque):
+    """The kernel of :func:`gravity_feedforward` for compiled callers: weight m g [N], torque (12,)
+    written."""
     n_stance = np.count_nonzero(stance)
     support = weight / n_stance if n_stance else 0.0
     for j in range(joint_dofs.shape[0]):

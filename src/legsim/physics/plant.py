@@ -61,6 +61,7 @@ class Plant:
         self.dof_idx = np.array([model.jnt_dofadr[model.joint(j).id] for j in joints], dtype=np.int64)
         self.actuator_ids = np.array([model.actuator(j).id for j in joints], dtype=np.int64)
         self.motors = MotorBank(motor, len(joints), self.dt, actuator) if motor is not None else None
+        self.geared = self.motors is not None and actuator.backlash is not None  # gear modes to choose each step
         self.friction = JointFriction(model, self.data, self.dof_idx, friction) if friction is not None else None
         self.last_motor: MotorOutput | None = self.motors.output if self.motors is not None else None
         self.normal_w = terrain.normal_w  # (3,) mean ground normal
@@ -108,7 +109,7 @@ class Plant:
         # joint damping (friction) and gear modes (armature) for this step: mj_step1 uses both
         if self.friction is not None:
             self.friction.update()
-        if self.motors is not None:
+        if self.geared:
             self.motors.prepare(*self._prepare_args)
         mujoco.mj_step1(self.model, self.data)
         self.state.time_s = float(self.data.time)

@@ -9,6 +9,7 @@ stance feet's sole corners; on log ticks a row with the stability state (measure
 inside the support polygon of the loaded feet) is recorded.
 """
 
+import math
 import time
 from typing import Callable
 
@@ -16,8 +17,9 @@ import numpy as np
 from numba import njit
 
 from legsim.control.base import JointFeedback, JointReference
-from legsim.control.feedforward import gravity_feedforward
+from legsim.control.feedforward import gravity_feedforward, gravity_feedforward_into
 from legsim.core.biped_layout import POINTS_PER_FOOT
+from legsim.core.constants import GRAVITY
 from legsim.core.config import Config
 from legsim.core.errors import SimulationDiverged
 from legsim.core.rotations import body_z_axis
@@ -36,16 +38,24 @@ COLUMNS = ("time_s", "torso_x", "torso_y", "torso_z", "com_x", "com_y", "com_z",
 
 
 @njit(cache=True)
-def read_encoders(q_true, noise, sigma, lsb, q_prev, inv_dt, fb_q, fb_qd):
-    """fb_q = round((q + σ·noise)/lsb)·lsb (lsb 0: q itself); fb_qd = (fb_q − q_prev)/dt; q_prev = fb_q.
-    (12,) [rad], [rad/s]; noise (12,) standard normal draws."""
+def joint_inputs(t_s, tick, plan_time_s, plan_q, plan_qd, q_true, noise, sigma, lsb, q_prev, inv_dt, feedforward,
+                 bias, foot_jac_w, stance, weight, dofs, ref_q, ref_qd, fb_q, fb_qd, ff):
+    """What the joint controller gets at the control tick t_s [s], in one compiled call:
+    - ref_q, ref_qd (12,): the plan of plan_time_s interpolated, q_ref + q̇_ref·(t − t_plan), q̇_ref;
+    - fb_q = round((q + σ·noise)/lsb)·lsb (lsb 0: the true q itself), fb_qd = (fb_q − q_prev)/dt,
+      then q_prev = fb_q; noise[tick] (12,) standard normal draws [rad], [rad/s];
+    - when ``feedforward``: the stance corners' gravity feed-forward (control.feedforward) with the
+      weight m g [N] into ff (12,) [N·m]."""
+    interpolate_reference(plan_q, plan_qd, t_s - plan_time_s, ref_q, ref_qd)
     for j in range(q_true.shape[0]):
         q = q_true[j]
         if lsb > 0.0:
-            q = np.round((q + sigma * noise[j]) / lsb) * lsb
+            q = np.round((q + sigma * noise[tick, j]) / lsb) * lsb
         fb_q[j] = q
         fb_qd[j] = (q - q_prev[j]) * inv_dt
         q_prev[j] = q
+    if feedforward:
+        gravity_feedforward_into(bias, foot_jac_w, stance, weight, dofs, ff)
 
 
 def run_biped(cfg: Config, rng: np.random.Generator, progress: Callable[[float], None] | None = None):
@@ -98,7 +108,12 @@ class BipedLoop:
         self.cos_tilt = float(np.cos(np.deg2rad(cfg.fall.tilt_deg)))
         self.steps_done = 0
         self.stance_points = np.ones(len(plant.site_ids), dtype=bool)
+        truth = self.truth
+        self._row_args = (truth.base_pos_w, truth.base_rpy, plant.data.subtree_com[self.trunk], plant.point_w,
+                          plant.contact_force_w, truth.foot_pos_w, POINTS_PER_FOOT, LOADED_FOOT_N, INSIDE_MARGIN_M)
         self.push_at_step = self._push_schedule()
+        self._push_steps = sorted(self.push_at_step) + [self.n_steps]  # steps at which the trunk force changes
+        self._next_push = 0
         self.feedforward_on, self.fall_enabled = cfg.control.feedforward != "none", cfg.fall.enabled
         self._preload_motors()
 
@@ -145,9 +160,9 @@ class BipedLoop:
     def _step(self, k: int) -> bool:
         plant, t = self.rig.plant, k * self.dt
         plant.begin_step()
-        push = self.push_at_step.get(k)
-        if push is not None:
-            plant.set_trunk_force(push)
+        if k == self._push_steps[self._next_push]:
+            plant.set_trunk_force(self.push_at_step[k])
+            self._next_push += 1
         if k % self.control_every == 0:
             if k % self.planner_every == 0:
                 self._replan(t)
@@ -165,22 +180,23 @@ class BipedLoop:
             self.com_vel = (com - self.com_prev) / dt
         self.com_prev = com
         zmp_meas, _ = center_of_pressure(self.rig.plant.point_w, self.rig.plant.contact_force_w)
-        self.plan = self.rig.walker.update(t, com[:2], self.com_vel[:2], zmp_meas, float(self.truth.base_rpy[2]))
-        self.stance_points = np.repeat(self.plan.stance, POINTS_PER_FOOT)
+        plan = self.plan = self.rig.walker.update(t, com[:2], self.com_vel[:2], zmp_meas, float(self.truth.base_rpy[2]))
+        self.stance_points = np.repeat(plan.stance, POINTS_PER_FOOT)
+        truth, ref, fb = self.truth, self.ref, self.fb
+        self._inputs = (plan.time_s, plan.q_ref, plan.qd_ref, truth.q, self._noise, self.encoder_noise,
+                        self.encoder_lsb, self.q_prev, self.inv_control_dt, self.feedforward_on, truth.bias,
+                        truth.foot_jac_w, self.stance_points, self.mass * GRAVITY, self.dofs, ref.q, ref.qd, fb.q,
+                        fb.qd, self.ff)  # joint_inputs' arguments until the next plan
 
     def _control(self, t: float) -> None:
-        plan, ref, fb, truth = self.plan, self.ref, self.fb, self.truth
-        interpolate_reference(plan.q_ref, plan.qd_ref, t - plan.time_s, ref.q, ref.qd)
-        if self._draw == len(self._noise):  # encoder noise drawn a block of ticks at a time
+        if self._draw == NOISE_BLOCK:  # encoder noise drawn a block of ticks at a time
             self._noise[:] = self.rng.standard_normal(self._noise.shape)
             self._draw = 0
-        read_encoders(truth.q, self._noise[self._draw], self.encoder_noise, self.encoder_lsb, self.q_prev,
-                      self.inv_control_dt, fb.q, fb.qd)
+        joint_inputs(t, self._draw, *self._inputs)
         self._draw += 1
-        if self.feedforward_on:
-            gravity_feedforward(truth.bias, truth.foot_jac_w, self.stance_points, self.mass, self.dofs, out=self.ff)
-        self.torque = self.controller.step(ref, fb, self.ff)
-        self.err_sq += self.controller.error_sq
+        controller = self.controller
+        self.torque = controller.step(self.ref, self.fb, self.ff)
+        self.err_sq += controller.error_sq
         self.err_n += 12
         accumulate_torque(self.torque, self.torque_prev, self.saturation_level, self.torque_totals)
 
@@ -193,9 +209,7 @@ class BipedLoop:
         return False
 
     def _record(self, t: float) -> None:
-        plant, plan = self.rig.plant, self.plan
-        rms = np.sqrt(self.err_sq / self.err_n) if self.err_n else 0.0
-        write_row(self.rows[self.rows_done], t, self.truth.base_pos_w, self.truth.base_rpy,
-                  plant.data.subtree_com[self.trunk], plan.com_ref, plan.zmp_ref, plant.point_w, plant.contact_force_w,
-                  self.truth.foot_pos_w, POINTS_PER_FOOT, LOADED_FOOT_N, INSIDE_MARGIN_M, rms, self.torque_totals[1])
+        plan = self.plan
+        rms = math.sqrt(self.err_sq / self.err_n) if self.err_n else 0.0
+        write_row(self.rows[self.rows_done], t, plan.com_ref, plan.zmp_ref, rms, self.torque_totals[1], *self._row_args)
         self.rows_done += 1

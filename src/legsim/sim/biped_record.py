@@ -9,25 +9,20 @@ support polygon of the sole corners of every foot whose normal forces sum above 
 import numpy as np
 from numba import njit
 
-from legsim.task.balance import support_margin
+from legsim.task.balance import center_of_pressure, support_margin
 
 
 @njit(cache=True)
-def write_row(row, t_s, base_pos_w, base_rpy, com_w, com_ref_w, zmp_ref_w, points_w, forces_w, foot_pos_w,
-              points_per_foot, loaded_n, inside_margin_m, tracking_rms_rad, tau_peak_nm):
+def write_row(row, t_s, com_ref_w, zmp_ref_w, tracking_rms_rad, tau_peak_nm, base_pos_w, base_rpy, com_w, points_w,
+              forces_w, foot_pos_w, points_per_foot, loaded_n, inside_margin_m):
     """Fill row (21,) in COLUMNS order. t_s [s]; base_pos_w (3,) [m]; base_rpy (3,) torso roll,
     pitch, yaw [rad]; com_w (3,) [m]; com_ref_w (≥ 2,),
     zmp_ref_w (2,) [m]; points_w, forces_w (n, 3) contact points [m] and forces [N] (COP);
     foot_pos_w (n, 3) sole corners [m] (polygon), n = 2·points_per_foot; loaded_n [N];
     inside_margin_m [m]; tracking_rms_rad [rad]; tau_peak_nm [N·m]."""
     n = points_w.shape[0]
-    total, cop_x, cop_y = 0.0, 0.0, 0.0
-    for i in range(n):
-        fz = max(forces_w[i, 2], 0.0)
-        total += fz
-        cop_x += fz * points_w[i, 0]
-        cop_y += fz * points_w[i, 1]
-    zmp_x, zmp_y = (cop_x / total, cop_y / total) if total > 0.0 else (np.nan, np.nan)
+    zmp, _ = center_of_pressure(points_w, forces_w)
+    zmp_x, zmp_y = zmp[0], zmp[1]
     fz_feet = np.zeros(2)
     for i in range(n):
         fz_feet[i // points_per_foot] += forces_w[i, 2]

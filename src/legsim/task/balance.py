@@ -15,14 +15,20 @@ from numba import njit
 from legsim.core.constants import GRAVITY
 
 
-def center_of_pressure(points_w: np.ndarray, forces_w: np.ndarray) -> tuple[np.ndarray, float]:
+@njit(cache=True)
+def center_of_pressure(points_w, forces_w):
     """points_w, forces_w: (n, 3) contact points [m] and forces on the robot [N], world.
-    Returns the COP (2,) [m] (NaN without load) and the total normal force [N]."""
-    fz = np.maximum(forces_w[:, 2], 0.0)
-    total = float(fz.sum())
-    if total <= 0.0:
-        return np.full(2, np.nan), 0.0
-    return fz @ points_w[:, :2] / total, total
+    Returns the COP (2,) [m] of the compressive normal forces (NaN without load) and their sum [N]."""
+    total, moment_x, moment_y = 0.0, 0.0, 0.0
+    for i in range(points_w.shape[0]):
+        fz = max(forces_w[i, 2], 0.0)
+        total += fz
+        moment_x += fz * points_w[i, 0]
+        moment_y += fz * points_w[i, 1]
+    cop = np.full(2, np.nan)
+    if total > 0.0:
+        cop[0], cop[1] = moment_x / total, moment_y / total
+    return cop, total
 
 
 @njit(cache=True)

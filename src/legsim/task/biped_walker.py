@@ -129,8 +129,7 @@ class BipedWalker:
             swing = 1 - plan.support[k]
             stance[swing] = False
             s = single / (plan.step_s - plan.double_support_s)
-            target = self._footholds[k + 1, swing]
-            feet[swing] = swing_position(feet[swing], target, s, p.step_height)
+            swing_position(feet[swing], self._footholds[k + 1, swing], s, p.step_height, feet[swing])
         return stance, feet
 
     def _on_ground(self, xy: np.ndarray) -> np.ndarray:
@@ -143,8 +142,9 @@ class BipedWalker:
         soles_b = feet - (com - self.com_offset)
         exact = legs_closed_form(soles_b, self.yaw_rel, self.sole_rot, self.ankle_offset, geo.hip_pos_b,
                                  geo.thigh_length, geo.shank_length, geo.ankle_height, q, rots)
-        for leg in np.flatnonzero(~exact):  # out of reach: the damped-least-squares best fit
-            q[6 * leg:6 * leg + 6] = leg_ik_dls(soles_b[leg], rots[leg], geo, leg, q[6 * leg:6 * leg + 6])
+        for leg in range(2):
+            if not exact[leg]:  # out of reach: the damped-least-squares best fit
+                q[6 * leg:6 * leg + 6] = leg_ik_dls(soles_b[leg], rots[leg], geo, leg, q[6 * leg:6 * leg + 6])
         return q
 
 
