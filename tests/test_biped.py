@@ -9,6 +9,7 @@ import pytest
 from legsim.app.scenarios import load_config, read_scenario
 from legsim.core.config import Config
 from legsim.core.config_io import build_config
+from legsim.core.biped_layout import BIPED_JOINT_NAMES
 from legsim.core.constants import GRAVITY
 from legsim.sim.biped_assemble import assemble_biped
 from legsim.sim.loop import run
@@ -67,6 +68,17 @@ def test_walks_20_s():
     assert s["cost_of_transport"] == pytest.approx(s["energy_J"] / (s["total_mass_kg"] * 9.81 * s["distance_m"]), rel=1e-3)
     assert 0.0 <= s["torque_saturation_frac"] < 0.05 and 0.0 < s["torque_variation_Nm_per_s"] < 1e4
     assert 0.0 < s["roll_rms_deg"] <= s["roll_max_deg"] < 10.0 and 0.0 < s["pitch_rms_deg"] <= s["pitch_max_deg"] < 10.0
+    assert s["safety_events"] == []  # the scenario's safety monitor (on) never tripped
+
+
+def test_safety_monitor_names_the_biped_joint_it_trips_on():
+    """A joint speed limit of 0.3 rad/s, below what even settling onto the feet needs: the monitor
+    trips after 3 consecutive control ticks over it and its event names one of the biped's joints."""
+    _, cfg = load_config("biped", ["control.safety.speed_limit_rad_s=0.3"], None, 3.0)
+    events = run(cfg, np.random.default_rng(0)).summary["safety_events"]
+    assert len(events) == 1 and 0.0 < events[0]["time_s"] < 3.0
+    joint = events[0]["reason"].split()[0]
+    assert joint in BIPED_JOINT_NAMES and "consecutive" in events[0]["reason"], events
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3, 4])

@@ -46,6 +46,7 @@ class BipedConfig(Section):
         "shortens the real sway: 15 mm keeps the measured ZMP off the outer sole edge)", ge=-0.05, le=0.05)
     capture_gain: Num = field(0.3, "-", "capture-point feedback: ZMP ref += k (ξ_meas − ξ_ref)", ge=0, le=10)
     ankle_gain: Num = field(0.0, "rad/(m*s)", "ankle strategy: stance ankle rate per metre of ZMP error", ge=0, le=1000)
+    ankle_leak_s: Num = field(0.05, "s", "ankle strategy: time constant of the offsets' return to zero", gt=0, le=100)
 
     @model_validator(mode="after")
     def _reach(self):

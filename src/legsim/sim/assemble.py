@@ -80,6 +80,7 @@ def measure_joint_model(cfg: Config, desc: QuadrupedDescription, plant: Plant, p
         torque_limit=np.full(len(JOINT_NAMES), float(limit)),
         no_load_speed=motor.no_load_speed,
         step_frequency_hz=cfg.gait.step_frequency_hz,
+        joint_names=JOINT_NAMES,
     )
 
 

@@ -57,7 +57,8 @@ def assemble_biped(cfg: Config) -> BipedRig:
     inertia = np.diag(plant.observe(mass_matrix=True).mass_matrix)[plant.dof_idx].copy()
     limit = cfg.control.torque_limit or cfg.biped.torque_limit
     joint_model = JointModel(inertia, desc.legs.q_lower.reshape(-1).copy(), desc.legs.q_upper.reshape(-1).copy(),
-                             np.full(12, float(limit)), biped_motor(cfg).no_load_speed, 1.0 / (2 * cfg.biped.step_s))
+                             np.full(12, float(limit)), biped_motor(cfg).no_load_speed, 1.0 / (2 * cfg.biped.step_s),
+                             BIPED_JOINT_NAMES)
     return BipedRig(cfg, desc, plant, walker, joint_model, make_controller(cfg, joint_model), qpos)
 
 
@@ -67,7 +68,7 @@ def walk_params(cfg: Config) -> WalkParams:
         speed=cfg.command.vx, step_s=b.step_s, double_support_fraction=b.double_support_fraction,
         step_width=b.step_width, step_height=b.step_height, start_s=b.walk_start_s, end_s=cfg.sim.duration_s - 0.5,
         com_height=b.com_height, preview_s=b.preview_s, preview_r=b.preview_r, capture_gain=b.capture_gain,
-        ankle_gain=b.ankle_gain, zmp_outward=b.zmp_outward,
+        ankle_gain=b.ankle_gain, ankle_leak_s=b.ankle_leak_s, zmp_outward=b.zmp_outward,
     )
 
 

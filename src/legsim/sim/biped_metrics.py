@@ -5,6 +5,7 @@ import numpy as np
 
 from legsim import __version__
 from legsim.core.constants import GRAVITY
+from legsim.sim.controllers import safety_events
 
 SETTLE_S = 0.1  # [s]
 
@@ -17,7 +18,7 @@ def biped_summary(cfg, columns: dict, loop, status: str, wall_s: float) -> dict:
         "legsim_version": __version__, "fell": loop.fell_at_s is not None, "fell_at_s": loop.fell_at_s, "sim_time_s": sim_s,
         "commanded_speed_mps": cfg.command.vx, "energy_J": loop.rig.plant.energy_J, "foot_slip_m": loop.rig.plant.slip_m,
         "wall_time_s": wall_s, "realtime_factor": sim_s / wall_s if wall_s > 0 else None,
-        "total_mass_kg": loop.rig.desc.total_mass,
+        "total_mass_kg": loop.rig.desc.total_mass, "safety_events": safety_events(loop.controller),
     }
     if not columns:
         return out

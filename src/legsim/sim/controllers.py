@@ -17,14 +17,15 @@ from legsim.control.schedule import GainSchedule
 from legsim.control.smc import JointSmc, SmcGains, TaskSmc, TaskSmcGains
 from legsim.control.supervisor import HybridController, SafetyMonitor
 from legsim.core.config import Config
-from legsim.core.layout import JOINT_NAMES, per_joint_kind
+from legsim.core.layout import per_joint_kind
 
 
 @dataclass(frozen=True)
 class JointModel:
     """What the controllers may know of the robot: nominal joint inertias (12,) [kg·m²] (diagonal
     of M at the standing pose, rotor inertia included), joint ranges (12,) [rad], torque limit
-    (12,) [N·m], no-load joint speed [rad/s], step frequency of the gait [Hz]."""
+    (12,) [N·m], no-load joint speed [rad/s], step frequency of the gait [Hz], and the joints'
+    names (12,) (the safety monitor's events name them)."""
 
     inertia: np.ndarray
     q_lower: np.ndarray
@@ -32,6 +33,7 @@ class JointModel:
     torque_limit: np.ndarray
     no_load_speed: float
     step_frequency_hz: float
+    joint_names: tuple[str, ...]
 
 
 def make_controller(cfg: Config, model: JointModel, kind: str | None = None) -> JointController:
@@ -145,7 +147,7 @@ def make_safety_monitor(cfg: Config, model: JointModel, inner: JointController) 
     n = len(model.torque_limit)
     return SafetyMonitor(
         inner,
-        joint_names=list(JOINT_NAMES),
+        joint_names=list(model.joint_names),
         q_min=model.q_lower - s.position_margin_rad,
         q_max=model.q_upper + s.position_margin_rad,
         qd_max=np.full(n, speed),
@@ -164,3 +166,18 @@ BUILDERS = {
     "pid": make_pid, "smc": make_smc, "task_smc": make_task_smc, "adrc": make_adrc, "fopid": make_fopid,
     "hybrid": make_hybrid,
 }
+
+
+def find_wrapped(controller, kind):
+    """``controller`` or the controller it wraps (safety monitor → inner) if it is a ``kind``."""
+    while controller is not None:
+        if isinstance(controller, kind):
+            return controller
+        controller = getattr(controller, "inner", None)
+    return None
+
+
+def safety_events(controller) -> list[dict]:
+    """The event log of the safety monitor around ``controller`` (empty without one)."""
+    monitor = find_wrapped(controller, SafetyMonitor)
+    return [] if monitor is None else list(monitor.events)

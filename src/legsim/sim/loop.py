@@ -42,7 +42,7 @@ from legsim.sim.control_io import (
     interpolate_reference,
     measure_joints,
 )
-from legsim.sim.controllers import bus_delay_steps, make_velocity_observer
+from legsim.sim.controllers import bus_delay_steps, find_wrapped, make_velocity_observer, safety_events
 from legsim.sim.fault_effects import apply_fault
 from legsim.sim.metrics import Accumulators, summarize
 from legsim.sim.recorder import Recorder
@@ -131,7 +131,7 @@ class Loop:
         self.min_cos_tilt = float(np.cos(np.deg2rad(cfg.fall.tilt_deg)))
         self.fall_check = cfg.fall.enabled
         self.controller = rig.controller
-        self.hybrid = _find_wrapped(rig.controller, HybridController)
+        self.hybrid = find_wrapped(rig.controller, HybridController)
         self.needs_mass_matrix = self.controller.uses_mass_matrix or cfg.control.feedforward == "computed_torque"
         self.leg_kinematics = self.controller.uses_leg_kinematics
         self.mass, self.dofs = rig.desc.total_mass, rig.plant.dof_idx
@@ -280,7 +280,7 @@ class Loop:
     def on_leg_failure(self, t: float, joints: np.ndarray) -> None:
         """The failed joints leave the safety monitor's checks; control.safety.leg_failure_response:
         lie down in a controlled way (posture ramp)."""
-        monitor = _find_wrapped(self.controller, SafetyMonitor)
+        monitor = find_wrapped(self.controller, SafetyMonitor)
         if monitor is not None:
             monitor.ignore(joints)
         safety = self.rig.cfg.control.safety
@@ -340,8 +340,7 @@ class Loop:
 
     def safety_events(self) -> list[dict]:
         """The safety monitor's event log (empty without a monitor)."""
-        monitor = _find_wrapped(self.controller, SafetyMonitor)
-        return [] if monitor is None else list(monitor.events)
+        return safety_events(self.controller)
 
     def _command(self, t: float) -> np.ndarray:
         """(3,) vx, vy [m/s], yaw rate [rad/s], ramped up over command.ramp_s."""
@@ -396,13 +395,4 @@ def _encoder_angles(cfg: Config, plant) -> np.ndarray | None:
     None (the link angles) otherwise: without a dead band the two are the same."""
     if cfg.sensors.encoder.side == "motor" and cfg.actuator.backlash.enabled:
         return plant.motors.rotor_angle
-    return None
-
-
-def _find_wrapped(controller, kind):
-    """``controller`` or the controller it wraps (safety monitor → inner) if it is a ``kind``."""
-    while controller is not None:
-        if isinstance(controller, kind):
-            return controller
-        controller = getattr(controller, "inner", None)
     return None

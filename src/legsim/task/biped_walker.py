@@ -10,8 +10,9 @@ Every planner tick (dt) for a walk straight ahead on a plane ``ground_height``:
 3. the feet: stance feet on their footholds, the swing foot on biped_swing's trajectory, soles
    parallel to the ground; heading hold: the swing sole turns to world yaw 0 given the measured
    torso yaw, and a stance sole's yaw relative to the torso returns to 0 (turning the torso back);
-4. ankle strategy: the stance ankles' pitch/roll offsets integrate k_a (p_ref' − p_meas) (a ZMP
-   behind its reference tips the soles toe-down, which moves the COP forwards);
+4. ankle strategy (single support): the stance ankle's pitch/roll offsets follow
+   θ̇ = k_a (p_target − p_meas) − θ/T_leak, p_target the corrected reference clamped into the sole
+   (a ZMP behind its target tips the sole toe-down, which moves the COP forwards);
 5. the torso upright with its origin ``com_offset`` below the COM reference; IK per leg.
 The joint references come one tick late so that q̇_ref is the slope to the next tick's pattern.
 """
@@ -32,13 +33,15 @@ from legsim.task.zmp_preview import preview_gains, preview_kernel
 
 ANKLE_OFFSET_LIMIT = 0.15  # [rad] bound on the ankle-strategy offsets
 YAW_TAU_S = 0.15  # [s] time constant of the heading hold
+SOLE_MARGIN_M = 0.015  # [m] the ankle strategy's ZMP target stays this far inside the stance sole
 
 
 @dataclass(frozen=True)
 class WalkParams:
     """speed [m/s]; step_s, double_support_fraction, step_width [m], step_height [m], start_s [s],
     end_s [s] (no step ends later), com_height [m], preview_s [s], preview_r, capture_gain [-],
-    ankle_gain [rad/(m·s)], zmp_outward [m] (single-support ZMP outside the foot centre)."""
+    ankle_gain [rad/(m·s)], ankle_leak_s [s] (the offsets' return to zero), zmp_outward [m]
+    (single-support ZMP outside the foot centre)."""
 
     speed: float
     step_s: float
@@ -52,6 +55,7 @@ class WalkParams:
     preview_r: float
     capture_gain: float
     ankle_gain: float
+    ankle_leak_s: float = 0.05
     zmp_outward: float = 0.0
 
 
@@ -76,7 +80,8 @@ class BipedWalker:
         self.p, self.geo, self.dt = params, geo, dt
         self.com_offset = np.asarray(com_offset, dtype=float)  # COM minus torso origin (3,) [m]
         self.ground = ground_height
-        self.sole_rot = rot_y(-slope_pitch_rad)  # soles parallel to a plane rising along +x
+        self.sole_rot = rot_y(-slope_pitch_rad)
+        self.sole_half_size = np.array([geo.foot_length, geo.foot_width]) / 2  # [m]  # soles parallel to a plane rising along +x
         self.gains = preview_gains(dt, params.com_height, params.preview_s, r=params.preview_r)
         self.omega = np.sqrt(9.81 / params.com_height)
         self.plan: FootstepPlan = plan_footsteps(params.speed, params.step_s, params.double_support_fraction,
@@ -100,8 +105,8 @@ class BipedWalker:
         self.cart, zmp_cmd = corrected_preview(g.K, g.f, g.A, g.B, g.C, self.cart, future, com_xy, com_vel_xy,
                                                p.com_height, self.omega, p.capture_gain)
         stance, feet = self._feet(t + self.dt)
-        hold_heading_and_ankles(stance, torso_yaw, zmp_cmd, zmp_meas, p.ankle_gain, self.dt, self.yaw_rel,
-                                self.ankle_offset)
+        hold_heading_and_ankles(stance, torso_yaw, zmp_cmd, zmp_meas, feet, self.sole_half_size, p.ankle_gain,
+                                p.ankle_leak_s, self.dt, self.yaw_rel, self.ankle_offset)
         com = np.array([*self.cart[:, 0], p.com_height + self.ground(*self.cart[:, 0])])
         q_next = self._joints(com, feet)
         previous = self._next if self._next is not None else (t, q_next, stance, com, zmp_cmd)
@@ -181,23 +186,32 @@ def corrected_preview(K, f, A, B, C, cart, future, com_xy, com_vel_xy, com_heigh
 
 
 @njit(cache=True)
-def hold_heading_and_ankles(stance, torso_yaw, zmp_cmd, zmp_meas, ankle_gain, dt, yaw_rel, ankle_offset):
+def hold_heading_and_ankles(stance, torso_yaw, zmp_cmd, zmp_meas, feet, half_size, ankle_gain, leak_s, dt, yaw_rel,
+                            ankle_offset):
     """Steps 3-4 of the module docstring, in place. Heading hold: the swing sole's yaw relative to the
     torso, yaw_rel (2,) [rad], turns to −ψ_measured (world yaw 0), a stance sole's returns to 0 (which
     turns the torso back), both first-order with YAW_TAU_S. Ankle strategy (zmp_meas (2,) finite and
-    ankle_gain > 0): the stance legs' ankle_offset (2, 2) (pitch, roll) [rad] integrate
-    k_a dt (e_x, −e_y), e = zmp_cmd − zmp_meas [m], within ±ANKLE_OFFSET_LIMIT; a swing ankle's decay ×0.9."""
+    ankle_gain > 0), in single support: the stance leg's ankle_offset (2, 2) (pitch, roll) [rad]
+    follows θ̇ = k_a (e_x, −e_y) − θ/T_leak within ±ANKLE_OFFSET_LIMIT, e = p_target − zmp_meas [m] with
+    p_target the ZMP command clamped into the stance sole (feet (2, 3) world [m], half_size (2,) [m])
+    less SOLE_MARGIN_M: the sole cannot take a ZMP beyond its edge, and chasing one there rolls the
+    foot. In double support and in swing the offsets decay ×0.9 per tick."""
     rate = min(1.0, dt / YAW_TAU_S)
     for leg in range(2):
         target = 0.0 if stance[leg] else -torso_yaw
         yaw_rel[leg] += rate * (target - yaw_rel[leg])
     if not (np.isfinite(zmp_meas[0]) and np.isfinite(zmp_meas[1])) or ankle_gain <= 0:
         return
-    step = (ankle_gain * dt * (zmp_cmd[0] - zmp_meas[0]), ankle_gain * dt * -(zmp_cmd[1] - zmp_meas[1]))
+    single = stance[0] != stance[1]
+    keep = max(0.0, 1.0 - dt / leak_s)
     for leg in range(2):
-        for axis in range(2):
-            if stance[leg]:
-                ankle_offset[leg, axis] = min(max(ankle_offset[leg, axis] + step[axis], -ANKLE_OFFSET_LIMIT),
+        if stance[leg] and single:
+            for axis in range(2):
+                reach = half_size[axis] - SOLE_MARGIN_M  # the ZMP the sole can take, with a margin
+                target = min(max(zmp_cmd[axis], feet[leg, axis] - reach), feet[leg, axis] + reach)
+                ankle_rate = ankle_gain * (target - zmp_meas[axis]) * (1.0 if axis == 0 else -1.0)
+                ankle_offset[leg, axis] = min(max(keep * ankle_offset[leg, axis] + dt * ankle_rate, -ANKLE_OFFSET_LIMIT),
                                               ANKLE_OFFSET_LIMIT)
-            else:
+        else:
+            for axis in range(2):
                 ankle_offset[leg, axis] *= 0.9
