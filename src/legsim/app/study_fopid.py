@@ -99,7 +99,7 @@ def _cost_us(sets: list[str]) -> float:
     from legsim.sim.controllers import make_controller
 
     _, cfg = load_config("biped", sets, None, 1.0)
-    controller = make_controller(cfg, assemble_biped(cfg).joint_model)
+    controller = make_controller(cfg, assemble_biped(cfg).joint_model, "fopid")  # the FOPID alone, no safety monitor
     ref, fb, ff = JointReference.zeros(12), JointFeedback.zeros(12), np.zeros(12)
     rng = np.random.default_rng(0)
     batches = []

@@ -142,13 +142,14 @@ class SafetyMonitor(JointController):
     def step(self, ref: JointReference, fb: JointFeedback, tau_ff: np.ndarray) -> np.ndarray:
         if not self.tripped:
             tau = self.inner.step(ref, fb, tau_ff)
-            kind, joint, n_bad = _first_violation(fb.q, fb.qd, tau, self._bounds)
-            self.consecutive = self.consecutive + 1 if kind else 0
-            if kind and (kind <= _NON_FINITE_TAU or self.consecutive >= self.trip_after_steps):
-                self._trip(kind, joint, n_bad, fb.q, fb.qd, tau)
+            kind, joint, n_bad = _first_violation(fb.q, fb.qd, tau, self._bounds, self.torque)  # torque ← τ_inner
+            self.error_sq = self.inner.error_sq
+            if kind:
+                self.consecutive += 1
+                if kind <= _NON_FINITE_TAU or self.consecutive >= self.trip_after_steps:
+                    self._trip(kind, joint, n_bad, fb.q, fb.qd, tau)
             else:
-                self.torque[:] = tau
-                self.error_sq = self.inner.error_sq
+                self.consecutive = 0
         if self.tripped:
             self.error_sq = _damping(fb.qd, self.k_damp, self.torque_limit, ref.q, fb.q, self.torque)
         self.steps += 1
@@ -189,9 +190,11 @@ _NON_FINITE_TAU = 3  # kinds 1..3 are non-finite q, qd, τ (trip at once); 4..7 
 
 
 @njit(cache=True)
-def _first_violation(q, qd, tau, bounds):
+def _first_violation(q, qd, tau, bounds, out):
     """(kind, joint, joints out of limits): kind 0 none, 1/2/3 non-finite q/qd/τ (searched first),
-    else the first joint's _limit_kind; bounds rows lower, upper, qd_max, torque_trip."""
+    else the first joint's _limit_kind; bounds rows lower, upper, qd_max, torque_trip. Copies τ into
+    out (n,) on the way (the monitor's output until it trips)."""
+    out[:] = tau
     for j in range(q.shape[0]):
         if not np.isfinite(q[j]):
             return 1, j, 1

@@ -28,7 +28,7 @@ from legsim.core.linalg3 import matmul3
 from legsim.task.balance import capture_point
 from legsim.task.biped_ik import closed_form_ik, leg_ik_dls, rot_x, rot_y, rot_z
 from legsim.task.biped_swing import swing_position
-from legsim.task.footsteps import FootstepPlan, plan_footsteps, step_at, zmp_reference
+from legsim.task.footsteps import FootstepPlan, plan_footsteps, zmp_reference
 from legsim.task.zmp_preview import preview_gains, preview_kernel
 
 ANKLE_OFFSET_LIMIT = 0.15  # [rad] bound on the ankle-strategy offsets
@@ -123,18 +123,9 @@ class BipedWalker:
 
     def _feet(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """(stance (2,) bool, soles (2, 3) world [m]) at time t."""
-        plan, p = self.plan, self.p
-        k, since = step_at(plan, t)
-        stance = np.ones(2, dtype=bool)
-        if k < 0 or k >= plan.n_steps:
-            return stance, self._footholds[0 if k < 0 else -1].copy()
-        feet = self._footholds[k].copy()
-        single = since - plan.double_support_s
-        if single >= 0.0:
-            swing = 1 - plan.support[k]
-            stance[swing] = False
-            s = single / (plan.step_s - plan.double_support_s)
-            swing_position(feet[swing], self._footholds[k + 1, swing], s, p.step_height, feet[swing])
+        plan, stance, feet = self.plan, np.empty(2, dtype=np.bool_), np.empty((2, 3))
+        feet_at(t, plan.start_s, plan.step_s, plan.double_support_s, plan.support, self._footholds, self.p.step_height,
+                stance, feet)
         return stance, feet
 
     def _on_ground(self, xy: np.ndarray) -> np.ndarray:
@@ -151,6 +142,29 @@ class BipedWalker:
             if not exact[leg]:  # out of reach: the damped-least-squares best fit
                 q[6 * leg:6 * leg + 6] = leg_ik_dls(soles_b[leg], rots[leg], geo, leg, q[6 * leg:6 * leg + 6])
         return q
+
+
+@njit(cache=True)
+def feet_at(t_s, start_s, step_s, double_support_s, support, footholds, step_height, stance, feet):
+    """Which feet stand, stance (2,) bool, and where the soles are, feet (2, 3) world [m], at t_s [s]
+    in the footstep plan (task.footsteps: step k begins at start_s + k·step_s [s] with a double
+    support of double_support_s [s]; support (n,) its support foot; footholds (n + 1, 2, 3) world
+    [m] both feet before step k and after the last): standing on both before and after the plan and
+    in double support; in single support the other foot on biped_swing's trajectory with apex
+    step_height [m]."""
+    n = support.shape[0]
+    stance[:] = True
+    k = int((t_s - start_s) // step_s) if t_s >= start_s else -1
+    if k < 0 or k >= n:
+        feet[:] = footholds[0 if k < 0 else n]
+        return
+    feet[:] = footholds[k]
+    single_s = t_s - start_s - k * step_s - double_support_s
+    if single_s >= 0.0:
+        swing = 1 - support[k]
+        stance[swing] = False
+        swing_position(footholds[k, swing], footholds[k + 1, swing], single_s / (step_s - double_support_s),
+                       step_height, feet[swing])
 
 
 @njit(cache=True)

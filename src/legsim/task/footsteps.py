@@ -68,13 +68,3 @@ def plan_footsteps(speed_m_s: float, step_s: float, double_support_fraction: flo
 def zmp_reference(plan: FootstepPlan, times_s: np.ndarray) -> np.ndarray:
     """(len(times_s), 2) reference ZMP [m] at the given times [s] (held beyond the last knot)."""
     return np.stack([np.interp(times_s, plan.zmp_t, plan.zmp_xy[:, a]) for a in range(2)], axis=1)
-
-
-def step_at(plan: FootstepPlan, t_s: float) -> tuple[int, float]:
-    """(step index k, time since step k began [s]); k = −1 before the first step and n after the last."""
-    if t_s < plan.start_s:
-        return -1, t_s - plan.start_s
-    k = int((t_s - plan.start_s) // plan.step_s)
-    if k >= plan.n_steps:
-        return plan.n_steps, t_s - plan.end_s
-    return k, t_s - plan.start_s - k * plan.step_s
