@@ -41,7 +41,7 @@ def write_plots(folder: Path, columns: dict[str, np.ndarray], cfg: Config) -> li
         "feet": _feet,
         "motors": _motors,
     }
-    signals = _Signals(columns)
+    signals = Signals(columns)
     paths = []
     for name, draw in figures.items():
         fig = Figure(figsize=FIGSIZE)  # margins set per figure: constrained layout doubles the time
@@ -52,7 +52,7 @@ def write_plots(folder: Path, columns: dict[str, np.ndarray], cfg: Config) -> li
     return paths
 
 
-class _Signals:
+class Signals:
     """Column access with non-finite values replaced by NaN; ``t`` is time [s]."""
 
     def __init__(self, columns: dict[str, np.ndarray]):
@@ -64,7 +64,7 @@ class _Signals:
         return np.where(np.isfinite(values), values, np.nan)
 
 
-def _trunk(fig: Figure, s: _Signals, cfg: Config) -> None:
+def _trunk(fig: Figure, s: Signals, cfg: Config) -> None:
     margins = MARGINS | dict(left=0.09, right=LEGEND_RIGHT, hspace=0.35)
     grid = fig.add_gridspec(4, 1, height_ratios=(1, 1, 1, 1.1), **margins)
     height = fig.add_subplot(grid[0])
@@ -96,7 +96,7 @@ def _trunk(fig: Figure, s: _Signals, cfg: Config) -> None:
     track.set_xlabel("x, world [m]   (ground track: x and y not to the same scale)")
 
 
-def _attitude(fig: Figure, s: _Signals, cfg: Config) -> None:
+def _attitude(fig: Figure, s: Signals, cfg: Config) -> None:
     tilt, yaw = fig.subplots(2, 1, sharex=True, gridspec_kw=MARGINS | dict(right=LEGEND_RIGHT))
     for name in ("roll", "pitch"):
         tilt.plot(s.t, np.rad2deg(s[f"base_{name}_rad"]), label=name)
@@ -105,7 +105,7 @@ def _attitude(fig: Figure, s: _Signals, cfg: Config) -> None:
     _label(yaw, "yaw [deg]", xlabel=True)
 
 
-def _joints(fig: Figure, s: _Signals, cfg: Config) -> None:
+def _joints(fig: Figure, s: Signals, cfg: Config) -> None:
     axes = fig.subplots(len(LEGS), len(JOINT_KINDS), sharex=True, gridspec_kw=MARGINS | dict(hspace=0.35))
     for ax, joint in zip(axes.flat, JOINT_NAMES):
         ax.plot(s.t, s[f"{joint}_q_rad"], label="q")
@@ -119,7 +119,7 @@ def _joints(fig: Figure, s: _Signals, cfg: Config) -> None:
         ax.set_xlabel("time [s]")
 
 
-def _feet(fig: Figure, s: _Signals, cfg: Config) -> None:
+def _feet(fig: Figure, s: Signals, cfg: Config) -> None:
     """Per foot: normal force with contact mode and planned stance; friction utilisation |F_t|/F_n."""
     axes = fig.subplots(len(LEGS), 2, sharex=True, gridspec_kw=MARGINS | dict(top=0.92, wspace=0.2))
     mu_s, mu_d = cfg.contact.mu_static, cfg.contact.mu_dynamic
@@ -176,7 +176,7 @@ def _shade_modes(ax, t: np.ndarray, mode: np.ndarray) -> None:
         )  # fmt: skip
 
 
-def _motors(fig: Figure, s: _Signals, cfg: Config) -> None:
+def _motors(fig: Figure, s: Signals, cfg: Config) -> None:
     """Voltage, current and delivered torque of the 12 motors over time (coloured by joint kind)
     against their limits, and every joint's operating points in the torque-speed plane with the
     motor's voltage- and current-limited boundary. Line styles: VOLTAGE_LIMIT for the supply,

@@ -36,6 +36,17 @@ def summary_rows(summary: dict) -> list[tuple[str, str, str]]:
         ("safety stop", _safety(s), ""),
         ("foot slip", _num(s.get("foot_slip_m"), ".3f"), "m"),
         ("real-time factor", _num(s.get("realtime_factor"), ".2f"), "x"),
+    ] + _zmp_rows(s)
+
+
+def _zmp_rows(s: dict) -> list[tuple[str, str, str]]:
+    """The stability rows of a run that logs the ZMP (the biped's); none otherwise."""
+    if "zmp_inside_fraction" not in s:
+        return []
+    margin_mm = [None if s.get(key) is None else 1000.0 * s[key] for key in ("zmp_margin_min_m", "zmp_margin_mean_m")]
+    return [
+        ("ZMP inside support polygon", _num(_percent(s.get("zmp_inside_fraction")), ".2f"), "% of time"),
+        ("ZMP margin min / mean", f"{_num(margin_mm[0], '.1f')} / {_num(margin_mm[1], '.1f')}", "mm"),
     ]
 
 

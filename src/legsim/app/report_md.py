@@ -14,13 +14,19 @@ PLOT_CAPTIONS = {
     "feet_3d": "3D foot trajectories (dots where the foot is in contact)",
     "support": "COM ground projection and ZMP against the support polygon; the COM's stability margin",
     "motors": "Motor voltage, current and torque against their limits; torque-speed operating points",
+    "zmp": "Biped: measured ZMP and COM against their references, single support shaded",
+    "stability": "Biped: the ZMP's margin inside the support polygon, and the feet's vertical loads",
+    "torso": "Biped: torso position against the command, height, roll and pitch",
 }
 
 
-def write_report(folder: Path, summary: dict, title: str) -> Path:
-    """Write ``folder/report.md`` referencing every ``folder/plots/*.png``; returns its path."""
-    lines = [f"# {title}", "", "[3D replay](replay.html) (opens offline in a browser)", "", "## Summary", "",
-             "| quantity | value | unit |", "| --- | --- | --- |"]
+def write_report(folder: Path, summary: dict, title: str, replay: bool = True) -> Path:
+    """Write ``folder/report.md`` referencing every ``folder/plots/*.png`` (and replay.html when
+    ``replay``); returns its path."""
+    lines = [f"# {title}", ""]
+    if replay:
+        lines += ["[3D replay](replay.html) (opens offline in a browser)", ""]
+    lines += ["## Summary", "", "| quantity | value | unit |", "| --- | --- | --- |"]
     lines += [f"| {label} | {value} | {unit} |" for label, value, unit in summary_rows(summary)]
     plots = sorted((folder / "plots").glob("*.png"), key=lambda p: (list(PLOT_CAPTIONS).index(p.stem)
                                                                      if p.stem in PLOT_CAPTIONS else 99, p.stem))

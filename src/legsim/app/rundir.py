@@ -1,5 +1,6 @@
 """The run folder ``<out>/<scenario>-<UTC timestamp>/``: config.toml, summary.json,
-timeseries.parquet, plots/*.png, status (and error.txt when the simulation raised).
+timeseries.parquet, plots/*.png, report.md (and replay.html for the quadruped loop's runs), status
+(and error.txt when the simulation raised).
 
 It is filled in a hidden temporary sibling and renamed into place only when complete, so a run
 folder that exists is whole; on any exception the temporary folder is removed."""
@@ -17,8 +18,10 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from legsim.app.biped_plots import has_biped_columns, write_biped_plots
 from legsim.app.plots import write_plots
-from legsim.app.views import write_views
+from legsim.app.report_md import write_report
+from legsim.app.views import folder_title, write_views
 from legsim.core.config import Config
 from legsim.core.config_io import to_toml
 from legsim.sim.loop import RunOutcome
@@ -78,6 +81,9 @@ def fill_run_folder(folder: Path, cfg: Config, outcome: RunOutcome, traceback_te
         if runs_quadruped_loop(cfg):  # plots and replay draw the quadruped loop's signals
             write_plots(folder / "plots", outcome.columns, cfg)
             write_views(folder, outcome.columns, cfg, outcome.summary)
+        elif has_biped_columns(outcome.columns):  # the biped loop's: its plots and the report, no replay
+            write_biped_plots(folder / "plots", outcome.columns, cfg)
+            write_report(folder, outcome.summary, f"legsim run {folder_title(folder)}", replay=False)
     (folder / "status").write_text(outcome.status + "\n", encoding="utf-8")
 
 
