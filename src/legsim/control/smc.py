@@ -51,8 +51,10 @@ int16 count of 1e-4 rad is 0.1 rad/s) and, with the delay, sets the margin. Torq
   4.5 kJ, tv 2540, 3.9 % of samples at the torque limit), as does Λ_x 90, k1 60 (4.3 kJ) and
   Λ_x 80, k1 65 (3.0 kJ), Λ_x 85, k1 60 (3.5 kJ in 10 s) and Λ_x 100, k1 50 (5.7 kJ). Λ_x 80,
   k1 60 (damping M·140) does not ring: 10 s trot 1.48 kJ, tv 1040, rmse 0.052 rad, roll 9.5°.
-  Λ_x 90, k1 55 (the default: damping M·145, stiffness M·4950) does not either: 1.41 kJ, tv 1085,
-  rmse 0.045 rad, roll 8.5° at seed 0 (seeds 1-3: 1.39-1.41 kJ, rmse 0.043-0.044 rad).
+  Λ_x 90, k1 55 (damping M·145, stiffness M·4950) rang at one seed of four in 10 s (2.36 kJ, tv
+  1330, 0.35 % at the limit; the others 1.39-1.40 kJ), so the default is Λ_x 85, k1 55 (damping
+  M·140, stiffness M·4675): seeds 0-5 all 1.50-1.52 kJ, tv 1045, roll 10.2°, 0 % at the limit
+  (Λ_x 88, k1 55: 1.43-1.45 kJ, roll 9.0°, also clean at six seeds, closer to the edge).
   The structure forbids what the PID does here: its poles −Λ_x and −k1 are real, so the damping
   M·(Λ_x + k1) is at least 2·√(stiffness·M), while the hip PID (kp 80, kd 2, J ≈ 0.02 kg·m²,
   ζ ≈ 0.8) is stiffer with less damping; the delay bounds the damping, and so the stiffness.
