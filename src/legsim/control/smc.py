@@ -52,9 +52,11 @@ int16 count of 1e-4 rad is 0.1 rad/s) and, with the delay, sets the margin. Torq
   Λ_x 80, k1 65 (3.0 kJ), Λ_x 85, k1 60 (3.5 kJ in 10 s) and Λ_x 100, k1 50 (5.7 kJ). Λ_x 80,
   k1 60 (damping M·140) does not ring: 10 s trot 1.48 kJ, tv 1040, rmse 0.052 rad, roll 9.5°.
   Λ_x 90, k1 55 (damping M·145, stiffness M·4950) rang at one seed of four in 10 s (2.36 kJ, tv
-  1330, 0.35 % at the limit; the others 1.39-1.40 kJ), so the default is Λ_x 85, k1 55 (damping
-  M·140, stiffness M·4675): seeds 0-5 all 1.50-1.52 kJ, tv 1045, roll 10.2°, 0 % at the limit
-  (Λ_x 88, k1 55: 1.43-1.45 kJ, roll 9.0°, also clean at six seeds, closer to the edge).
+  1330, 0.35 % at the limit; the others 1.39-1.40 kJ). Over 12 seeds the ringing edge is the
+  damping, Λ_x + k1 ≈ 145 1/s, whatever the split: (74, 72) rings at 8 of 12, (88, 58) at 5 of 6,
+  (85, 60) at 3 of 6; (72, 71), (87, 57), (86, 58) at none. Below it the stiffness Λ_x·k1 sets the
+  tracking: (85, 55) 0.056 rad rmse, (70, 70) 0.048. The default Λ_x 72, k1 70 (damping M·142,
+  stiffness M·5040) is clean at seeds 0-11: 1.37-1.39 kJ, roll 8.0-8.3°, rmse 0.041-0.043 rad.
   The structure forbids what the PID does here: its poles −Λ_x and −k1 are real, so the damping
   M·(Λ_x + k1) is at least 2·√(stiffness·M), while the hip PID (kp 80, kd 2, J ≈ 0.02 kg·m²,
   ζ ≈ 0.8) is stiffer with less damping; the delay bounds the damping, and so the stiffness.

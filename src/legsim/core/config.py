@@ -198,8 +198,8 @@ class SmcConfig(Section):
 
 
 class TaskSmcConfig(Section):
-    lam: Num = field(85.0, "1/s", "foot-space sliding surface s = de + lam*e", ge=0)
-    k1: Num = field(55.0, "1/s", "linear reaching gain", ge=0)
+    lam: Num = field(72.0, "1/s", "foot-space sliding surface s = de + lam*e", ge=0)
+    k1: Num = field(70.0, "1/s", "linear reaching gain", ge=0)
     k2: Num = field(0.5, "m/s^2", "switching gain", ge=0)
     boundary_layer: Num = field(0.05, "m/s", "phi in sat(s/phi); 0: sign(s)", ge=0)
     switching_rate_limit: Num = field(50.0, "N/s", "slope bound on the switching force", gt=0)
