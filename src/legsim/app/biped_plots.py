@@ -7,10 +7,9 @@ Single support (one foot carrying less than LOADED_FOOT_N) is shaded on every ti
 from pathlib import Path
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from legsim.app.plots import DPI, FIGSIZE, MARGINS, Signals
+from legsim.app.plots import MARGINS, Signals, save_figures
 from legsim.core.config import Config
 from legsim.core.constants import GRAVITY
 from legsim.sim.biped_assemble import walk_params
@@ -26,16 +25,7 @@ def has_biped_columns(columns: dict) -> bool:
 
 def write_biped_plots(folder: Path, columns: dict[str, np.ndarray], cfg: Config) -> list[Path]:
     """Write plots/{zmp,stability,torso}.png into ``folder`` (created); returns the paths."""
-    folder.mkdir(parents=True, exist_ok=True)
-    signals = Signals(columns)
-    paths = []
-    for name, draw in (("zmp", _zmp), ("stability", _stability), ("torso", _torso)):
-        fig = Figure(figsize=FIGSIZE)
-        FigureCanvasAgg(fig)
-        draw(fig, signals, cfg)
-        paths.append(folder / f"{name}.png")
-        fig.savefig(paths[-1], dpi=DPI)
-    return paths
+    return save_figures(folder, {"zmp": _zmp, "stability": _stability, "torso": _torso}, Signals(columns), cfg)
 
 
 def _single_support(s: Signals) -> np.ndarray:

@@ -33,7 +33,6 @@ LEGEND_RIGHT = 0.83  # right edge of the axes where legends sit outside, on the 
 
 def write_plots(folder: Path, columns: dict[str, np.ndarray], cfg: Config) -> list[Path]:
     """Write every figure as ``folder/<name>.png`` (folder created); returns the paths."""
-    folder.mkdir(parents=True, exist_ok=True)
     figures = {
         "trunk": _trunk,
         "attitude": _attitude,
@@ -41,12 +40,18 @@ def write_plots(folder: Path, columns: dict[str, np.ndarray], cfg: Config) -> li
         "feet": _feet,
         "motors": _motors,
     }
-    signals = Signals(columns)
+    return save_figures(folder, figures, Signals(columns), cfg)
+
+
+def save_figures(folder: Path, figures: dict, *data) -> list[Path]:
+    """Draw each figure, ``draw(fig, *data)`` for name -> draw in ``figures``, on its own Agg
+    canvas into ``folder/<name>.png`` (folder created); returns the paths."""
+    folder.mkdir(parents=True, exist_ok=True)
     paths = []
     for name, draw in figures.items():
         fig = Figure(figsize=FIGSIZE)  # margins set per figure: constrained layout doubles the time
         FigureCanvasAgg(fig)
-        draw(fig, signals, cfg)
+        draw(fig, *data)
         paths.append(folder / f"{name}.png")
         fig.savefig(paths[-1], dpi=DPI)
     return paths

@@ -5,10 +5,9 @@ Drawn like app/plots.py: matplotlib's Agg canvas, no pyplot."""
 from pathlib import Path
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from legsim.app.plots import DPI, FIGSIZE, MARGINS
+from legsim.app.plots import MARGINS, save_figures
 from legsim.app.run_geometry import RunGeometry
 from legsim.core.layout import JOINT_KINDS, JOINT_NAMES, LEGS
 from legsim.task.support import STABLE_TOLERANCE_M
@@ -19,15 +18,7 @@ POLYGON_EVERY_S = 0.5  # [s] between the support polygons drawn in the top view
 
 def write_geometry_plots(folder: Path, geo: RunGeometry, columns: dict[str, np.ndarray]) -> list[Path]:
     """Write feet_3d.png, support.png and joint_error.png into ``folder``; returns the paths."""
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for name, draw in (("feet_3d", _feet_3d), ("support", _support), ("joint_error", _joint_error)):
-        fig = Figure(figsize=FIGSIZE)
-        FigureCanvasAgg(fig)
-        draw(fig, geo, columns)
-        paths.append(folder / f"{name}.png")
-        fig.savefig(paths[-1], dpi=DPI)
-    return paths
+    return save_figures(folder, {"feet_3d": _feet_3d, "support": _support, "joint_error": _joint_error}, geo, columns)
 
 
 def _feet_3d(fig: Figure, geo: RunGeometry, columns) -> None:
