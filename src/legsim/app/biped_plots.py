@@ -59,7 +59,8 @@ def _stability(fig: Figure, s: Signals, cfg: Config) -> None:
     margin_mm = 1000.0 * np.clip(s["zmp_margin_m"], -0.1, 0.1)  # −inf (no polygon) drawn at −100 mm
     _shade(margin_ax, s, single)
     margin_ax.plot(s.t, margin_mm, lw=0.8, label="ZMP margin inside the support polygon")
-    margin_ax.axhline(1000.0 * INSIDE_MARGIN_M, color="r", ls="--", lw=1, label=f"inside: ≥ {1000 * INSIDE_MARGIN_M:g} mm")
+    inside_mm = 1000.0 * INSIDE_MARGIN_M
+    margin_ax.axhline(inside_mm, color="r", ls="--", lw=1, label=f"inside: ≥ {inside_mm:g} mm")
     outside = s["zmp_inside"] < 0.5
     margin_ax.fill_between(s.t, 0, 1, where=outside, transform=margin_ax.get_xaxis_transform(), color="r", alpha=0.3,
                            lw=0, label=f"outside ({100 * np.mean(outside):.2f} % of the time)")
@@ -70,7 +71,8 @@ def _stability(fig: Figure, s: Signals, cfg: Config) -> None:
     load_ax.plot(s.t, s["fz_left"], lw=0.8, label="left foot")
     load_ax.plot(s.t, s["fz_right"], lw=0.8, label="right foot")
     weight = np.nanmedian(s["fz_left"] + s["fz_right"])
-    load_ax.axhline(weight, color="k", ls=":", lw=1, label=f"median total {weight:.1f} N (= {weight / GRAVITY:.2f} kg · g)")
+    load_ax.axhline(weight, color="k", ls=":", lw=1,
+                    label=f"median total {weight:.1f} N (= {weight / GRAVITY:.2f} kg · g)")
     load_ax.set_ylabel("vertical load [N]")
     load_ax.set_xlabel("time [s]")
     load_ax.legend(loc="upper left", fontsize=8)

@@ -80,8 +80,8 @@ class BipedWalker:
         self.p, self.geo, self.dt = params, geo, dt
         self.com_offset = np.asarray(com_offset, dtype=float)  # COM minus torso origin (3,) [m]
         self.ground = ground_height
-        self.sole_rot = rot_y(-slope_pitch_rad)
-        self.sole_half_size = np.array([geo.foot_length, geo.foot_width]) / 2  # [m]  # soles parallel to a plane rising along +x
+        self.sole_rot = rot_y(-slope_pitch_rad)  # soles parallel to a plane rising along +x
+        self.sole_half_size = np.array([geo.foot_length, geo.foot_width]) / 2  # [m]
         self.gains = preview_gains(dt, params.com_height, params.preview_s, r=params.preview_r)
         self.omega = np.sqrt(9.81 / params.com_height)
         self.plan: FootstepPlan = plan_footsteps(params.speed, params.step_s, params.double_support_fraction,
