@@ -1,5 +1,7 @@
 """Real-time factor of one built-in scenario's run, for the benchmark scripts beside this file."""
 
+import argparse
+
 import numpy as np
 
 from legsim.app.scenarios import load_config
@@ -17,3 +19,16 @@ def rtf(scenario: str, duration_s: float) -> float:
 def best_rtf(scenario: str, duration_s: float, repeats: int) -> float:
     """The best real-time factor of ``repeats`` runs (the least disturbed by other load)."""
     return max(rtf(scenario, duration_s) for _ in range(repeats))
+
+
+def best_pair(description: str, first: str, second: str, default_duration_s: float) -> tuple[float, float]:
+    """The best real-time factors of two scenarios run in this process, after a warm-up of each (numba
+    kernels load from their cache); --duration and --repeats from the command line (``description``
+    is its help)."""
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("--duration", type=float, default=default_duration_s, help="simulated seconds per run")
+    parser.add_argument("--repeats", type=int, default=3, help="runs of each (best is kept)")
+    args = parser.parse_args()
+    for scenario in (first, second):
+        rtf(scenario, 0.5)
+    return best_rtf(first, args.duration, args.repeats), best_rtf(second, args.duration, args.repeats)

@@ -81,14 +81,16 @@ def test_default_robot_check_model_reports_cond_and_margin(capsys):
     _, cfg = load_config("default", [], None, None)
     rig = assemble(cfg)
     plant = rig.plant
+    # and so does the grid's first corner (abad -0.4, hip -0.6, knee -2.4 rad, inside the ranges)
     qpos, _ = standing_pose(rig)
-    qpos[plant.qpos_idx] = np.tile([0.0, 0.4, -1.5], 4)
-    plant.set_state(qpos)
-    plant.begin_step()
-    m = plant.observe(mass_matrix=True).mass_matrix
-    middle = np.linalg.cond(m[np.ix_(plant.dof_idx, plant.dof_idx)])
-    assert mm["cond_joint_min"] <= middle * (1 + 1e-9) and middle <= mm["cond_joint_max"] * (1 + 1e-9)
-    assert 1 < mm["cond_joint_min"] and mm["cond_joint_max"] < 100 and mm["postures_joint_cond_above_100"] == 0
+    for posture in ([0.0, 0.4, -1.5], [-0.4, -0.6, -2.4]):
+        qpos[plant.qpos_idx] = np.tile(posture, 4)
+        plant.set_state(qpos)
+        plant.begin_step()
+        m = plant.observe(mass_matrix=True).mass_matrix
+        cond = np.linalg.cond(m[np.ix_(plant.dof_idx, plant.dof_idx)])
+        assert mm["cond_joint_min"] <= cond * (1 + 1e-9) and cond <= mm["cond_joint_max"] * (1 + 1e-9), posture
+    assert mm["cond_joint_max"] < 100 and mm["postures_joint_cond_above_100"] == 0  # no SMC switch (seed 003)
 
 
 def test_too_weak_robot_fails_check_model(capsys):

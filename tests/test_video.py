@@ -1,7 +1,9 @@
 """``legsim video`` (acceptance 3 of issue 5): an MP4 with one frame at t = 0 and one every 1/fps,
 of the requested size, foot-force arrows visible; skipped, with the reason, only where MuJoCo has
-no offscreen OpenGL (neither EGL nor OSMesa)."""
+no offscreen OpenGL (neither EGL nor OSMesa), and failed instead where LEGSIM_REQUIRE_RENDERING is
+set (.ci/run, which installs Mesa EGL)."""
 
+import os
 from pathlib import Path
 
 import imageio_ffmpeg
@@ -32,7 +34,8 @@ def test_video_frames_size_and_arrows(short_run):
     try:
         render_video(short_run, target, FPS, WIDTH, HEIGHT)
     except RenderingUnavailable as err:
-        print(f"SKIP reason: {err}")
+        if os.environ.get("LEGSIM_REQUIRE_RENDERING"):  # .ci/run installs Mesa EGL: rendering must work
+            pytest.fail(f"offscreen rendering unavailable where it is required: {err}")
         pytest.skip(str(err))
     frames_counted, _ = imageio_ffmpeg.count_frames_and_secs(str(target))
     assert frames_counted == frame_count(DURATION_S, FPS) == 11

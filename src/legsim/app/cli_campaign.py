@@ -6,7 +6,7 @@ campaign folder's path is the last line printed; the exit code is 0 once every r
 (failed runs are results too)."""
 
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated, NamedTuple, Optional
 
 import typer
 
@@ -54,8 +54,7 @@ def sweep_command(
     from legsim.app.campaign_spec import make_tasks, sweep_overrides
 
     n_seeds, n_random = _count("--seeds", seeds), None if random is None else _count("--random", random)
-    sets = [*robot_sets(robot, package_path), *(sets or [])]
-    name, base, base_seed = _base(scenario, sets, seed, duration)
+    name, sets, base, _, base_seed = _base(scenario, sets, seed, duration, robot, package_path)
     overrides = sweep_overrides(grid or [], dist or [], n_random, base_seed)
     tasks = make_tasks(base, overrides, [base_seed + i for i in range(n_seeds)])
     keys = list(overrides[0])
@@ -95,15 +94,28 @@ def _run(folder: Path, spec: dict, backend) -> int:
     return 0
 
 
-def _base(scenario: str, sets: list[str], seed: str | None, duration: str | None) -> tuple[str, dict, int]:
-    """(scenario name, base table, base seed): the table every run starts from, validated."""
+class CampaignBase(NamedTuple):
+    """What every run of a campaign starts from: the scenario's name, the --set overrides (the
+    robot's first), the validated base table, its resolved sim.duration_s [s] and the base seed."""
+
+    name: str
+    sets: list[str]
+    table: dict
+    duration_s: float
+    seed: int
+
+
+def _base(scenario: str, sets: list[str] | None, seed: str | None, duration: str | None, robot: str | None,
+          package_path: list[str] | None) -> CampaignBase:
+    """The campaign's CampaignBase from the run options shared by sweep, faults and tune."""
     from legsim.app.campaign_spec import base_table
 
     seed_n, duration_s = _number("--seed", seed, int), _number("--duration", duration, float)
+    sets = [*robot_sets(robot, package_path), *(sets or [])]
     name, raw = read_scenario(scenario)
-    base = base_table(raw, sets, duration_s)
-    cfg = build_robot_config(base)
-    return name, base, cfg.sim.seed if seed_n is None else seed_n
+    table = base_table(raw, sets, duration_s)
+    cfg = build_robot_config(table)
+    return CampaignBase(name, sets, table, cfg.sim.duration_s, cfg.sim.seed if seed_n is None else seed_n)
 
 
 def _spec(kind: str, name: str, base: dict, tasks: list[dict], time_limit: str | None, options: dict, **extra) -> dict:
@@ -155,10 +167,9 @@ def faults_command(
 
     backend = _backend(workers, ray)
     n_seeds, fault_kinds = _count("--seeds", seeds), parse_kinds(kinds)
-    sets = [*robot_sets(robot, package_path), *(sets or [])]
-    name, base, base_seed = _base(scenario, sets, seed, duration)
+    name, sets, base, duration_s, base_seed = _base(scenario, sets, seed, duration, robot, package_path)
     seed_list = [base_seed + i for i in range(n_seeds)]
-    faults = fault_lists(fault_kinds, seed_list, build_robot_config(base).sim.duration_s, base_seed)
+    faults = fault_lists(fault_kinds, seed_list, duration_s, base_seed)
     tasks = make_tasks(base, [{} for _ in fault_kinds], seed_list, faults)
     options = {"seeds": n_seeds, "kinds": fault_kinds, "set": sets, "duration": duration}
     return start_campaign(out, f"faults-{name}", _spec("faults", name, base, tasks, time_limit, options), backend)
@@ -188,8 +199,7 @@ def tune_command(
     if not param:
         raise LegsimInputError("legsim tune needs at least one --param KEY=LOW:HIGH, e.g. control.pid.kp=40:200")
     params, n_trials = [parse_param(p) for p in param], _count("--trials", trials)
-    sets = [*robot_sets(robot, package_path), *(sets or [])]
-    name, base, base_seed = _base(scenario, sets, seed, duration)
+    name, sets, base, _, base_seed = _base(scenario, sets, seed, duration, robot, package_path)
     _check_params(base, params, base_seed)
     options = {"param": param, "objective": metric, "trials": n_trials, "set": sets, "duration": duration}
     spec = _spec("tune", name, base, [], time_limit, options, objective=metric, direction=direction)

@@ -19,14 +19,14 @@ from numba import njit
 from legsim.control.base import JointFeedback, JointReference
 from legsim.control.feedforward import gravity_feedforward, gravity_feedforward_into
 from legsim.core.biped_layout import POINTS_PER_FOOT
-from legsim.core.constants import GRAVITY
 from legsim.core.config import Config
-from legsim.core.errors import SimulationDiverged
+from legsim.core.constants import GRAVITY
 from legsim.core.rotations import body_z_axis
 from legsim.sim.biped_assemble import BipedRig, assemble_biped
 from legsim.sim.biped_metrics import biped_summary
 from legsim.sim.biped_record import write_row
 from legsim.sim.control_io import accumulate_torque, interpolate_reference
+from legsim.sim.stepping import step_to_end
 from legsim.task.balance import center_of_pressure
 
 LOADED_FOOT_N = 1.0  # [N] a foot whose contact forces sum above this belongs to the support polygon
@@ -107,6 +107,7 @@ class BipedLoop:
         self.err_sq, self.err_n = 0.0, 0
         self.cos_tilt = float(np.cos(np.deg2rad(cfg.fall.tilt_deg)))
         self.steps_done = 0
+        self.stop_requested = False  # set from outside to end the run after this step
         self.stance_points = np.ones(len(plant.site_ids), dtype=bool)
         truth = self.truth
         self._row_args = (truth.base_pos_w, truth.base_rpy, plant.data.subtree_com[self.trunk], plant.point_w,
@@ -146,16 +147,8 @@ class BipedLoop:
         return schedule
 
     def run(self, progress) -> tuple[str, str | None]:
-        every = max(1, round(0.1 / self.dt))
-        try:
-            for k in range(self.n_steps):
-                if self._step(k):
-                    return "fell", f"fell at t = {self.fell_at_s:.3f} s"
-                if progress is not None and (k + 1) % every == 0:
-                    progress((k + 1) * self.dt)
-        except SimulationDiverged as err:
-            return "diverged", str(err)
-        return "ok", None
+        """Step to the end, a fall, a stop request or a divergence; returns (status, message)."""
+        return step_to_end(self, progress)
 
     def _step(self, k: int) -> bool:
         plant, t = self.rig.plant, k * self.dt

@@ -30,7 +30,6 @@ from legsim.control.delay import ConstantVelocityPredictor
 from legsim.control.feedforward import gravity_feedforward
 from legsim.control.supervisor import HybridController, SafetyMonitor
 from legsim.core.config import Config
-from legsim.core.errors import SimulationDiverged
 from legsim.core.layout import JOINT_NAMES
 from legsim.core.rotations import body_z_axis, rot_z, world_yaw_rate
 from legsim.core.state import RobotState
@@ -48,12 +47,12 @@ from legsim.sim.metrics import Accumulators, summarize
 from legsim.sim.recorder import Recorder
 from legsim.sim.robot_side import RobotSide
 from legsim.sim.robot_source import own_loop
+from legsim.sim.stepping import step_to_end
 from legsim.task.kinematics import leg_fk, leg_jacobian
 from legsim.task.planner import Plan
 from legsim.task.posture import ALL_STANCE, PosturePlanner
 
 ProgressCallback = Callable[[float], None]
-PROGRESS_EVERY_S = 0.1  # [s] of simulated time between progress callbacks
 
 
 @dataclass
@@ -178,20 +177,11 @@ class Loop:
             self.eso.reset(self.q_prev)
 
     def run(self, progress: ProgressCallback | None) -> tuple[str, str | None]:
-        """Step to the end, a fall or a divergence; returns (status, message)."""
-        progress_every = max(1, round(PROGRESS_EVERY_S / self.dt))
-        try:
-            for k in range(self.n_steps):
-                if self._step(k):
-                    return "fell", f"fell at t = {self.fell_at_s:.3f} s"
-                if progress is not None and (k + 1) % progress_every == 0:
-                    progress((k + 1) * self.dt)
-                if self.stop_requested:
-                    return "ok", f"stopped at t = {(k + 1) * self.dt:.3f} s"
-        except SimulationDiverged as err:
-            return "diverged", str(err)
-        self._record_final()
-        return "ok", None
+        """Step to the end, a fall, a stop request or a divergence; returns (status, message)."""
+        status, message = step_to_end(self, progress)
+        if status == "ok" and message is None:
+            self._record_final()
+        return status, message
 
     def _step(self, k: int) -> bool:
         """One physics step; True if the robot fell."""
