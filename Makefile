@@ -4,7 +4,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test bench clean
+.PHONY: run test bench clean system-deps
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -14,8 +14,12 @@ $(STAMP): pyproject.toml
 run: $(STAMP)  ## trot the default quadruped 10 s and write a run folder under runs/
 	$(BIN)/legsim run
 
-test: $(STAMP)  ## the test suite, on two processes
-	$(BIN)/python -m pytest -n 2
+system-deps:  ## the Debian packages the tests need (chromium, Mesa EGL): installs only what is missing
+	@tools/system-deps.sh
+
+# Mesa EGL is installed by system-deps, so the video test must render rather than skip
+test: $(STAMP) system-deps  ## the test suite, on two processes
+	LEGSIM_REQUIRE_RENDERING=1 $(BIN)/python -m pytest -n 2
 
 bench: $(STAMP)  ## full stack vs bare MuJoCo speed, cost of each joint controller
 	$(BIN)/python benchmarks/bench_sim.py
