@@ -5,9 +5,11 @@ the torque factor, and the `actuator` config table mapped onto the physics param
                 i_d(t_k) = i_c (1 − e^(−t_k/τ)) at the samples t_k = k·dt, and the step's mean
                 (what the driver applies) i_c [1 − (τ/dt) e^(−t_(k−1)/τ) (1 − e^(−dt/τ))]
     PWM:        |V| ≤ duty·V_supply; at stall the torque saturates at Kt·N·duty·V_supply/R
-    hysteresis: play operator of width h on the current: τ = Kt·N·y, the two branches of the τ-i
-                loop h apart in current at every torque above Kt·N·h/2, the torque frozen for the first
-                h of a reversal, pinched to zero torque at zero current
+    hysteresis: Prandtl–Ishlinskii operator on the current, τ = Kt·N·y: with plays of radii r_k and
+                weights w_k (Σ w = 1) the two branches of the τ-i loop are 2 Σ w_k r_k apart in current
+                at every torque beyond the largest radius; one play of radius h/2 (width h) freezes the
+                torque for the first h of a reversal; pinched to zero torque at zero current
+                (physics/hysteresis.py; the operator's own properties: test_hysteresis.py)
 """
 
 import math
@@ -19,6 +21,7 @@ from pydantic import ValidationError
 from legsim.core.config_actuator import ActuatorConfig, JointFrictionConfig
 from legsim.physics.actuator import ActuatorExtras, MotorBank, MotorParams
 from legsim.physics.actuator_params import actuator_extras, friction_params
+from legsim.physics.hysteresis import HysteresisParams
 
 DT = 1e-3  # [s]
 MOTOR = MotorParams(
@@ -63,33 +66,49 @@ def test_pwm_duty_limits_the_voltage(sign):
     assert out.motor_torque[0] == pytest.approx(sign * TORQUE_PER_AMP * 0.95 * 24.0 / 0.6, rel=1e-6)
 
 
-def test_hysteresis_loop_has_width_h():
-    """h = 0.2 A; the command sweeps ±3 A (triangle, 2 mA per step, stall, so the mean current
-    follows within 1 mA after the L/R transient). On the rising and falling branches the current
-    at which the torque crosses ±0.5 and ±1 N·m (above Kt·N·h/2 = 0.11 N·m) differs by h within
-    2 %; right after the reversal at the top the torque stays at its peak until the current has
-    fallen by h (± one 2 mA step); the torque never opposes the current and vanishes with it
-    (|y| ≤ 2|i| within |i| < h/2)."""
-    h = 0.2
-    bank = MotorBank(MOTOR, 1, DT, ActuatorExtras(hysteresis_width_a=h))
+SINGLE_PLAY = HysteresisParams((0.1,), (1.0,))  # h = 0.2 A
+DEFAULT_TABLE = HysteresisParams((0.0, 0.05, 0.1, 0.15, 0.2), (0.2,) * 5)  # 2 Σ w r = 0.2 A
+
+
+def _sweep_loop(hysteresis: HysteresisParams):
+    """(current, torque, ramp length): the command sweeps ±3 A (triangle, 2 mA per step, stall, so
+    the mean current follows within 1 mA after the L/R transient)."""
+    bank = MotorBank(MOTOR, 1, DT, ActuatorExtras(hysteresis=hysteresis))
     ramp = np.arange(0.0, 3.0, 0.002)
     sweep = np.r_[ramp, ramp[::-1], -ramp, -ramp[::-1], ramp]
     current, torque = np.zeros(len(sweep)), np.zeros(len(sweep))
     for k, amps in enumerate(sweep):
         out = bank.step(np.array([amps * TORQUE_PER_AMP]), np.zeros(1))
         current[k], torque[k] = out.current[0], out.motor_torque[0]
-    n = len(ramp)
+    return current, torque, len(ramp)
+
+
+@pytest.mark.parametrize("hysteresis", [SINGLE_PLAY, DEFAULT_TABLE], ids=["single play", "default table"])
+def test_hysteresis_loop_width(hysteresis):
+    """Width 2 Σ w r = 0.2 A for both tables: on the rising and falling branches the current at
+    which the torque crosses ±0.5 and ±1 N·m (beyond the largest radius, 0.2 A) differs by 0.2 A
+    within 2 %; the torque never opposes the current and vanishes with it (|y| ≤ 2|i| within the
+    pinch, |i| < Σ w r = 0.1 A)."""
+    h = 0.2
+    current, torque, n = _sweep_loop(hysteresis)
     falling = slice(n + 10, 3 * n)  # from +3 A down to -3 A
     rising = slice(3 * n + 10, 5 * n)  # from -3 A up to +3 A
     for level in (-1.0, -0.5, 0.5, 1.0):
         i_up = np.interp(level, torque[rising], current[rising])
         i_down = np.interp(level, torque[falling][::-1], current[falling][::-1])
         assert i_up - i_down == pytest.approx(h, rel=0.02)
-    top = n + int(np.argmax(torque[n:2 * n] < torque[n - 1] - 1e-12))  # first step the torque moves
-    assert current[n - 1] - current[top] == pytest.approx(h, abs=0.003)
     assert np.all(torque * current >= 0.0)
     small = np.abs(current) < h / 2
     assert np.all(np.abs(torque[small]) <= 2 * TORQUE_PER_AMP * np.abs(current[small]) + 1e-12)
+
+
+def test_single_play_freezes_the_torque_after_a_reversal():
+    """One play of width h = 0.2 A: right after the reversal at the top the torque stays at its
+    peak until the current has fallen by h (± one 2 mA step)."""
+    h = 0.2
+    current, torque, n = _sweep_loop(SINGLE_PLAY)
+    top = n + int(np.argmax(torque[n:2 * n] < torque[n - 1] - 1e-12))  # first step the torque moves
+    assert current[n - 1] - current[top] == pytest.approx(h, abs=0.003)
 
 
 def test_torque_scale_weakens_the_motor():
@@ -103,12 +122,12 @@ def test_torque_scale_weakens_the_motor():
 
 
 def test_config_defaults_map_onto_the_models():
-    """The defaults: lag 0.5 ms, duty 0.95, h 0.2 A, thermal τ = 3 K/W·60 J/K = 180 s and rated
+    """The defaults: lag 0.5 ms, duty 0.95, five plays 0-0.2 A of equal weight, thermal τ = 3 K/W·60 J/K = 180 s and rated
     70 °C, backlash 0.08° with the reflected rotor inertia, friction 0.35/0.12 N·m + 0.008 N·m·s/rad."""
     rotor = 6.0e-5 * 9.0**2
     assert ActuatorConfig().backlash.enabled is False  # off by default: it needs motor-side encoders
     extras = actuator_extras(ActuatorConfig(backlash={"enabled": True}), rotor)
-    assert (extras.current_lag_s, extras.max_duty, extras.hysteresis_width_a) == (0.0005, 0.95, 0.2)
+    assert (extras.current_lag_s, extras.max_duty, extras.hysteresis) == (0.0005, 0.95, DEFAULT_TABLE)
     assert extras.thermal.time_constant_s == 180.0 and extras.thermal.warn_degc == 70.0
     assert extras.backlash.width_rad == pytest.approx(math.radians(0.08)) and extras.backlash.rotor_inertia == rotor
     friction = friction_params(ActuatorConfig())

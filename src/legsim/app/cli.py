@@ -18,6 +18,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from legsim import __version__
 from legsim.app.cli_biped import study_app
+from legsim.app.cli_hysteresis import analyze_hysteresis_command
 from legsim.app.cli_robots import (
     PackagePathOpt,
     RobotOpt,
@@ -128,7 +129,9 @@ def compare_command(
     return max(EXIT_CODES[r.outcome.status] for r in runs)
 
 
-analyze_app = typer.Typer(add_completion=False, help="Linear analysis of a control loop: margins, step, plots.")
+analyze_app = typer.Typer(
+    add_completion=False, help="Linear analysis of a control loop (margins, step, plots); motor hysteresis from a loop."
+)
 app.add_typer(analyze_app, name="analyze")
 
 
@@ -177,6 +180,7 @@ def analyze_joint_command(
     return 0
 
 
+analyze_app.command("hysteresis")(analyze_hysteresis_command)
 app.add_typer(study_app, name="study")
 
 

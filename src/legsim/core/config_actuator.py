@@ -6,8 +6,10 @@ part is ideal, as without this table).
 Defaults: driver lag 0.5 ms, not the seed's 5 ms (seed 000 §2.3): with 5 ms the default trot
 falls, up to 2 ms it walks as without lag, and FOC current loops close at ~1 kHz and more; joint
 friction 0.35 N·m breakaway, 0.12 N·m + 0.008 N·m·s/rad running (seed 001 §3.2); backlash 0.08°
-(seed 003 §6.4); hysteresis after seed 002 §2.2, which gives no width: 0.2 A is our choice (0.7 %
-of the 28 A limit); thermal: α of copper, rated winding temperature 70 °C (seed 000 §5.2: "85 °C,
+(seed 003 §6.4); hysteresis: a Prandtl–Ishlinskii operator after seed 002 §2.2 (physics/
+hysteresis.py), whose seed gives no loop: a width of 0.2 A is our choice (0.7 % of the 28 A limit),
+as five plays of equal weight with radii evenly from 0 to 0.2 A (the loop's half-width Σ w r =
+0.1 A, as the single 0.2 A play legsim had before, with rounded corners); thermal: α of copper, rated winding temperature 70 °C (seed 000 §5.2: "85 °C,
 rated 70 °C"), R_th and C_th estimates for an A1-class quadruped joint motor (see the fields).
 """
 
@@ -54,10 +56,36 @@ class BacklashConfig(Section):
     width_rad: Num = field(math.radians(0.08), "rad", "total dead band (0.08°, seed 003 §6.4)", gt=0, le=0.2)
 
 
+MAX_PLAYS = 64
+
+
 class HysteresisConfig(Section):
-    enabled: Bool = field(True, "-", "play operator on the torque-current map (seed 002 §2.2)")
-    width_a: Num = field(0.2, "A", "width h of the current-torque loop: a reversal moves the torque after h", ge=0,
-                         le=100)
+    enabled: Bool = field(True, "-", "Prandtl–Ishlinskii operator (a weighted sum of plays) on the torque-current "
+                          "map (seed 002 §2.2)")
+    radii_a: tuple[Num, ...] = field(
+        (0.0, 0.05, 0.1, 0.15, 0.2), "A", "play radii r_k, increasing, >= 0 (0: the reversible part); one radius "
+        "h/2 with weight 1 is a single play of loop width h",
+    )
+    weights: tuple[Num, ...] = field(
+        (0.2, 0.2, 0.2, 0.2, 0.2), "-", "relative play weights w_k >= 0, one per radius, scaled to sum 1 (Kt stays "
+        "motor.kt); the loop is 2*sum(w r) wide in current",
+    )
+
+    @model_validator(mode="after")
+    def _table(self):
+        radii, weights = self.radii_a, self.weights
+        if not 1 <= len(radii) <= MAX_PLAYS or len(weights) != len(radii):
+            raise ValueError(
+                f"actuator.hysteresis.radii_a ({len(radii)} values) and weights ({len(weights)}) must be lists of "
+                f"the same length, 1 to {MAX_PLAYS}"
+            )
+        if radii[0] < 0 or any(b <= a for a, b in zip(radii, radii[1:])) or radii[-1] > 100:
+            raise ValueError(
+                f"actuator.hysteresis.radii_a = {list(radii)} must increase strictly, from >= 0 to <= 100 A"
+            )
+        if min(weights) < 0 or sum(weights) <= 0:
+            raise ValueError(f"actuator.hysteresis.weights = {list(weights)} must be >= 0 with a positive sum")
+        return self
 
 
 class ThermalConfig(Section):

@@ -7,9 +7,9 @@ V = R0·i_d + Ke·N·ω, clipped to ±duty·V_supply (PWM duty limit; the driver
 Motor: L di/dt = V − R i − Ke·N·ω, integrated exactly over the step with V and ω held (zero-order
 hold), so the electrical time constant L/R may be shorter than the step; R = R(T) of the winding
 temperature when the thermal model is on (motor_thermal.py), else R0. The motor torque is
-τ_m = s·Kt·N·y with y = ī, the mean current over the step, or its play operator when hysteresis is
-on (hysteresis.py: a pinched play operator), and s a per-joint torque factor (1; lower it for a
-weakened motor). Without
+τ_m = s·Kt·N·y with y = ī, the mean current over the step, or its torque-making current through
+the Prandtl–Ishlinskii operator when hysteresis is on (hysteresis.py: a sum of plays, pinched at
+zero current), and s a per-joint torque factor (1; lower it for a weakened motor). Without
 backlash the joint gets τ_m and ω is the joint speed; with backlash (backlash.py) ω is the rotor's
 speed, the joint gets τ_m only while the gear is engaged (plus the impulse of an engagement) and a
 free rotor is integrated here; ``prepare`` decides the gear's mode before each mj_step1. N is the
@@ -23,21 +23,20 @@ import numpy as np
 from numba import njit
 
 from legsim.physics.backlash import BacklashParams, engage_or_separate
-from legsim.physics.hysteresis import play, torque_current
+from legsim.physics.hysteresis import NO_HYSTERESIS, HysteresisParams, torque_current
 from legsim.physics.motor_thermal import ThermalParams, thermal_step, winding_resistance
 
 # entries of the parameter array the kernels get
 R0, TORQUE_PER_AMP, EMF_PER_RAD, V_MAX, I_MAX, INDUCTANCE, DT = range(7)
 LAG_ON, LAG_DECAY, LAG_MEAN = range(7, 10)
-HALF_HYSTERESIS = 10
-THERMAL_ON, C_TH, R_TH, T_AMBIENT, T_REFERENCE, ALPHA, T_WARN = range(11, 18)
-BACKLASH_ON, HALF_BAND, ROTOR_J = range(18, 21)
-DECAY, MEAN_WEIGHT = 21, 22  # e^(−dt R0/L) and (L/R0)/dt·(1 − e^(−dt R0/L)): the current step at R0
-N_PARAMS = 23
+THERMAL_ON, C_TH, R_TH, T_AMBIENT, T_REFERENCE, ALPHA, T_WARN = range(10, 17)
+BACKLASH_ON, HALF_BAND, ROTOR_J = range(17, 20)
+DECAY, MEAN_WEIGHT = 20, 21  # e^(−dt R0/L) and (L/R0)/dt·(1 − e^(−dt R0/L)): the current step at R0
+N_PARAMS = 22
 # rows of the state array (rows, n)
-CURRENT, LAGGED, MAGNETISING, TEMPERATURE, ROTOR_ANGLE, ROTOR_SPEED, TORQUE_SCALE = range(7)
-GEAR_SIDE, IMPULSE, APPLIED_PREV, LINK_SPEED_PREV = range(7, 11)  # backlash: mode 0/±1, [N·m], [N·m], [rad/s]
-N_STATE = 11
+CURRENT, LAGGED, TEMPERATURE, ROTOR_ANGLE, ROTOR_SPEED, TORQUE_SCALE = range(6)
+GEAR_SIDE, IMPULSE, APPLIED_PREV, LINK_SPEED_PREV = range(6, 10)  # backlash: mode 0/±1, [N·m], [N·m], [rad/s]
+N_STATE = 10
 # rows of the float output array and of the flag array
 OUT_TORQUE, OUT_VOLTAGE, OUT_CURRENT, OUT_POWER, OUT_MOTOR_TORQUE, OUT_CURRENT_CMD = range(6)
 FLAG_SATURATED, FLAG_OVERHEATED = range(2)
@@ -69,12 +68,12 @@ class MotorParams:
 @dataclass(frozen=True)
 class ActuatorExtras:
     """The drive train's non-idealities; the defaults are the ideal driver and motor. current_lag_s
-    τ_d [s] (0: none), max_duty (|V| ≤ max_duty·V_supply), hysteresis_width_a h [A] (0: none),
-    thermal and backlash models (None: off)."""
+    τ_d [s] (0: none), max_duty (|V| ≤ max_duty·V_supply), hysteresis, thermal and backlash
+    models (None: off)."""
 
     current_lag_s: float = 0.0
     max_duty: float = 1.0
-    hysteresis_width_a: float = 0.0
+    hysteresis: HysteresisParams | None = None
     thermal: ThermalParams | None = None
     backlash: BacklashParams | None = None
 
@@ -104,11 +103,14 @@ class MotorBank:
     ``lagged_current`` (the driver's lagged current command at the end of the step) [A],
     ``temperature_degc``, ``rotor_angle`` [rad] and ``rotor_speed`` [rad/s] (joint units; backlash
     only), ``gear_side`` (backlash: 0 free, ±1 engaged), ``torque_scale`` [-] (1 nominal),
-    ``overheat_onsets`` (times each motor crossed the rated temperature upwards)."""
+    ``overheat_onsets`` (times each motor crossed the rated temperature upwards), ``plays_a``
+    (n, K) the hysteresis operator's play states [A]."""
 
     def __init__(self, params: MotorParams, n: int, dt: float, extras: ActuatorExtras = ActuatorExtras()):
         self.params, self.extras, self.dt = params, extras, dt
         self._params = _parameter_array(params, extras, dt)
+        self._hysteresis = NO_HYSTERESIS if extras.hysteresis is None else extras.hysteresis.table()
+        self.plays_a = np.zeros((n, self._hysteresis.radii_a.shape[0]))
         self._state = np.zeros((N_STATE, n))
         self._out = np.zeros((6, n))
         self._flags = np.zeros((2, n), dtype=np.bool_)
@@ -129,6 +131,7 @@ class MotorBank:
         (zero if not given)."""
         s = self._state
         s[:] = 0.0
+        self.plays_a[:] = 0.0
         s[TORQUE_SCALE] = 1.0
         thermal = self.extras.thermal
         s[TEMPERATURE] = thermal.ambient_degc + thermal.initial_rise_k if thermal is not None else np.nan
@@ -151,7 +154,7 @@ class MotorBank:
         """Advance the motors one step with the driver bypassed; voltage, joint_speed: (n,) ->
         (motor torque [N·m], mean current [A]), views into ``output``."""
         _apply_voltage(np.asarray(voltage, float), np.asarray(joint_speed, float), self._params, self._state,
-                       self._out, self._flags, self.overheat_onsets)
+                       self._out, self._flags, self.overheat_onsets, self._hysteresis, self.plays_a)
         return self.output.motor_torque, self.output.current
 
     def step(self, torque_cmd: np.ndarray, joint_speed: np.ndarray) -> MotorOutput:
@@ -159,7 +162,7 @@ class MotorBank:
         [rad/s]; no transmission, so ``torque`` = ``motor_torque``. The returned MotorOutput is
         reused (overwritten) by the next call."""
         _bank_step(np.asarray(torque_cmd, float), np.asarray(joint_speed, float), self._params, self._state,
-                   self._out, self._flags, self.overheat_onsets)
+                   self._out, self._flags, self.overheat_onsets, self._hysteresis, self.plays_a)
         return self.output
 
     def prepare(self, qpos, qpos_idx, qvel, dof_idx, armature) -> None:
@@ -176,7 +179,7 @@ class MotorBank:
         and the number of motors whose voltage saturated. Outputs are in ``self.output``."""
         energy, saturated = _drive(
             torque_cmd, qvel, dof_idx, ctrl, actuator_ids, passive, bias, smooth, self._params, self._state,
-            self._out, self._flags, self.overheat_onsets,
+            self._out, self._flags, self.overheat_onsets, self._hysteresis, self.plays_a,
         )
         return energy, int(saturated)
 
@@ -193,7 +196,6 @@ def _parameter_array(params: MotorParams, extras: ActuatorExtras, dt: float) -> 
     if extras.current_lag_s > 0:
         decay = np.exp(-dt / extras.current_lag_s)
         p[LAG_ON], p[LAG_DECAY], p[LAG_MEAN] = 1.0, decay, extras.current_lag_s / dt * (1.0 - decay)
-    p[HALF_HYSTERESIS] = extras.hysteresis_width_a / 2
     thermal = extras.thermal
     if thermal is not None:
         p[THERMAL_ON], p[C_TH], p[R_TH] = 1.0, thermal.thermal_capacitance, thermal.thermal_resistance
@@ -207,18 +209,19 @@ def _parameter_array(params: MotorParams, extras: ActuatorExtras, dt: float) -> 
 
 @njit(cache=True)
 def _drive(
-    torque_cmd, qvel, dof_idx, ctrl, actuator_ids, passive, bias, smooth, p, state, out, flags, onsets,
+    torque_cmd, qvel, dof_idx, ctrl, actuator_ids, passive, bias, smooth, p, state, out, flags, onsets, hyst, plays,
 ):
     """Driver, motor and gear for the joints at ``dof_idx``; writes the outputs, ctrl
-    (joint torques) and smooth = passive - bias + actuation (nv,). Returns (energy drawn [J],
-    saturated count)."""
+    (joint torques) and smooth = passive - bias + actuation (nv,). hyst: the PlayTable, plays (n, K)
+    its states. Returns (energy drawn [J], saturated count)."""
     smooth[:] = passive - bias
     backlash = p[BACKLASH_ON] > 0.0
     energy = 0.0
     for j in range(torque_cmd.shape[0]):
         dof = dof_idx[j]
         speed = state[ROTOR_SPEED, j] if backlash else qvel[dof]
-        _motor(j, _driver(j, torque_cmd[j], speed, p, state, out, flags), speed, p, state, out, flags, onsets)
+        _motor(j, _driver(j, torque_cmd[j], speed, p, state, out, flags), speed, p, state, out, flags, onsets,
+               hyst, plays[j])
         torque = out[OUT_MOTOR_TORQUE, j]
         applied = torque
         if backlash:
@@ -262,16 +265,17 @@ def _prepare(qpos, qpos_idx, qvel, dof_idx, armature, p, state):
 
 
 @njit(cache=True)
-def _bank_step(torque_cmd, speed, p, state, out, flags, onsets):
+def _bank_step(torque_cmd, speed, p, state, out, flags, onsets, hyst, plays):
     for j in range(torque_cmd.shape[0]):
-        _motor(j, _driver(j, torque_cmd[j], speed[j], p, state, out, flags), speed[j], p, state, out, flags, onsets)
+        _motor(j, _driver(j, torque_cmd[j], speed[j], p, state, out, flags), speed[j], p, state, out, flags, onsets,
+               hyst, plays[j])
         out[OUT_TORQUE, j] = out[OUT_MOTOR_TORQUE, j]
 
 
 @njit(cache=True)
-def _apply_voltage(voltage, speed, p, state, out, flags, onsets):
+def _apply_voltage(voltage, speed, p, state, out, flags, onsets, hyst, plays):
     for j in range(voltage.shape[0]):
-        _motor(j, voltage[j], speed[j], p, state, out, flags, onsets)
+        _motor(j, voltage[j], speed[j], p, state, out, flags, onsets, hyst, plays[j])
         out[OUT_TORQUE, j] = out[OUT_MOTOR_TORQUE, j]
 
 
@@ -291,9 +295,10 @@ def _driver(j, torque_cmd, speed, p, state, out, flags):
 
 
 @njit(cache=True, inline="always")
-def _motor(j, voltage, speed, p, state, out, flags, onsets):
-    """Exact zero-order-hold step of L di/dt = V - R i - Ke N ω for motor j, then hysteresis,
-    torque, power and winding temperature; writes state and outputs."""
+def _motor(j, voltage, speed, p, state, out, flags, onsets, hyst, plays):
+    """Exact zero-order-hold step of L di/dt = V - R i - Ke N ω for motor j, then hysteresis
+    (PlayTable hyst, the motor's play states plays (K,) [A]), torque, power and winding
+    temperature; writes state and outputs."""
     thermal = p[THERMAL_ON] > 0.0
     resistance, decay, mean_weight = p[R0], p[DECAY], p[MEAN_WEIGHT]
     if thermal:
@@ -304,10 +309,7 @@ def _motor(j, voltage, speed, p, state, out, flags, onsets):
     steady = (voltage - p[EMF_PER_RAD] * speed) / resistance
     mean = steady + (state[CURRENT, j] - steady) * mean_weight
     state[CURRENT, j] = steady + (state[CURRENT, j] - steady) * decay
-    magnetising = mean
-    if p[HALF_HYSTERESIS] > 0.0:
-        state[MAGNETISING, j] = play(mean, state[MAGNETISING, j], p[HALF_HYSTERESIS])
-        magnetising = torque_current(mean, state[MAGNETISING, j], p[HALF_HYSTERESIS])
+    magnetising = torque_current(hyst, mean, plays)
     out[OUT_VOLTAGE, j], out[OUT_CURRENT, j], out[OUT_POWER, j] = voltage, mean, voltage * mean
     out[OUT_MOTOR_TORQUE, j] = state[TORQUE_SCALE, j] * p[TORQUE_PER_AMP] * magnetising
     if thermal:

@@ -3,6 +3,7 @@
 from legsim.core.config_actuator import ActuatorConfig
 from legsim.physics.actuator import ActuatorExtras
 from legsim.physics.backlash import BacklashParams
+from legsim.physics.hysteresis import HysteresisParams
 from legsim.physics.joint_friction import FrictionParams
 from legsim.physics.motor_thermal import ThermalParams
 
@@ -16,7 +17,7 @@ def actuator_extras(cfg: ActuatorConfig, reflected_rotor_inertia: float) -> Actu
     return ActuatorExtras(
         current_lag_s=driver.current_lag_s if driver.enabled else 0.0,
         max_duty=driver.max_duty if driver.enabled else 1.0,
-        hysteresis_width_a=hyst.width_a if hyst.enabled else 0.0,
+        hysteresis=HysteresisParams(hyst.radii_a, hyst.weights) if hyst.enabled else None,
         thermal=ThermalParams(
             thermal_resistance=thermal.thermal_resistance,
             thermal_capacitance=thermal.thermal_capacitance,

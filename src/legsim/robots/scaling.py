@@ -5,7 +5,7 @@ and L0, m0 the default robot's, the trunk stands ``foot radius − hip z + 0.625
 default's 0.27 m on 0.4 m legs), steps 0.15 L high and at most 0.4 L long, at 2.5 Hz·√(L0/L),
 with the Raibert gain 0.03 s·√(L/L0) (time scales as √(L/g)).
 Gains: joint torques scale as m g L, so kp scales as s = (m L)/(m0 L0) and kd as s·√(L/L0);
-the joint friction torques and the hysteresis width (with the default motor's Kt·N) scale as s.
+the joint friction torques and the hysteresis play radii (with the default motor's Kt·N) scale as s.
 Motors: legsim's DC motor (motor.*, robot.gear_ratio defaults) with the current limit that gives
 the file's smallest effort limit, τ = Kt·N·I_max, and the supply voltage that gives its smallest
 velocity limit as the no-load speed, ω0 = V/(Ke·N): one motor model for all twelve joints,
@@ -55,7 +55,7 @@ def scaled_defaults(mass_kg: float, leg_m: float, foot_radius_m: float, hip_z_m:
                 "coulomb_torque": _scaled(friction.coulomb_torque, s),
                 "viscous": _scaled(friction.viscous, s * time_scale),
             },
-            "hysteresis": {"width_a": _scaled(HysteresisConfig().width_a, s)},
+            "hysteresis": {"radii_a": _scaled(HysteresisConfig().radii_a, s)},
         },
     }
 
