@@ -200,6 +200,46 @@ def test_material_packs():
     assert all(defaults[key] == value for key, value in load_material("concrete").items() if key in defaults)
 
 
+PACK_TROT_S = 3.0  # [s] the default trot (0.5 m/s after a 1 s ramp) on each pack
+
+
+@pytest.fixture(scope="module")
+def pack_trots():
+    """Summary of the default trot, PACK_TROT_S long, on each material pack (same seed)."""
+    from legsim.app.scenarios import load_config
+    from legsim.sim.loop import run
+
+    summaries = {}
+    for name in MATERIALS:
+        _, cfg = load_config("default", [f'terrain.material="{name}"'], None, PACK_TROT_S)
+        summaries[name] = run(cfg, np.random.default_rng(cfg.sim.seed)).summary
+    return summaries
+
+
+def test_material_packs_walk_and_slip_in_order(pack_trots):
+    """On every pack but ice the default trot walks the 3 s: no fall, no safety stop, roll and
+    pitch under 15°, within 15 % of concrete's distance. The feet slide more the less grip and
+    the softer the ground (summary foot_slip_m, same command and seed): ice (μd 0.05) > mud
+    (0.3, k 1e4 N/m) > grass (0.45, 2e4 N/m) > concrete (0.8, 1.2e5 N/m) — ice even though its
+    run may end early in a fall (test below)."""
+    for name, s in pack_trots.items():
+        if name == "ice":
+            continue
+        assert s["status"] == "ok" and s["safety_events"] == [], name
+        assert s["roll_max_deg"] < 15.0 and s["pitch_max_deg"] < 15.0, name
+        assert s["distance_m"] == pytest.approx(pack_trots["concrete"]["distance_m"], rel=0.15), name
+    slip = {name: pack_trots[name]["foot_slip_m"] for name in ("ice", "mud", "grass", "concrete")}
+    print("foot slip [m]", slip)
+    assert slip["ice"] > slip["mud"] > slip["grass"] > slip["concrete"]
+
+
+@pytest.mark.xfail(strict=True, reason="the default trot is not controlled on ice (μd 0.05): it falls at 1.3 s "
+                   "(seed 0; seeds 1 and 3 survive 6 s rolling 33-39°), also at 0.1-0.2 m/s and trotting in place")
+def test_default_trot_walks_on_ice(pack_trots):
+    s = pack_trots["ice"]
+    assert s["status"] == "ok" and s["roll_max_deg"] < 15.0 and s["pitch_max_deg"] < 15.0
+
+
 # -- MuJoCo's geometry matches ours ---------------------------------------------------------------
 def _ray_heights(terrain, xy: np.ndarray) -> np.ndarray:
     """Ground heights seen by MuJoCo: mj_ray straight down from 2 m onto the terrain's geoms."""
