@@ -258,7 +258,10 @@ class HybridConfig(Section):
 
 
 class EsoConfig(Section):
-    bandwidth_hz: Num = field(40.0, "Hz", "bandwidth of the ESO that estimates joint velocity", gt=0)
+    bandwidth_hz: Num = field(
+        80.0, "Hz", "bandwidth of the ESO that estimates joint velocity (at 40 Hz its lag makes the default "
+        "trot's joint loops ring)", gt=0,
+    )
 
 
 class SafetyConfig(Section):
