@@ -146,7 +146,8 @@ def test_oustaloup_is_the_band_limited_fractional_derivative(trot_5s):
 def test_adaptive_smc_tracks_better(trot_5s):
     """control.smc.adaptive: k2 grows from 5 by γ|s| where the sliding variable stays large, so the
     joints track at least 5 % better than with the fixed k2 = 5 (measured −10 %)."""
-    fixed, adaptive = trot_5s("control.joint=smc").summary, trot_5s("control.joint=smc", "control.smc.adaptive=true").summary
+    fixed = trot_5s("control.joint=smc").summary
+    adaptive = trot_5s("control.joint=smc", "control.smc.adaptive=true").summary
     assert adaptive["joint_rmse_rad"] < 0.95 * fixed["joint_rmse_rad"]
 
 

@@ -21,7 +21,9 @@ def analyze_hysteresis_command(
     loop: Annotated[Path, typer.Argument(help="CSV with a header and the columns current_a [A], torque_nm [N*m].")],
     radii: Annotated[
         Optional[str],
-        typer.Option(metavar="A,A,...", help="Play radii, increasing, >= 0 (default: 8 evenly from 0 to 0.1 x max |current|)."),
+        typer.Option(
+            metavar="A,A,...", help="Play radii, increasing, >= 0 (default: 8 evenly from 0 to 0.1 x max |current|)."
+        ),
     ] = None,
 ) -> int:
     """Fit the play weights and the torque constant Kt*N to the record; print them, the fit's
@@ -63,7 +65,9 @@ def read_loop(path: Path) -> tuple[np.ndarray, np.ndarray]:
         try:
             values[k] = float(current), float(torque)
         except (TypeError, ValueError):
-            raise LegsimInputError(f"LOOP {str(path)!r} line {line}: {current!r}, {torque!r} are not two numbers") from None
+            raise LegsimInputError(
+                f"LOOP {str(path)!r} line {line}: {current!r}, {torque!r} are not two numbers"
+            ) from None
     if not np.isfinite(values).all():
         raise LegsimInputError(f"LOOP {str(path)!r}: every current and torque must be finite")
     return values[:, 0], values[:, 1]

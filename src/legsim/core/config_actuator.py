@@ -9,8 +9,9 @@ friction 0.35 N·m breakaway, 0.12 N·m + 0.008 N·m·s/rad running (seed 001 §
 (seed 003 §6.4); hysteresis: a Prandtl–Ishlinskii operator after seed 002 §2.2 (physics/
 hysteresis.py), whose seed gives no loop: a width of 0.2 A is our choice (0.7 % of the 28 A limit),
 as five plays of equal weight with radii evenly from 0 to 0.2 A (the loop's half-width Σ w r =
-0.1 A, as the single 0.2 A play legsim had before, with rounded corners); thermal: α of copper, rated winding temperature 70 °C (seed 000 §5.2: "85 °C,
-rated 70 °C"), R_th and C_th estimates for an A1-class quadruped joint motor (see the fields).
+0.1 A, as the single 0.2 A play legsim had before, with rounded corners); thermal: α of copper,
+rated winding temperature 70 °C (seed 000 §5.2: "85 °C, rated 70 °C"), R_th and C_th estimates
+for an A1-class quadruped joint motor (see the fields).
 """
 
 import math
