@@ -22,7 +22,7 @@ from legsim.app.scenarios import load_config
 from legsim.core.config import MotorConfig, RobotConfig
 from legsim.core.config_bus import BusesConfig
 from legsim.core.errors import LegsimInputError
-from legsim.realism.bus import BLOCK, BusChannel, gilbert_elliott_transitions
+from legsim.realism.bus import BLOCK, BusChannel, gilbert_elliott_transitions, mean_age_s
 from legsim.realism.payload import INT16_MAX, encode_into, encoding_code
 
 DT = 1e-3  # [s] physics step
@@ -256,6 +256,52 @@ def test_normal_jitter_is_clipped_normal():
     assert abs(np.std(delays) - expected_std) <= 3.0 * sigma_us / math.sqrt(2 * n) + 0.5
 
 
+SLOW_CAN = {"delay_s": 4.3e-3, "jitter_s": 7.7e-3, "jitter_kind": "gamma", "jitter_sd_s": 2.1e-3}  # seed 003 §6.2
+
+
+def test_gamma_jitter_has_the_seed_003_mean_spread_and_worst_case():
+    """jitter_kind gamma: d ~ Gamma(k = (4.3/2.1)², θ = 2.1²/4.3 ms) cut at 12 ms, polled every
+    10 µs (ceil(d) to 10 µs). Mean 4.3 ms and standard deviation 2.1 ms within 3 sampling σ (the
+    cut at 12 ms removes 0.4 % of the tail: mean −0.01 ms), none above 12 ms or below 0, and
+    Kolmogorov-Smirnov on the observed delays − 5 µs against the gamma (p > 0.001)."""
+    n, k, theta_ms = 1500, (4.3 / 2.1) ** 2, 2.1**2 / 4.3
+    channel = BusChannel(1, np.random.default_rng(13), **SLOW_CAN)
+    delays_ms = np.empty(n)
+    for i in range(n):  # message i alone on the bus, sent at i·20 ms
+        channel.send(i * 0.02, np.array([i + 1.0]))
+        tick = 0
+        while channel.receive(i * 0.02 + tick * 1e-5)[0] != i + 1.0:
+            tick += 1
+        delays_ms[i] = tick * 1e-2
+    print(f"gamma CAN delays: mean {delays_ms.mean():.3f} ms, sd {delays_ms.std():.3f} ms, max {delays_ms.max():.2f} ms")
+    assert 0.0 <= delays_ms.min() and delays_ms.max() <= 12.0
+    assert abs(delays_ms.mean() - 0.005 - 4.3) <= 3.0 * 2.1 / math.sqrt(n) + 0.01
+    assert abs(delays_ms.std() - 2.1) <= 3.0 * 2.1 / math.sqrt(2 * n) + 0.05
+    cut = stats.gamma(k, scale=theta_ms)
+    assert stats.kstest(delays_ms[delays_ms < 11.99] - 0.005, lambda x: cut.cdf(x) / cut.cdf(12.0)).pvalue > 1e-3
+
+
+def test_mean_age_counts_the_queue_behind_slow_messages():
+    """mean_age_s: a message sent every 1 ms step, the receiver polled every step. Fixed delays:
+    ceil(d/dt) steps (0.3 ms -> 1 ms, the default CAN 1.2 ± 0.2 ms -> 2 ms). Seed 003's gamma CAN:
+    the age of the newest message seen, with the FIFO arrival a_k = max_(i ≤ k)(t_i + d_i) and a
+    message seen at the first step ≥ a_k, recomputed here in numpy from 200 000 independent gamma
+    draws: within 0.1 ms of the bus model's own measurement (≈ 6.0 ms, not 4.3 + 0.5)."""
+    buses = BusesConfig()
+    assert mean_age_s(buses.joint_state, DT) == pytest.approx(1e-3, abs=1e-12)
+    assert mean_age_s(buses.command, DT) == pytest.approx(2e-3, abs=1e-12)
+    rng = np.random.default_rng(5)
+    d_ms = np.minimum(rng.gamma((4.3 / 2.1) ** 2, 2.1**2 / 4.3, 200_000), 12.0)
+    arrival_ms = np.maximum.accumulate(np.arange(len(d_ms)) + d_ms)
+    steps = np.arange(20, len(d_ms) - 20)
+    newest = np.searchsorted(np.ceil(arrival_ms - 1e-9), steps, side="right") - 1
+    expected_ms = float(np.mean(steps - newest))
+    measured_ms = 1e3 * mean_age_s(BusesConfig.model_validate({"command": SLOW_CAN}).command, DT)
+    print(f"slow CAN mean age: bus model {measured_ms:.3f} ms, numpy {expected_ms:.3f} ms")
+    assert measured_ms == pytest.approx(expected_ms, abs=0.1)
+    assert mean_age_s(BusesConfig.model_validate({"command": {"enabled": False}}).command, DT) == 0.0
+
+
 def test_large_jitter_keeps_order_and_bounds():
     """3 ± 2.5 ms at 1 kHz: drawn arrivals would overtake; delivered ones stay in order, and every
     message seen is seen within [ceil(0.5), ceil(5.5)] = [1, 6] steps of its send."""
@@ -356,6 +402,9 @@ def test_partial_override_keeps_the_channel_defaults():
     ({"imu": {"scale": [1e-3, 1e-3]}}, "buses.imu.scale"),
     ({"command": {"scale": -1.0}}, "buses.command.scale"),
     ({"command": {"delay": 1e-3}}, "delay"),
+    ({"command": {"jitter_sd_s": 1e-3}}, "buses.command.jitter_sd_s"),
+    ({"command": {"jitter_kind": "gamma"}}, "jitter_sd_s"),
+    ({"command": {"jitter_kind": "gamma", "jitter_sd_s": 1e-3, "jitter_s": 0.0}}, "jitter_kind = \"gamma\" needs"),
 ])
 def test_bad_bus_config_names_the_key(raw, words):
     with pytest.raises(ValidationError, match=words.replace(".", r"\.")):

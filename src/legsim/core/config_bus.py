@@ -9,6 +9,12 @@ Three channels between plant and controller (seed 002 §5.1), each a realism.bus
 
 Loss defaults to 0 (a `can_loss` fault raises it, seed 002 §5.3: 10 %), lost data is held. Delays
 quantise up to the physics step: a message sent at t is seen at the first step with time ≥ t + delay.
+
+Jitter: uniform or clipped normal around delay_s (symmetric, within ±jitter_s), or "gamma": a
+delay that is never negative and has a long upper tail, as measured on a loaded CAN bus (seed 003
+§6.2: mean 4.3 ms, standard deviation 2.1 ms, worst case 12 ms, which no symmetric spread around
+4.3 ms can give): Gamma with mean delay_s and standard deviation jitter_sd_s, cut at
+delay_s + jitter_s (the scenario `slow_bus`).
 """
 
 from typing import ClassVar, Literal
@@ -26,10 +32,16 @@ class BusConfig(Section):
 
     enabled: Bool = field(True, "-", "model this bus; false: ideal (no delay, loss or quantisation)")
     delay_s: Num = field(0.0, "s", "mean transport delay", ge=0, le=1)
-    jitter_s: Num = field(0.0, "s", "delay spread: delays lie in [delay - jitter, delay + jitter]", ge=0, le=1)
-    jitter_kind: Literal["uniform", "normal"] = field(
-        "uniform", "-", "jitter distribution: uniform on +-jitter, or normal with sigma = jitter/3 clipped to +-jitter"
+    jitter_s: Num = field(
+        0.0, "s", "delay spread: delays lie in [delay - jitter, delay + jitter] (gamma: in [0, delay + jitter])",
+        ge=0, le=1,
     )
+    jitter_kind: Literal["uniform", "normal", "gamma"] = field(
+        "uniform", "-",
+        "jitter distribution: uniform on +-jitter; normal with sigma = jitter/3 clipped to +-jitter; "
+        "gamma with mean delay_s and sd jitter_sd_s, cut at delay + jitter",
+    )
+    jitter_sd_s: Num = field(0.0, "s", "gamma jitter: standard deviation of the delay (other kinds: 0)", ge=0, le=1)
     loss_prob: Num = field(0.0, "-", "independent loss probability per message (Good state)", ge=0, le=1)
     burst_fraction: Num = field(
         0.0, "-", "Gilbert-Elliott: stationary share of messages sent in the Bad state; 0: no bursts", ge=0, lt=1
@@ -45,8 +57,7 @@ class BusConfig(Section):
 
     @model_validator(mode="after")
     def _consistent(self):
-        if self.jitter_s > self.delay_s:
-            raise ValueError(f"{self.key}.jitter_s = {self.jitter_s:g} s must not exceed delay_s = {self.delay_s:g} s")
+        self._check_jitter()
         if self.burst_fraction > self.burst_mean_length / (self.burst_mean_length + 1.0):
             raise ValueError(
                 f"{self.key}.burst_fraction = {self.burst_fraction:g} needs bursts longer than "
@@ -61,6 +72,18 @@ class BusConfig(Section):
         if isinstance(self.scale, tuple) and self.payload_values is not None and len(scales) != self.payload_values:
             raise ValueError(f"{self.key}.scale needs one number or {self.payload_values} (one per payload value)")
         return self
+
+    def _check_jitter(self) -> None:
+        if self.jitter_kind != "gamma":
+            if self.jitter_sd_s > 0:
+                raise ValueError(f'{self.key}.jitter_sd_s applies to jitter_kind = "gamma" only '
+                                 f'(got jitter_kind = "{self.jitter_kind}")')
+            if self.jitter_s > self.delay_s:
+                raise ValueError(f"{self.key}.jitter_s = {self.jitter_s:g} s must not exceed delay_s = {self.delay_s:g} s")
+        elif not (self.delay_s > 0 and self.jitter_sd_s > 0 and self.jitter_s > 0):
+            raise ValueError(f'{self.key}: jitter_kind = "gamma" needs delay_s (the mean), jitter_sd_s (the standard '
+                             f"deviation) and jitter_s (worst case - mean) > 0, got {self.delay_s:g}, "
+                             f"{self.jitter_sd_s:g}, {self.jitter_s:g} s")
 
 
 GYRO_SCALE = 1e-3  # [rad/s per count]: ±32.8 rad/s (±1880 deg/s) full scale

@@ -12,7 +12,10 @@ every comparison is exact integer arithmetic, free of float drift (the loop's t 
 
     t + d,  d = delay + extra + jitter·u,  delivered at max(t + d, delivery of the previous message)
 
-u ∈ [−1, 1] uniform, or normal with σ = 1/3 clipped to ±1; d rounded to the ns. The bus is first
+u ∈ [−1, 1] uniform, or normal with σ = 1/3 clipped to ±1; or, for "gamma" jitter, u = (G − delay)/jitter
+with G ~ Gamma(k, θ), k = (delay/σ_d)², θ = σ_d²/delay (mean delay, standard deviation σ_d =
+jitter_sd_s) clipped to [0, delay + jitter], so that d ∈ [0, delay + jitter] with a long upper tail
+(seed 003 §6.2's CAN: mean 4.3 ms, σ 2.1 ms, worst 12 ms); d rounded to the ns. The bus is first
 in, first out: a later message never overtakes an earlier one; one due before the previous
 message waits for it and arrives together with it (the receiver then sees the newer). While extra
 is constant this never makes a delay exceed delay + extra + jitter (the previous message was sent
@@ -50,7 +53,7 @@ from legsim.realism.payload import encode_into, encoding_code, scale_vector
 BLOCK = 4096  # sends per pre-drawn block of random numbers
 CAPACITY = 2048  # messages in flight: 1 s of extra delay at 1 kHz plus margin
 POLICIES = ("hold", "zero")
-JITTER_KINDS = ("uniform", "normal")
+JITTER_KINDS = ("uniform", "normal", "gamma")
 
 # state (int64) layout
 HEAD, COUNT, BAD, COLUMN, DELAY_NS, EXTRA_NS, JITTER_NS, ENCODING, POLICY, TIMEOUT_NS, HAS_GOOD, \
@@ -64,22 +67,26 @@ ZERO = 1  # POLICIES.index("zero")
 class BusChannel:
     """n values per message. rng: the channel's own Generator (e.g. a child of the run's).
     initial: scalar or (n,), the output before the first good message. delay_s, jitter_s [s]
-    (jitter ≤ delay); jitter_kind "uniform" | "normal"; loss_prob, burst_fraction,
+    (jitter ≤ delay, but for gamma); jitter_kind "uniform" | "normal" | "gamma"; jitter_sd_s [s]
+    the gamma delay's standard deviation (gamma only); loss_prob, burst_fraction,
     burst_loss_prob [-]; burst_mean_length [messages] ≥ 1; policy "hold" | "zero"; timeout_s [s]
     (zero only; 0 off); encoding "int16" | "float32" | "none", scale scalar or (n,) per int16
     count; capacity: messages in flight (one more is dropped and counted as overflowed).
     The defaults are an ideal channel: a message is delivered at the time it is sent."""
 
     def __init__(self, n: int, rng: np.random.Generator, *, initial=0.0, delay_s=0.0, jitter_s=0.0,
-                 jitter_kind="uniform", loss_prob=0.0, burst_fraction=0.0, burst_mean_length=1.0,
+                 jitter_kind="uniform", jitter_sd_s=0.0, loss_prob=0.0, burst_fraction=0.0, burst_mean_length=1.0,
                  burst_loss_prob=1.0, policy="hold", timeout_s=0.0, encoding="none", scale=1.0,
                  capacity=CAPACITY, name="bus"):
         self.name, self.rng = name, rng
         self.configured_loss_prob = _probability(name, "loss_prob", loss_prob)  # to restore after a fault
-        if not 0.0 <= jitter_s <= delay_s:
-            raise ValueError(f"{name}: jitter_s = {jitter_s:g} s must lie in [0, delay_s = {delay_s:g} s]")
         if jitter_kind not in JITTER_KINDS or policy not in POLICIES:
             raise ValueError(f"{name}: jitter_kind must be one of {JITTER_KINDS}, policy one of {POLICIES}")
+        self._gamma = _gamma_shape_scale(name, delay_s, jitter_s, jitter_sd_s) if jitter_kind == "gamma" else None
+        if self._gamma is None and not (0.0 <= jitter_s <= delay_s and jitter_sd_s == 0.0):
+            raise ValueError(f"{name}: jitter_s = {jitter_s:g} s must lie in [0, delay_s = {delay_s:g} s] "
+                             f"(jitter_sd_s = {jitter_sd_s:g} s: gamma jitter only)")
+        self._delay_s, self._jitter_s = float(delay_s), float(jitter_s)
         if timeout_s < 0 or (timeout_s > 0 and policy != "zero"):
             raise ValueError(f"{name}: timeout_s = {timeout_s:g} s must be >= 0 and needs policy 'zero'")
         self.jitter_kind = jitter_kind
@@ -166,7 +173,12 @@ class BusChannel:
         rand = self._rand
         self.rng.random(out=rand[0])
         self.rng.random(out=rand[1])
-        if self.jitter_kind == "uniform":
+        if self._gamma is not None:  # u = (clip(G, 0, delay + jitter) − delay)/jitter
+            rand[2] = self.rng.gamma(*self._gamma, size=rand.shape[1])
+            np.clip(rand[2], 0.0, self._delay_s + self._jitter_s, out=rand[2])
+            rand[2] -= self._delay_s
+            rand[2] /= self._jitter_s
+        elif self.jitter_kind == "uniform":
             self.rng.random(out=rand[2])
             rand[2] *= 2.0
             rand[2] -= 1.0
@@ -175,6 +187,26 @@ class BusChannel:
             rand[2] /= 3.0
             np.clip(rand[2], -1.0, 1.0, out=rand[2])
         self._state[COLUMN] = 0
+
+
+AGE_MESSAGES = 4096  # messages of the measurement in mean_age_s
+AGE_SEED = 0  # its own Generator: measuring a bus never draws from the run's
+
+
+def mean_age_s(section, step_s: float, messages: int = AGE_MESSAGES) -> float:
+    """The mean age [s] of what a receiver polled every step_s [s] sees of a sender that sends
+    every step, on the channel ``section`` (a core.config_bus.BusConfig: its delay and jitter,
+    loss left out), measured on the channel model itself (quantisation to the step and the first
+    in, first out queue included): age = t - (send time of the latest message seen), averaged from
+    the first delivery on. Deterministic (AGE_SEED). E.g. 0.3 ms at 1 ms steps: 1 step; seed 003's
+    gamma CAN (mean 4.3 ms, σ 2.1 ms): ≈ 6.0 ms, the queue behind slow messages adding ≈ 1.2 ms."""
+    if not section.enabled:
+        return 0.0
+    channel = BusChannel(1, np.random.default_rng(AGE_SEED), initial=-1.0, delay_s=section.delay_s,
+                         jitter_s=section.jitter_s, jitter_kind=section.jitter_kind, jitter_sd_s=section.jitter_sd_s)
+    seen = np.array([channel.transfer(k * step_s, np.array([float(k)]))[0] for k in range(messages)])
+    delivered = seen >= 0.0
+    return float(np.mean(np.arange(messages)[delivered] - seen[delivered]) * step_s)
 
 
 def gilbert_elliott_transitions(burst_fraction: float, burst_mean_length: float,
@@ -189,6 +221,15 @@ def gilbert_elliott_transitions(burst_fraction: float, burst_mean_length: float,
             f"{name}: burst_fraction = {burst_fraction} must lie in [0, L/(L+1)] for L = {burst_mean_length:g}")
     to_good = 1.0 / burst_mean_length
     return to_good * burst_fraction / (1.0 - burst_fraction), to_good
+
+
+def _gamma_shape_scale(name: str, mean_s: float, jitter_s: float, sd_s: float) -> tuple[float, float]:
+    """(k, θ [s]) of the Gamma delay with mean mean_s and standard deviation sd_s [s]: k = (mean/sd)²,
+    θ = sd²/mean; all three of mean, jitter (the cut above the mean) and sd must be > 0."""
+    if not (mean_s > 0.0 and jitter_s > 0.0 and sd_s > 0.0):
+        raise ValueError(f"{name}: gamma jitter needs delay_s, jitter_s and jitter_sd_s > 0, "
+                         f"got {mean_s:g}, {jitter_s:g}, {sd_s:g} s")
+    return (mean_s / sd_s) ** 2, sd_s * sd_s / mean_s
 
 
 def _probability(name: str, key: str, p: float) -> float:
