@@ -22,8 +22,8 @@ import pytest
 from legsim.control.base import JointController, JointFeedback, JointReference
 from legsim.control.delay import (
     ConstantVelocityPredictor,
+    DelayCompensatedController,
     PhaseLead,
-    SmithPredictedController,
     SmithPredictor,
 )
 from legsim.control.shaping import FirstOrderLag
@@ -128,7 +128,7 @@ def test_smith_loop_is_the_delay_free_loop_shifted(delay_steps, where):
     the plant itself moves as without delay (y_true = y_free)."""
     y_free, _ = run_loop(DifferencePD(KP, KD), 0)
     predictor = SmithPredictor.from_double_integrator(INERTIA, DT, delay_steps)
-    smith = SmithPredictedController(DifferencePD(KP, KD), predictor)
+    smith = DelayCompensatedController(DifferencePD(KP, KD), predictor)
     y_true, y_meas = run_loop(smith, delay_steps, where)
     np.testing.assert_allclose(y_meas[delay_steps:], y_free[:-delay_steps], rtol=0.0, atol=1e-12)
     np.testing.assert_array_equal(y_meas[:delay_steps], 0.0)
@@ -154,7 +154,7 @@ def test_feedforward_is_left_out_of_the_model():
     """Plant J q̈ = τ - g with τ_ff = g = (3 N·m): the model sees τ - τ_ff, so the loop still equals
     the gravity-free delay-free loop shifted by d (a model fed τ would integrate g and drift)."""
     y_free, _ = run_loop(DifferencePD(KP, KD), 0)
-    smith = SmithPredictedController(DifferencePD(KP, KD), SmithPredictor.from_double_integrator(INERTIA, DT, 20))
+    smith = DelayCompensatedController(DifferencePD(KP, KD), SmithPredictor.from_double_integrator(INERTIA, DT, 20))
     _, y_meas = run_loop(smith, 20, gravity=3.0, tau_ff=3.0)
     np.testing.assert_allclose(y_meas[20:], y_free[:-20], rtol=0.0, atol=1e-12)
 
@@ -165,7 +165,7 @@ def test_zero_delay_changes_nothing_and_error_sq_uses_the_measured_q():
     y = np.array([0.1, -0.2])
     for u in ([1.0, 2.0], [-3.0, 0.5]):
         np.testing.assert_array_equal(predictor.step(y, np.array(u)), y)
-    smith = SmithPredictedController(DifferencePD(KP, KD), SmithPredictor.from_double_integrator(INERTIA, DT, 5))
+    smith = DelayCompensatedController(DifferencePD(KP, KD), SmithPredictor.from_double_integrator(INERTIA, DT, 5))
     ref, fb = JointReference.zeros(2), JointFeedback.zeros(2)
     ref.q[:] = Q_REF
     for q in ([0.0, 0.0], [0.01, -0.02], [0.03, -0.05]):
@@ -178,7 +178,7 @@ def test_smith_controller_frequency_response():
     """e -> u: K/(1 + K·P(z)(1 - z^-d)), with K = kp + kd(1 - z⁻¹)/dt and P(z) = dt²(z + 1)/(2J(z - 1)²)."""
     d = 7
     omega = np.array([1.0, 30.0, 300.0])
-    smith = SmithPredictedController(DifferencePD(KP, KD), SmithPredictor.from_double_integrator(INERTIA, DT, d))
+    smith = DelayCompensatedController(DifferencePD(KP, KD), SmithPredictor.from_double_integrator(INERTIA, DT, d))
     z = np.exp(1j * omega * DT)[None, :]
     k = KP[:, None] + KD[:, None] * (1.0 - 1.0 / z) / DT
     plant = DT**2 * (z + 1.0) / (2.0 * INERTIA[:, None] * (z - 1.0) ** 2)
@@ -194,7 +194,7 @@ def test_smith_predictor_rejects_bad_models(kwargs):
 
 def test_smith_controller_rejects_a_mismatched_predictor():
     with pytest.raises(ValueError):
-        SmithPredictedController(DifferencePD(KP, KD), SmithPredictor.from_double_integrator(np.ones(3), DT, 2))
+        DelayCompensatedController(DifferencePD(KP, KD), SmithPredictor.from_double_integrator(np.ones(3), DT, 2))
 
 
 # -- the seed's compensator z/(z - a) ------------------------------------------------------------
@@ -254,3 +254,103 @@ def test_constant_velocity_predictor():
         past = t - delay_s
         pred = predictor.predict(amplitude * np.sin(omega * past), amplitude * omega * np.cos(omega * past))
         assert np.all(np.abs(pred - amplitude * np.sin(omega * t)) <= 0.5 * amplitude * omega**2 * delay_s**2)
+
+
+# -- the lead for a delay and the compensated feedback ------------------------------------------------
+def test_lead_for_a_delay_is_the_tustin_lead():
+    """for_delay(T, α): H(e^(jω dt)) = (1 + j ω_a T')/(1 + j ω_a αT'), T' = T/(1 − α), at the
+    Tustin-warped ω_a = (2/dt)·tan(ω dt/2), to 1e-12; so DC gain 1, gain 1/α at the Nyquist
+    frequency, and a low-frequency phase slope d arg H/dω = T' − αT' = T (the time advance)."""
+    advance_s, alpha = 7e-3, 0.2
+    block = PhaseLead.for_delay(advance_s, alpha, DT, 1)
+    lead_s = advance_s / (1.0 - alpha)
+    omega = 2.0 * math.pi * np.array([0.01, 1.0, 10.0, 40.0, 200.0])
+    warped = 2.0 / DT * np.tan(omega * DT / 2.0)
+    expected = (1.0 + 1j * warped * lead_s) / (1.0 + 1j * warped * alpha * lead_s)
+    np.testing.assert_allclose(block.frequency_response(omega, DT)[0], expected, rtol=1e-12)
+    assert abs(block.frequency_response(0.0, DT)[0, 0]) == pytest.approx(1.0, rel=1e-12)
+    assert abs(block.frequency_response(math.pi / DT, DT)[0, 0]) == pytest.approx(1.0 / alpha, rel=1e-9)
+    slope_s = math.radians(float(block.phase_deg_at(omega[0], DT)[0, 0])) / omega[0]
+    assert slope_s == pytest.approx(advance_s, rel=1e-6)
+    np.testing.assert_array_equal(PhaseLead.for_delay(0.0, alpha, DT, 1).frequency_response(omega, DT), 1.0)
+
+
+def test_lead_recursion_is_its_transfer_function():
+    """A 10 Hz sine through step() (from rest at its first sample after reset(None)) settles on
+    |H|·sin(ωt + arg H) of frequency_response, the zero included."""
+    block = PhaseLead.for_delay(5e-3, 0.3, DT, 1)
+    block.reset(None)
+    omega = 2.0 * math.pi * 10.0
+    t = np.arange(2000) * DT
+    y = np.array([block.step(np.array([math.sin(omega * tk)]))[0] for tk in t])
+    response = block.frequency_response(omega, DT)[0, 0]
+    tail = slice(500, None)
+    np.testing.assert_allclose(y[tail], abs(response) * np.sin(omega * t[tail] + np.angle(response)), atol=1e-10)
+
+
+class RecordingController(JointController):
+    """Returns zero torque and keeps the q and qd it was given."""
+
+    def __init__(self, n):
+        super().__init__(np.full(n, 10.0), DT)
+        self.seen_q, self.seen_qd = [], []
+
+    def reset(self):
+        pass
+
+    def step(self, ref, fb, tau_ff):
+        self.seen_q.append(fb.q.copy())
+        self.seen_qd.append(fb.qd.copy())
+        return self.torque
+
+
+@pytest.mark.parametrize("compensator", [
+    ConstantVelocityPredictor(0.006, 2), PhaseLead.for_delay(0.006, 0.2, DT, 2),
+    SmithPredictor.from_double_integrator(INERTIA, DT, 6, stiffness=1.0, damping=0.1),
+], ids=["predict", "lead", "smith"])
+def test_the_controller_sees_the_rate_of_the_compensated_position(compensator):
+    """fb.qd the backward difference of fb.q: the inner controller gets q_c and exactly the backward
+    difference of q_c (after the first tick), so its linear model K acts on q_c as a whole."""
+    inner = RecordingController(2)
+    wrapped = DelayCompensatedController(inner, compensator)
+    wrapped.reset()
+    ref, fb = JointReference.zeros(2), JointFeedback.zeros(2)
+    q_prev = np.zeros(2)
+    for k in range(200):
+        q = np.array([0.3 * math.sin(0.05 * k), -0.2 + 0.001 * k])
+        fb.q[:], fb.qd[:] = q, (q - q_prev) / DT
+        q_prev = q
+        wrapped.torque[:] = 0.0
+        wrapped.step(ref, fb, np.array([0.5, -0.5]))  # u_model = τ − τ_ff drives the Smith model
+    seen_q, seen_qd = np.array(inner.seen_q), np.array(inner.seen_qd)
+    np.testing.assert_allclose(seen_qd[1:], np.diff(seen_q, axis=0) / DT, rtol=1e-9, atol=1e-9)
+    assert not np.allclose(seen_q[5:], np.array([[0.3 * math.sin(0.05 * k), -0.2 + 0.001 * k]
+                                                  for k in range(5, 200)]))  # it did compensate
+
+
+def test_compensated_frequency_response():
+    """-y -> u: K·F_y/(1 + K·F_u): predict F_y = 1 + T(1 − z⁻¹)/dt, lead F_y = H(z), F_u = 0."""
+    omega = np.array([1.0, 60.0, 900.0])
+    z_inv = np.exp(-1j * omega * DT)[None, :]
+    k = KP[:, None] + KD[:, None] * (1.0 - z_inv) / DT
+    predict = DelayCompensatedController(DifferencePD(KP, KD), ConstantVelocityPredictor(0.004, 2))
+    np.testing.assert_allclose(predict.frequency_response(omega), k * (1.0 + 0.004 * (1.0 - z_inv) / DT), rtol=1e-12)
+    lead = PhaseLead.for_delay(0.004, 0.25, DT, 2)
+    wrapped = DelayCompensatedController(DifferencePD(KP, KD), lead)
+    np.testing.assert_allclose(wrapped.frequency_response(omega), k * lead.frequency_response(omega, DT), rtol=1e-12)
+
+
+def test_a_virtual_spring_keeps_a_held_load_out_of_the_smith_prediction():
+    """Constant feedback torque u from rest (a load the ground carries in stance): the free model
+    (k = 0) predicts ŷ_k − ŷ_(k−d) = u·dt²·(2kd − d²)/(2J), growing without bound; held by a
+    critically damped spring (k = J ω², b = 2Jω) the correction P̂(z)(1 − z^−d)·u tends to 0."""
+    d, u = 7, np.array([0.5, 0.5])
+    free = SmithPredictor.from_double_integrator(INERTIA, DT, d)
+    omega = 2.0 * math.pi * 3.0
+    held = SmithPredictor.from_double_integrator(INERTIA, DT, d, damping=2 * omega * INERTIA, stiffness=omega**2 * INERTIA)
+    steps = 3000
+    for _ in range(steps):
+        free_c, held_c = free.step(np.zeros(2), u).copy(), held.step(np.zeros(2), u).copy()
+    k = steps  # each step advances the model by the input first: ŷ after k inputs, u·dt²·k²/(2J)
+    np.testing.assert_allclose(free_c, u * DT**2 * (2 * k * d - d**2) / (2 * INERTIA), rtol=1e-9)
+    assert np.all(np.abs(held_c) < 1e-9) and np.all(np.abs(free_c) > 0.05)  # 0.21, 0.052 rad after 3 s

@@ -29,7 +29,7 @@ CHROMIUM = "/usr/bin/chromium"  # Debian's chromium (.ci/run installs it); Playw
 CLEAR_MARGIN_M = 0.05  # [m] frames tested are this far inside / outside the support polygon
 # a standing robot (all feet down) pushed sideways hard enough to tip over, fall check off
 TIP_OVER = [
-    "stand", "--duration", "1.2", "--set", "gait.kind=stand", "--set", "fall.enabled=false",
+    "stand", "--duration", "1.2", "--set", "fall.enabled=false",
     "--set", 'faults=[{at_s=0.5, kind="push", force_N=300.0, direction_deg=90.0, duration_s=0.3}]',
 ]  # fmt: skip
 

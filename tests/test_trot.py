@@ -59,6 +59,25 @@ def test_standing_still_drifts_little(scenario, limit_m):
     assert summary["cost_of_transport"] is None  # no speed commanded: CoT is undefined
 
 
+@pytest.mark.parametrize("scenario, steps", [("stand", False), ("trot_in_place", True)])
+def test_stand_stands_and_trot_in_place_steps(scenario, steps):
+    """`stand` (gait.kind = stand) keeps all four feet on the ground, planned and measured, and the
+    trunk within 1 cm of where it started; `trot_in_place` (command.vx = 0, the trot) lifts each
+    foot for part of every cycle (duty 0.5: about half the time after the calibration)."""
+    _, cfg = load_config(scenario, [], None, 3.0)
+    outcome = run(cfg, np.random.default_rng(0))
+    c = outcome.columns
+    assert outcome.status == "ok"
+    assert outcome.summary["displacement_m"] < (0.05 if steps else 0.01)
+    after_calibration = c["time_s"] > 1.0
+    for leg in ("FL", "FR", "RL", "RR"):
+        planned, touching = c[f"{leg}_stance_planned"][after_calibration], c[f"{leg}_contact"][after_calibration] > 0
+        if steps:
+            assert 0.3 < planned.mean() < 0.7 and 0.3 < touching.mean() < 0.8
+        else:
+            assert planned.all() and touching.all()
+
+
 def test_turning_run_measures_its_path_not_its_displacement():
     """0.5 m/s with 0.5 rad/s of yaw goes round a 1 m circle: the path is ≈ v·t (minus the ramp),
     the start-to-end displacement a chord of it."""

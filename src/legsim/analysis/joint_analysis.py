@@ -4,7 +4,9 @@ FOPID tuned for a phase margin next to the integer PID of the same bandwidth (fo
 The report (JSON-ready dict) holds the analysed controller's gain_margin_db, phase_margin_deg,
 crossover_hz, phase_crossover_hz (margins.py), rise_time_s, settling_time_s, overshoot_pct,
 peak_torque_nm, torque_saturated, saturated_s (step_response.py) and its ``parameters()``, plus
-the loop's controller, joint, inertia_kgm2, motor_tau_e_s, delay_steps, control_dt_s, step_rad.
+the loop's controller, joint, inertia_kgm2, motor_tau_e_s, delay_steps, delay_compensation (the
+config's control.delay_compensation, part of the analysed controller) and the compensated_delay_s
+it compensates (null without), control_dt_s, step_rad.
 With tuning, the top level is the tuned FOPID's, ``tuning`` the chosen numbers, ``fopid`` and
 ``pid_same_bandwidth`` (the integer-order PID tuned by the same conditions, fopid_tuning.py) the
 two loops side by side, and ``inertia_scan`` both loops' margins and step metrics with the joint
@@ -20,12 +22,7 @@ import numpy as np
 
 from legsim.analysis.biped_joint import biped_joint_index, biped_joint_setup
 from legsim.analysis.fopid_tuning import integer_order_pid, tune_fopid
-from legsim.analysis.joint_loop import (
-    JointLoop,
-    build_joint_loop,
-    driver_lag_s,
-    joint_index,
-)
+from legsim.analysis.joint_loop import JointLoop, build_joint_loop, joint_index
 from legsim.analysis.margins import Margins, frequency_grid, loop_margins
 from legsim.analysis.plots import write_bode, write_step
 from legsim.analysis.step_response import DEFAULT_HORIZON_S, StepResponse, simulate_step
@@ -33,7 +30,14 @@ from legsim.core.config import Config
 from legsim.core.errors import LegsimInputError
 from legsim.core.layout import JOINT_NAMES
 from legsim.sim.assemble import assemble
-from legsim.sim.controllers import BUILDERS, JointModel, make_controller
+from legsim.sim.controllers import (
+    BUILDERS,
+    JointModel,
+    compensated_delay_s,
+    driver_lag_s,
+    make_controller,
+    with_delay_compensation,
+)
 
 MAX_DELAY_STEPS = 100
 SAME_BANDWIDTH = ("the same controller with integer orders (lambda = mu = 1), kp and kd from the same conditions "
@@ -111,7 +115,8 @@ def joint_analysis(
     header = {
         "controller": controller_kind, "joint": joint_names[joint], "inertia_kgm2": float(model.inertia[joint]),
         "motor_tau_e_s": cfg.motor.inductance / cfg.motor.resistance, "driver_lag_s": driver_lag_s(cfg),
-        "delay_steps": delay_steps,
+        "delay_steps": delay_steps, "delay_compensation": cfg.control.delay_compensation,
+        "compensated_delay_s": compensated_delay_s(cfg) if cfg.control.delay_compensation != "none" else None,
         "control_dt_s": cfg.sim.control_dt, "step_rad": step_rad, "horizon_s": DEFAULT_HORIZON_S,
     }
     if tune_pm is None:
@@ -193,7 +198,8 @@ def linear_controllers(cfg: Config, model: JointModel) -> list[str]:
 
 
 def _linear_controller(cfg: Config, model: JointModel, kind: str):
-    controller = make_controller(cfg, model, kind)
+    """The controller ``kind`` with the config's delay compensation (the analysed loop includes it)."""
+    controller = with_delay_compensation(cfg, model, make_controller(cfg, model, kind))
     reason = _no_linear_model(controller)
     if reason:
         supported = ", ".join(linear_controllers(cfg, model))
@@ -218,6 +224,9 @@ def _check_inputs(cfg, controller_kind, tune_pm, step_rad, delay_steps, crossove
         raise LegsimInputError(f"unknown controller {controller_kind!r}: choose from {', '.join(BUILDERS)}")
     if tune_pm is not None and not 0.0 < tune_pm < 90.0:
         raise LegsimInputError(f"--tune-pm {tune_pm:g}: the target phase margin must be in (0, 90) deg")
+    if tune_pm is not None and cfg.control.delay_compensation != "none":
+        raise LegsimInputError("--tune-pm tunes the FOPID without delay compensation: leave "
+                               f"control.delay_compensation at \"none\", not \"{cfg.control.delay_compensation}\"")
     if tune_pm is not None and controller_kind != "fopid":
         raise LegsimInputError(f"--tune-pm tunes the FOPID: use --controller fopid, not {controller_kind!r}")
     if not (math.isfinite(step_rad) and 0.0 < abs(step_rad) <= math.pi):

@@ -31,6 +31,7 @@ from legsim.control.base import JointController
 from legsim.core.config import Config
 from legsim.core.errors import LegsimInputError
 from legsim.core.layout import JOINT_KINDS, JOINT_NAMES, LEGS
+from legsim.sim.controllers import driver_lag_s
 
 
 def joint_plant(
@@ -97,11 +98,6 @@ class JointLoop:
     def response(self, omega_rad_s: np.ndarray) -> np.ndarray:
         """L = C·P_d (m,) complex, dimensionless, for omega (m,) [rad/s]."""
         return self.controller_response(omega_rad_s) * self.plant_response(omega_rad_s)
-
-
-def driver_lag_s(cfg: Config) -> float:
-    """τ_d [s]: the driver's current-loop lag, 0 with the driver model off."""
-    return cfg.actuator.driver.current_lag_s if cfg.actuator.driver.enabled else 0.0
 
 
 def build_joint_loop(

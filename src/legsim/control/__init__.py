@@ -5,8 +5,8 @@ supervisors, vectorised over joints. Every joint controller implements
 from legsim.control.base import JointController, JointFeedback, JointReference
 from legsim.control.delay import (
     ConstantVelocityPredictor,
+    DelayCompensatedController,
     PhaseLead,
-    SmithPredictedController,
     SmithPredictor,
 )
 from legsim.control.eso import Ladrc, LinearEso, eso_gains
@@ -26,10 +26,10 @@ from legsim.control.smc import JointSmc, SmcGains, TaskSmc, TaskSmcGains, reachi
 from legsim.control.supervisor import HybridController, SafetyMonitor
 
 __all__ = [
-    "ConstantVelocityPredictor", "DeadBand", "FirstOrderLag", "FopidGains", "FractionalPid", "GainSchedule",
+    "ConstantVelocityPredictor", "DeadBand", "DelayCompensatedController", "FirstOrderLag", "FopidGains", "FractionalPid", "GainSchedule",
     "GrunwaldLetnikov", "HybridController", "JointController", "JointFeedback", "JointPid", "JointReference",
     "JointSmc", "Ladrc", "LinearEso", "OustaloupOperator", "PhaseLead", "PidGains", "RateLimiter",
-    "SafetyMonitor", "SmcGains", "SmithPredictedController", "SmithPredictor", "SosFilter", "TaskSmc",
+    "SafetyMonitor", "SmcGains", "SmithPredictor", "SosFilter", "TaskSmc",
     "TaskSmcGains", "butterworth_lowpass", "dead_band", "eso_gains", "gl_weights", "gravity_feedforward",
     "notch", "oustaloup_zpk", "reaching_time",
 ]

@@ -1,13 +1,25 @@
-"""Delay compensation, vectorised over n joints: Smith predictor (and a controller wrapper using it),
-the seed's first-order compensator z/(z - a), and constant-velocity extrapolation.
+"""Delay compensation, vectorised over n joints: three compensators of the fed-back position and
+the controller wrapper that runs any joint controller on the compensated feedback.
+
+A loop with a transport delay of d control steps measures y_k = q_(k-d) of a command that acts d
+steps late. Each compensator forms the position the controller sees, q_c, from the measurement y,
+its velocity estimate ẏ and the feedback torque u of the previous tick (seeds 001 §6.3, 002 §5.1,
+003 §6.2):
+
+    ConstantVelocityPredictor   q_c = y + T·ẏ                       (seed 002's "Predictor", T [s])
+    PhaseLead                   q_c = H(z)·y, H = g·(z - b)/(z - a)  a first-order section, unit DC gain:
+                                the seed's (1 - a)z/(z - a) (b = 0), or a real lead for T (for_delay)
+    SmithPredictor              q_c = y + ŷ_k - ŷ_(k-d)              ŷ a delay-free model driven by u
 
 Smith predictor, per channel, with a discrete model x̂_(k+1) = A x̂_k + B u_k, ŷ_k = C x̂_k of
-the plant without its delay of d control steps:
+the plant without its delay of d control steps: with an exact model the controller sees the
+undelayed output, so the loop behaves as without the delay, its measured output shifted by d steps.
 
-    y_corrected,k = y_k + ŷ_k - ŷ_(k-d)
-
-y_k the measured (delayed) output. With an exact model the controller sees the undelayed output,
-so the loop behaves as without the delay, its measured output shifted by d steps.
+:class:`DelayCompensatedController` hands the inner controller q_c and the velocity ẏ_c =
+ẏ + (c_k - c_(k-1))/dt, c = q_c - y the correction, so that a controller whose damping acts on the
+loop's backward difference of q sees the backward difference of q_c, and its linear model is
+exact: every compensator is q_c = F_y(z)·y + F_u(z)·u, and the feedback path -y -> u of the
+wrapped controller K is K·F_y/(1 + K·F_u) (``frequency_response``).
 """
 
 import numpy as np
@@ -15,7 +27,7 @@ from numba import njit
 from scipy.signal import cont2discrete
 
 from legsim.control.base import JointController, JointFeedback, JointReference
-from legsim.control.shaping import _lag_step, _per_channel
+from legsim.control.shaping import _per_channel
 
 
 class SmithPredictor:
@@ -45,19 +57,38 @@ class SmithPredictor:
         self.corrected = np.zeros(n)
 
     @classmethod
-    def from_double_integrator(cls, inertia, dt: float, delay_steps: int, damping=0.0) -> "SmithPredictor":
-        """Model J q̈ = τ - b q̇ (output q [rad], input τ [N·m]) by exact zero-order hold.
-        inertia J (n,) [kg·m²]; damping b scalar or (n,) [N·m·s/rad]; dt [s]; delay_steps d."""
+    def from_double_integrator(cls, inertia, dt: float, delay_steps: int, damping=0.0, lags_s=(),
+                               stiffness=0.0) -> "SmithPredictor":
+        """Model J q̈ = τ_out - b q̇ - k q (output q [rad], input τ [N·m]) by exact zero-order hold,
+        with τ_out the input through the first-order lags 1/(τ_i s + 1) of lags_s [s] (the motor's
+        electrical and the driver's current-loop lag; none: τ_out = τ). State (q, q̇, lag states).
+        inertia J (n,) [kg·m²]; damping b, stiffness k scalar or (n,) [N·m·s/rad], [N·m/rad]; dt
+        [s]; delay_steps d. With k = 0 the model integrates a constant torque without bound."""
         inertia = np.asarray(inertia, dtype=float)
         damping = _per_channel(damping, len(inertia), "damping")
+        stiffness = _per_channel(stiffness, len(inertia), "stiffness")
+        lags = [float(lag) for lag in lags_s if lag > 0.0]
+        k = 2 + len(lags)
         a_list, b_list = [], []
-        for j_kgm2, b_nms in zip(inertia, damping):
-            a_c = np.array([[0.0, 1.0], [0.0, -b_nms / j_kgm2]])
-            b_c = np.array([[0.0], [1.0 / j_kgm2]])
-            a_d, b_d, *_ = cont2discrete((a_c, b_c, np.array([[1.0, 0.0]]), np.zeros((1, 1))), dt, method="zoh")
+        for j_kgm2, b_nms, k_nm in zip(inertia, damping, stiffness):
+            a_c, b_c = np.zeros((k, k)), np.zeros((k, 1))
+            a_c[0, 1], a_c[1, 0], a_c[1, 1] = 1.0, -k_nm / j_kgm2, -b_nms / j_kgm2
+            for i, lag_s in enumerate(lags):  # u -> lag 0 -> lag 1 ... (states 2, 3, ...)
+                a_c[2 + i, 2 + i] = -1.0 / lag_s
+                if i == 0:
+                    b_c[2, 0] = 1.0 / lag_s
+                else:
+                    a_c[2 + i, 1 + i] = 1.0 / lag_s
+            if lags:  # the last lag's output is the torque on the link
+                a_c[1, k - 1] = 1.0 / j_kgm2
+            else:
+                b_c[1, 0] = 1.0 / j_kgm2
+            c_c = np.zeros((1, k))
+            c_c[0, 0] = 1.0
+            a_d, b_d, *_ = cont2discrete((a_c, b_c, c_c, np.zeros((1, 1))), dt, method="zoh")
             a_list.append(a_d)
             b_list.append(b_d[:, 0])
-        return cls(np.array(a_list), np.array(b_list), [1.0, 0.0], delay_steps, dt, len(inertia))
+        return cls(np.array(a_list), np.array(b_list), np.eye(k)[0], delay_steps, dt, len(inertia))
 
     @property
     def n(self) -> int:
@@ -85,6 +116,18 @@ class SmithPredictor:
         rhs = np.broadcast_to(self.B[:, None, :, None], shifted.shape[:3] + (1,))
         model = np.einsum("nk,nmk->nm", self.C, np.linalg.solve(shifted, rhs)[..., 0])
         return model * (1.0 - z ** (-self.delay_steps))
+
+    def parameters(self) -> dict:
+        return {"delay_steps": self.delay_steps, "model_states": self.state.shape[1]}
+
+    def correct(self, q: np.ndarray, qd: np.ndarray, u_last: np.ndarray) -> np.ndarray:
+        """The compensator interface (DelayCompensatedController): step(q, u_last); qd unused."""
+        return self.step(q, u_last)
+
+    def feedback_responses(self, omega_rad_s: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """(F_y, F_u) (n, m) of q_c = F_y·y + F_u·u: 1 and P̂(z)(1 - z^-d) (dt: this model's own)."""
+        correction = self.correction_response(omega_rad_s)
+        return np.ones_like(correction), correction
 
 
 def _per_channel_matrix(m: np.ndarray, shape: tuple, n: int, name: str) -> np.ndarray:
@@ -115,46 +158,62 @@ def _smith_step(y_measured, u_last, A, B, C, state, scratch, history, count, cor
     count[0] += 1
 
 
-class SmithPredictedController(JointController):
-    """A JointController that runs ``inner`` on Smith-corrected positions: fb.q is replaced by
-    fb.q + ŷ_k - ŷ_(k-d) (fb.qd and the other fields pass unchanged, so damping on fb.qd still
-    sees the delayed velocity). The model is driven by the feedback torque τ - τ_ff of the
-    previous tick (τ saturated): τ_ff is the model feed-forward meant to cancel the bias forces
-    that the linear model leaves out. error_sq is Σ (q_ref - q)² on the measured q."""
+class DelayCompensatedController(JointController):
+    """A JointController that runs ``inner`` on compensated feedback (module docstring): fb.q
+    replaced by q_c = compensator.correct(y, ẏ, u_last) and fb.qd by ẏ + Δ(q_c - y)/dt; the
+    other fields pass unchanged. u_last is the feedback torque τ - τ_ff of the previous tick (τ
+    saturated): τ_ff is the model feed-forward meant to cancel the bias forces a linear model
+    leaves out. error_sq is Σ (q_ref - q)² on the measured q. ``compensator``: a SmithPredictor,
+    PhaseLead or ConstantVelocityPredictor (anything with n, reset(), correct(q, qd, u_last) and
+    feedback_responses(omega, dt)); ``name`` its config name (parameters())."""
 
-    def __init__(self, inner: JointController, predictor: SmithPredictor):
-        if predictor.n != inner.n or not np.isclose(predictor.dt, inner.dt):
-            raise ValueError(f"SmithPredictedController: predictor (n = {predictor.n}, dt = {predictor.dt}) "
-                             f"does not match the controller (n = {inner.n}, dt = {inner.dt})")
+    def __init__(self, inner: JointController, compensator, name: str = ""):
+        if compensator.n != inner.n or not np.isclose(getattr(compensator, "dt", inner.dt), inner.dt):
+            raise ValueError(f"DelayCompensatedController: the compensator (n = {compensator.n}) does not match the "
+                             f"controller (n = {inner.n}, dt = {inner.dt})")
         super().__init__(inner.torque_limit, inner.dt)
-        self.inner, self.predictor = inner, predictor
+        self.inner, self.compensator, self.name = inner, compensator, name
         self.uses_mass_matrix = inner.uses_mass_matrix
         self.uses_leg_kinematics = inner.uses_leg_kinematics
-        self._fb = JointFeedback(predictor.corrected, np.zeros(self.n), np.full((self.n, self.n), np.nan))
+        self._fb = JointFeedback(np.zeros(self.n), np.zeros(self.n), np.full((self.n, self.n), np.nan))
         self._u_model = np.zeros(self.n)
+        self._correction = np.zeros(self.n)  # q_c - y of the previous tick [rad]
 
     def reset(self) -> None:
         self.inner.reset()
-        self.predictor.reset()
+        self.compensator.reset()
         self._u_model[:] = 0.0
+        self._correction[:] = 0.0
         self.torque[:] = 0.0
 
     def step(self, ref: JointReference, fb: JointFeedback, tau_ff: np.ndarray) -> np.ndarray:
-        self.predictor.step(fb.q, self._u_model)  # fills self._fb.q
         inner_fb = self._fb
-        inner_fb.qd, inner_fb.mass_matrix, inner_fb.pitch_rad = fb.qd, fb.mass_matrix, fb.pitch_rad
+        q_c = self.compensator.correct(fb.q, fb.qd, self._u_model)
+        _compensate(fb.q, fb.qd, q_c, self.dt, self._correction, inner_fb.q, inner_fb.qd)
+        inner_fb.mass_matrix, inner_fb.pitch_rad = fb.mass_matrix, fb.pitch_rad
         inner_fb.foot_pos_b, inner_fb.foot_jac_b = fb.foot_pos_b, fb.foot_jac_b
         tau = self.inner.step(ref, inner_fb, tau_ff)
         self.error_sq = _finish_step(tau, tau_ff, ref.q, fb.q, self.torque, self._u_model)
         return self.torque
 
     def frequency_response(self, omega_rad_s: np.ndarray) -> np.ndarray:
-        """e -> u of the whole predicted controller: K / (1 + K·P̂(1 - z^-d)), K the inner's."""
+        """-y -> u of the whole compensated controller: K·F_y/(1 + K·F_u), K the inner's."""
         inner = self.inner.frequency_response(omega_rad_s)
-        return inner / (1.0 + inner * self.predictor.correction_response(omega_rad_s))
+        from_y, from_u = self.compensator.feedback_responses(omega_rad_s, self.dt)
+        return inner * from_y / (1.0 + inner * from_u)
 
     def parameters(self) -> dict:
-        return {"delay_steps": self.predictor.delay_steps, "inner": self.inner.parameters()}
+        return {"delay_compensation": self.name, **self.compensator.parameters(), "inner": self.inner.parameters()}
+
+
+@njit(cache=True)
+def _compensate(q, qd, q_c, dt, correction, q_out, qd_out):
+    """q_out = q_c, qd_out = qd + (c - c_prev)/dt with c = q_c - q; correction (n,) holds c."""
+    for j in range(q.shape[0]):
+        c = q_c[j] - q[j]
+        q_out[j] = q_c[j]
+        qd_out[j] = qd[j] + (c - correction[j]) / dt
+        correction[j] = c
 
 
 @njit(cache=True)
@@ -169,38 +228,92 @@ def _finish_step(tau, tau_ff, q_ref, q_measured, torque, u_model):
 
 
 class PhaseLead:
-    """The seed's compensator z/(z - a) (seed 001 §6.3, a = 0.95) scaled to unit DC gain:
+    """A first-order section with unit DC gain, per channel:
 
-        H(z) = (1 - a)·z/(z - a),   y_k = a·y_(k-1) + (1 - a)·x_k,   arg H(e^(jθ)) = θ - atan2(sin θ, cos θ - a)
+        H(z) = g·(z - b)/(z - a),  g = (1 - a)/(1 - b),  y_k = a·y_(k-1) + g·(x_k - b·x_(k-1))
 
-    Despite the name, for 0 < a < 1 this is a first-order LAG (phase < 0 at every frequency; it is
-    FirstOrderLag with τ = -dt/ln a); only -1 < a < 0 gives a phase lead. Check with phase_deg_at.
-    a: scalar or (n,), |a| < 1; n channels, each with its own state."""
+    With the zero b = 0 it is the seed's compensator z/(z - a) (seed 001 §6.3, a = 0.95), for
+    which arg H(e^(jθ)) = θ - atan2(sin θ, cos θ - a). Despite the seed's name, for 0 < a < 1 that
+    is a first-order LAG (phase < 0 at every frequency; FirstOrderLag with τ = -dt/ln a), and with
+    -1 < a < 0 its lead is at most half a sample of time advance. A real lead has its zero nearer
+    1 than its pole (a < b): :meth:`for_delay` places both for a time advance. Check with phase_deg_at.
+    a, b: scalar or (n,), |a| < 1, |b| ≤ 1, b ≠ 1; n channels, each with its own state."""
 
-    def __init__(self, a, n: int):
-        self.a = _per_channel(a, n, "a")
+    def __init__(self, a, n: int, zero=0.0):
+        self.a, self.b = _per_channel(a, n, "a"), _per_channel(zero, n, "zero")
         if not np.all(np.abs(self.a) < 1.0):
             raise ValueError(f"PhaseLead: |a| must be < 1 (stable), got {self.a}")
-        self.y = np.zeros(n)
+        if not np.all((np.abs(self.b) <= 1.0) & (self.b != 1.0)):
+            raise ValueError(f"PhaseLead: the zero must lie in [-1, 1) (a zero at 1 has no DC gain), got {self.b}")
+        self.gain = (1.0 - self.a) / (1.0 - self.b)
+        self.y, self.x_prev = np.zeros(n), np.zeros(n)
+        self.advance_s: float | None = None  # the time advance it was designed for (for_delay)
+        self._started = np.ones(1, dtype=np.bool_)  # at rest at 0 until reset
 
-    def reset(self, value=0.0) -> None:
-        """Set the output state y_(k-1) to value (scalar or (n,))."""
-        self.y[:] = value
+    @classmethod
+    def for_delay(cls, advance_s: float, alpha: float, dt: float, n: int) -> "PhaseLead":
+        """The lead (1 + T s)/(1 + αT s) with T = advance_s/(1 - α), by Tustin at period dt [s]:
+        at low frequency arg H ≈ (T - αT)·ω = advance_s·ω, a time advance of advance_s [s]; the
+        phase lead peaks at asin((1 - α)/(1 + α)) at ω = 1/(T√α) and the gain rises to 1/α at
+        the Nyquist frequency (what it does to noise). zero b = (2T/dt - 1)/(2T/dt + 1), pole a
+        the same with αT. advance_s 0: H = 1."""
+        if not 0.0 < alpha < 1.0 or advance_s < 0.0:
+            raise ValueError(f"PhaseLead.for_delay: need 0 < alpha < 1 and advance_s >= 0, got {alpha}, {advance_s}")
+        lead_s = advance_s / (1.0 - alpha)
+        tustin = lambda tau_s: (2.0 * tau_s / dt - 1.0) / (2.0 * tau_s / dt + 1.0)  # noqa: E731
+        block = cls(tustin(alpha * lead_s), n, zero=tustin(lead_s)) if advance_s > 0.0 else cls(0.0, n)
+        block.advance_s = float(advance_s)
+        return block
+
+    @property
+    def n(self) -> int:
+        return len(self.y)
+
+    def reset(self, value=None) -> None:
+        """Set the state to the steady state at value (scalar or (n,)); None: at the next input."""
+        self._started[0] = value is not None
+        if value is not None:
+            self.y[:] = value
+            self.x_prev[:] = value
 
     def step(self, x: np.ndarray) -> np.ndarray:
-        """x (n,) -> y (n,), the block's buffer."""
-        _lag_step(x, self.a, self.y)
+        """x (n,) -> y (n,), the block's buffer (from rest at 0 when new; the first call after
+        reset(None) starts at rest at x)."""
+        _section_step(x, self.a, self.b, self.gain, self.x_prev, self.y, self._started)
         return self.y
+
+    def correct(self, q: np.ndarray, qd: np.ndarray, u_last: np.ndarray) -> np.ndarray:
+        """The compensator interface (DelayCompensatedController): H(z)·q."""
+        return self.step(q)
+
+    def feedback_responses(self, omega_rad_s, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """(F_y, F_u) = (H, 0), (n, m)."""
+        response = self.frequency_response(omega_rad_s, dt)
+        return response, np.zeros_like(response)
+
+    def parameters(self) -> dict:
+        return {"advance_s": self.advance_s, "pole": self.a.tolist(), "zero": self.b.tolist()}
 
     def frequency_response(self, omega_rad_s, dt: float) -> np.ndarray:
         """H(exp(j ω dt)): (n, m) complex for omega (m,) [rad/s] (or scalar), dt [s] the call period."""
         z = np.exp(1j * np.atleast_1d(omega_rad_s) * dt)[None, :]
-        a = self.a[:, None]
-        return (1.0 - a) * z / (z - a)
+        return self.gain[:, None] * (z - self.b[:, None]) / (z - self.a[:, None])
 
     def phase_deg_at(self, omega_rad_s, dt: float) -> np.ndarray:
         """arg H [deg], (n, m): negative = lag."""
         return np.degrees(np.angle(self.frequency_response(omega_rad_s, dt)))
+
+
+@njit(cache=True)
+def _section_step(x, a, b, gain, x_prev, y, started):
+    """y ← a·y + g·(x - b·x_prev), x_prev ← x, in place; the first call after a reset starts at x."""
+    if not started[0]:
+        x_prev[:] = x
+        y[:] = x
+        started[0] = True
+    for j in range(x.shape[0]):
+        y[j] = a[j] * y[j] + gain[j] * (x[j] - b[j] * x_prev[j])
+        x_prev[j] = x[j]
 
 
 class ConstantVelocityPredictor:
@@ -211,10 +324,30 @@ class ConstantVelocityPredictor:
         self.delay_s = _per_channel(delay_s, n, "delay_s")
         self.q_pred = np.zeros(n)
 
+    @property
+    def n(self) -> int:
+        return len(self.q_pred)
+
+    def reset(self) -> None:
+        """Stateless: nothing to forget."""
+
     def predict(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """q (n,) [rad], qd (n,) [rad/s] -> q_pred (n,) [rad], the predictor's buffer."""
         _extrapolate(q, qd, self.delay_s, self.q_pred)
         return self.q_pred
+
+    def correct(self, q: np.ndarray, qd: np.ndarray, u_last: np.ndarray) -> np.ndarray:
+        """The compensator interface (DelayCompensatedController): predict(q, qd)."""
+        return self.predict(q, qd)
+
+    def feedback_responses(self, omega_rad_s, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """(F_y, F_u) = (1 + T·(1 - z⁻¹)/dt, 0), (n, m): qd taken as the loop's backward difference."""
+        z_inv = np.exp(-1j * np.atleast_1d(omega_rad_s) * dt)[None, :]
+        from_y = 1.0 + self.delay_s[:, None] * (1.0 - z_inv) / dt
+        return from_y, np.zeros_like(from_y)
+
+    def parameters(self) -> dict:
+        return {"delay_s": self.delay_s.tolist()}
 
 
 @njit(cache=True)

@@ -55,7 +55,7 @@ class FirstOrderLag:
 
 @njit(cache=True)
 def _lag_step(x, pole, y):
-    """y ← pole·y + (1 - pole)·x, in place, per channel. Also PhaseLead's kernel (control/delay.py)."""
+    """y ← pole·y + (1 - pole)·x, in place, per channel."""
     for j in range(x.shape[0]):
         y[j] = pole[j] * y[j] + (1.0 - pole[j]) * x[j]
 

@@ -290,8 +290,19 @@ class ControlConfig(Section):
         "difference", "-", "joint velocity for the controllers: backward difference of q, or an ESO"
     )
     torque_limit: Num | None = field(None, "N*m", "output saturation; unset: the motors' Kt*gear*I_max", gt=0)
-    predict_delay_s: Num = field(
-        0.0, "s", "delay compensation: controllers see q + qd*this (constant-velocity prediction); 0: off", ge=0, le=0.1
+    delay_compensation: Literal["none", "predict", "smith", "lead"] = field(
+        "none", "-", "compensation of the loop delay T in the fed-back q: none | predict (q + qd*T) | smith "
+        "(Smith predictor) | lead (phase lead advancing q by T)"
+    )
+    compensated_delay_s: Num | None = field(
+        None, "s", "T, the delay compensated; unset: the mean age of the joint-state and command buses' data", ge=0, le=0.1
+    )
+    smith_model_hz: Num = field(
+        3.0, "Hz", "smith: the model's joints hang on a critically damped virtual spring of this frequency, so a "
+        "load the ground carries does not build up in the prediction; 0: free joints", ge=0, le=100
+    )
+    lead_alpha: Num = field(
+        0.2, "-", "lead: (1 + T's)/(1 + alpha*T's) with T' = T/(1 - alpha); high-frequency gain 1/alpha", gt=0, lt=1
     )
     backlash_compensation: Bool = field(
         False, "-", "offset q_ref by (b/2)*tanh(tau/0.2 N*m) toward the loaded tooth (motor-side encoders, backlash on)"
@@ -304,6 +315,30 @@ class ControlConfig(Section):
     hybrid: HybridConfig = HybridConfig()
     eso: EsoConfig = EsoConfig()
     safety: SafetyConfig = SafetyConfig()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _migrate_predict_delay(cls, raw):
+        """control.predict_delay_s = T (before delay_compensation): T > 0 is delay_compensation =
+        "predict" with compensated_delay_s = T, 0 was off; configs saved before still load."""
+        if not isinstance(raw, dict) or "predict_delay_s" not in raw:
+            return raw
+        raw = dict(raw)
+        delay_s = raw.pop("predict_delay_s")
+        if delay_s == 0:
+            return raw
+        if raw.get("delay_compensation", "predict") != "predict" or "compensated_delay_s" in raw:
+            raise ValueError("control.predict_delay_s is the old name of delay_compensation = \"predict\" with "
+                             "compensated_delay_s: give only the new keys")
+        return raw | {"delay_compensation": "predict", "compensated_delay_s": delay_s}
+
+    @model_validator(mode="after")
+    def _compensation_acts_on_joints(self):
+        kinds = {self.joint} | ({self.hybrid.walking, self.hybrid.standing} if self.joint == "hybrid" else set())
+        if self.delay_compensation != "none" and "task_smc" in kinds:
+            raise ValueError(f"control.delay_compensation = \"{self.delay_compensation}\" corrects joint positions; "
+                             "task_smc works on foot positions: use it with pid, smc, adrc, fopid or hybrid of these")
+        return self
 
     @model_validator(mode="after")
     def _hybrid_differs(self):

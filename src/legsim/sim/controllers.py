@@ -1,4 +1,5 @@
-"""Build the joint controller a config names (``control.joint``), wrapped in the safety monitor.
+"""Build the joint controller a config names (``control.joint``), with the delay compensation of
+``control.delay_compensation`` around it, wrapped in the safety monitor.
 
 Controllers come from legsim.control; this module only maps config tables onto their parameter
 classes. Model quantities a controller needs (nominal joint inertias for ADRC and the sliding-mode
@@ -10,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from legsim.control.base import JointController
+from legsim.control.delay import ConstantVelocityPredictor, DelayCompensatedController, PhaseLead, SmithPredictor
 from legsim.control.eso import Ladrc, LinearEso
 from legsim.control.fopid import FopidGains, FractionalPid
 from legsim.control.pid import JointPid, PidGains
@@ -18,6 +20,7 @@ from legsim.control.smc import JointSmc, SmcGains, TaskSmc, TaskSmcGains
 from legsim.control.supervisor import HybridController, SafetyMonitor
 from legsim.core.config import Config
 from legsim.core.layout import per_joint_kind
+from legsim.realism.bus import mean_age_s
 
 
 @dataclass(frozen=True)
@@ -37,14 +40,66 @@ class JointModel:
 
 
 def make_controller(cfg: Config, model: JointModel, kind: str | None = None) -> JointController:
-    """The controller ``kind`` (default ``cfg.control.joint``), inside the safety monitor when
-    ``control.safety.enabled`` and ``kind`` is the config's own choice."""
+    """The controller ``kind`` (default ``cfg.control.joint``); when ``kind`` is the config's own
+    choice, with its delay compensation and inside the safety monitor (``control.safety.enabled``),
+    which watches the measured q, not the compensated one."""
     outer = kind is None
     kind = kind or cfg.control.joint
     controller = BUILDERS[kind](cfg, model)
+    if outer:
+        controller = with_delay_compensation(cfg, model, controller)
     if outer and cfg.control.safety.enabled:
         controller = make_safety_monitor(cfg, model, controller)
     return controller
+
+
+def with_delay_compensation(cfg: Config, model: JointModel, controller: JointController) -> JointController:
+    """``controller`` on the feedback compensated as ``control.delay_compensation`` says, for the
+    delay T = compensated_delay_s(cfg) (control/delay.py):
+
+    - predict: q + q̇·T;
+    - lead: PhaseLead.for_delay(T, control.lead_alpha), a lead advancing q by T at low frequency;
+    - smith: a Smith predictor over round(T / control_dt) steps whose model is each joint's
+      nominal inertia behind the motor's electrical lag L/R and the driver's current-loop lag,
+      the plant of ``legsim analyze joint``;
+    - none: ``controller`` itself."""
+    kind = cfg.control.delay_compensation
+    if kind == "none":
+        return controller
+    delay_s, dt, n = compensated_delay_s(cfg), cfg.sim.control_dt, len(model.inertia)
+    if kind == "predict":
+        compensator = ConstantVelocityPredictor(delay_s, n)
+    elif kind == "lead":
+        compensator = PhaseLead.for_delay(delay_s, cfg.control.lead_alpha, dt, n)
+    else:
+        lags_s = (cfg.motor.inductance / cfg.motor.resistance, driver_lag_s(cfg))
+        omega = 2.0 * np.pi * cfg.control.smith_model_hz  # the model's virtual spring, critically damped
+        compensator = SmithPredictor.from_double_integrator(
+            model.inertia, dt, round(delay_s / dt), damping=2.0 * omega * model.inertia, lags_s=lags_s,
+            stiffness=omega**2 * model.inertia)
+    return DelayCompensatedController(controller, compensator, kind)
+
+
+def driver_lag_s(cfg: Config) -> float:
+    """τ_d [s]: the driver's current-loop lag, 0 with the driver model off."""
+    return cfg.actuator.driver.current_lag_s if cfg.actuator.driver.enabled else 0.0
+
+
+def compensated_delay_s(cfg: Config) -> float:
+    """T [s]: ``control.compensated_delay_s``, or :func:`bus_mean_delay_s`."""
+    if cfg.control.compensated_delay_s is not None:
+        return cfg.control.compensated_delay_s
+    return bus_mean_delay_s(cfg)
+
+
+def bus_mean_delay_s(cfg: Config) -> float:
+    """The mean age of the data on the joint-state bus plus that on the command bus [s]
+    (realism/bus.py mean_age_s: 1 + 2 ms on the default buses, 1 + 6.0 ms on `slow_bus`); 0 with
+    the buses off."""
+    b = cfg.buses
+    if not b.enabled:
+        return 0.0
+    return sum(mean_age_s(bus, cfg.sim.physics_dt) for bus in (b.joint_state, b.command))
 
 
 def make_pid(cfg: Config, model: JointModel) -> JointPid:

@@ -26,7 +26,6 @@ import numpy as np
 
 from legsim.control.backlash import backlash_offset
 from legsim.control.base import JointFeedback, JointReference
-from legsim.control.delay import ConstantVelocityPredictor
 from legsim.control.feedforward import gravity_feedforward
 from legsim.control.supervisor import HybridController, SafetyMonitor
 from legsim.core.config import Config
@@ -142,8 +141,6 @@ class Loop:
         self.torque_cmd_prev = np.zeros(n)
         self.torque_totals = np.zeros(3)  # Σ|Δτ| [N·m], peak |τ| [N·m], saturated samples
         self.inv_control_dt = 1.0 / s.control_dt
-        predict_s = cfg.control.predict_delay_s
-        self.predictor = ConstantVelocityPredictor(predict_s, n) if predict_s else None
         self.backlash_width = cfg.actuator.backlash.width_rad if cfg.control.backlash_compensation else 0.0
         self._backlash_offset = np.zeros(n)
         self.saturation_level = rig.joint_model.torque_limit * (1.0 - 1e-9)
@@ -305,8 +302,6 @@ class Loop:
             self._history_at = (self._history_at + 1) % len(self._command_history)
             self.eso.update(state.q, acting)
             fb.qd[:] = self.eso.velocity
-        if self.predictor is not None:  # constant-velocity prediction over the known bus delays
-            fb.q[:] = self.predictor.predict(fb.q, fb.qd)
         fb.pitch_rad = float(state.base_rpy[1])
         if self.needs_mass_matrix:
             fb.mass_matrix[:] = state.mass_matrix[np.ix_(self.dofs, self.dofs)]
