@@ -26,6 +26,7 @@ from legsim.core.config_biped import BipedConfig
 from legsim.core.config_bus import BusesConfig
 from legsim.core.config_estimator import EstimationConfig, check_estimator_rate
 from legsim.core.config_faults import FaultConfig
+from legsim.core.config_monitor import CondMonitorConfig
 from legsim.core.config_robot_file import RobotFileConfig
 from legsim.core.config_sensors import SensorsConfig, check_sensor_rates
 from legsim.core.config_terrain import TerrainConfig, merge_material
@@ -387,6 +388,7 @@ class Config(Section):
     sensors: SensorsConfig = SensorsConfig()
     buses: BusesConfig = BusesConfig()
     estimation: EstimationConfig = EstimationConfig()
+    cond_monitor: CondMonitorConfig = CondMonitorConfig()
     biped: BipedConfig = BipedConfig()
     faults: tuple[FaultConfig, ...] = field((), "-", "scheduled faults and pushes, e.g. [{ at_s = 3.0, kind = \"leg_failure\", leg = \"RL\" }]")
 

@@ -6,8 +6,10 @@ Every physics step (``sim.physics_dt``, default 1 ms):
 2. robot.sense()                 sensors sample the truth, buses carry the readings, calibration
                                  and the estimator (200 Hz) update: the robot-side ``view``
 3. on control ticks (1 kHz)      scheduled faults start or end; on planner ticks (100 Hz) the
-                                 planner (posture while calibrating, standing or lying down;
-                                 else the trot) turns the view into joint references; the
+                                 cond(M) monitor checks each leg's mass-matrix block (and
+                                 switches the trot planner's IK of a leg above its threshold),
+                                 then the planner (posture while calibrating, standing or lying
+                                 down; else the trot) turns the view into joint references; the
                                  references are interpolated to now, the velocity estimate and
                                  the feed-forward formed, the joint controller -> τ_cmd
 4. plant.finish_step(τ)          τ_cmd over the CAN bus, failed motors masked; drivers/motors,
@@ -29,7 +31,7 @@ from legsim.control.base import JointFeedback, JointReference
 from legsim.control.feedforward import gravity_feedforward
 from legsim.control.supervisor import HybridController, SafetyMonitor
 from legsim.core.config import Config
-from legsim.core.layout import JOINT_NAMES
+from legsim.core.layout import JOINT_NAMES, LEGS
 from legsim.core.rotations import body_z_axis, rot_z, world_yaw_rate
 from legsim.core.state import RobotState
 from legsim.physics.model_cache import ModelCache
@@ -47,6 +49,8 @@ from legsim.sim.recorder import Recorder
 from legsim.sim.robot_side import RobotSide
 from legsim.sim.robot_source import own_loop
 from legsim.sim.stepping import step_to_end
+from legsim.task.cond_monitor import CondMonitor
+from legsim.task.damped_ik import DampedLegIk
 from legsim.task.kinematics import leg_fk, leg_jacobian
 from legsim.task.planner import Plan
 from legsim.task.posture import ALL_STANCE, PosturePlanner
@@ -141,6 +145,7 @@ class Loop:
         self.torque_cmd_prev = np.zeros(n)
         self.torque_totals = np.zeros(3)  # Σ|Δτ| [N·m], peak |τ| [N·m], saturated samples
         self.inv_control_dt = 1.0 / s.control_dt
+        self.cond_monitor, self.cond_m = _cond_monitor(rig), np.full(rig.plant.dof_idx.size // 3, np.nan)
         self.backlash_width = cfg.actuator.backlash.width_rad if cfg.control.backlash_compensation else 0.0
         self._backlash_offset = np.zeros(n)
         self.saturation_level = rig.joint_model.torque_limit * (1.0 - 1e-9)
@@ -157,7 +162,7 @@ class Loop:
         self.truth: RobotState = rig.plant.state
         self.robot = RobotSide(cfg, self.truth, rig.desc.legs, q0, rng, _encoder_angles(cfg, rig.plant))
         self.state: RobotState = self.robot.view  # what planner and controller see
-        self.posture = PosturePlanner(self.feet_h, rig.desc.legs, s.planner_dt)
+        self.posture = PosturePlanner(self.feet_h, rig.desc.legs, s.planner_dt, rig.planner.damped_ik)
         self.walk_from_s = self.robot.calibration_s if cfg.gait.kind == "trot" else np.inf
         self.trot_t0: float | None = None  # when the trot planner started [s]
         self.faults = FaultSchedule(cfg.faults)
@@ -185,7 +190,8 @@ class Loop:
         plant, t = self.rig.plant, k * self.dt
         plant.begin_step()
         control_tick = k % self.control_every == 0
-        plant.observe(self.needs_mass_matrix and control_tick)  # the truth, sampled by the sensors every step
+        monitor_tick = self.cond_monitor is not None and k % self.planner_every == 0
+        plant.observe(self.needs_mass_matrix and control_tick or monitor_tick)  # the truth, sampled by the sensors
         self.robot.sense(k, self.truth, ALL_STANCE if self.plan is None else self.plan.stance)
         if control_tick:
             if self.on_control_tick is not None:
@@ -230,6 +236,8 @@ class Loop:
         self.acc.commanded_speed_sum += speed
         self.acc.command_samples += 1
         yaw_rate = world_yaw_rate(state.base_quat, state.base_angvel_b)
+        if self.cond_monitor is not None:
+            self._monitor_conditioning(t)
         previous_qd = None if self.plan is None else self.plan.qd_ref
         self.plan = self._plan(t, v_heading, yaw_rate)
         if previous_qd is not None:  # piecewise-constant reference acceleration
@@ -238,6 +246,22 @@ class Loop:
         if self.hybrid is not None:
             walking = max(speed, abs(float(self.command[2]))) > self.rig.cfg.control.hybrid.walk_speed
             self.hybrid.select(0 if walking else 1)
+
+    def _monitor_conditioning(self, t: float) -> None:
+        """cond(M) of each leg's joint block (the truth's M, like the controllers' model terms);
+        an event for each leg crossing its threshold, whose trot IK switches with it."""
+        monitor, damped = self.cond_monitor, self.rig.planner.damped_ik
+        for change in monitor.update(self.truth.mass_matrix):
+            if change.above:
+                limit, ik = f"above {monitor.threshold:g}", "damped numeric IK"
+            else:
+                limit, ik = f"below {monitor.release * monitor.threshold:g}", "analytic IK"
+            response = f": {ik}" if damped is not None else ""
+            self.events.append({"time_s": t, "event": f"cond(M) {change.cond:.4g} {limit}{response}",
+                                "target": LEGS[change.leg]})
+        if damped is not None:
+            damped.switched[:] = monitor.above
+        self.cond_m[:] = monitor.cond
 
     def _plan(self, t: float, v_heading: np.ndarray, yaw_rate: float) -> Plan:
         """The posture planner until walking starts (calibration at rest, `stand` gait) and after
@@ -275,7 +299,8 @@ class Loop:
             return
         feet_now = None
         if t >= self.walk_from_s:  # leaving the trot: start from the feet where the trot has them
-            self.posture = PosturePlanner(self.feet_h, self.rig.desc.legs, self.rig.cfg.sim.planner_dt)
+            self.posture = PosturePlanner(self.feet_h, self.rig.desc.legs, self.rig.cfg.sim.planner_dt,
+                                          self.rig.planner.damped_ik)
             feet_now = self.plan.foot_h
         self.posture.lower_to(safety.lie_height_m, t, safety.lie_down_s, feet_now)
         self.walk_from_s = np.inf
@@ -363,7 +388,7 @@ class Loop:
         self.recorder.record(
             t, self.truth, height, self.ref.q, self.torque_cmd, self.command, plant.last_motor, plant.contact_force_w,
             plant.foot_normal_w, plant.contact.mode, self.plan.stance, self.robot.view, self.robot.delivered,
-            self.motor_cmd,
+            self.motor_cmd, self.cond_m,
         )
 
     def _record_final(self) -> None:
@@ -373,6 +398,18 @@ class Loop:
         plant.observe(self.needs_mass_matrix)
         self.robot.sense(self.n_steps, self.truth, self.plan.stance)
         self._record(self.n_steps * self.dt)
+
+
+def _cond_monitor(rig: Rig) -> CondMonitor | None:
+    """The cond(M) monitor of ``cond_monitor.*`` on the legs' joints (None when off); with
+    ``damped_ik`` the trot planner gets the damped IK it switches legs to (legs the planner
+    already solves numerically, of another layout, have nothing to switch)."""
+    c = rig.cfg.cond_monitor
+    if not c.enabled:
+        return None
+    if c.damped_ik and rig.desc.legs.analytic:
+        rig.planner.damped_ik = DampedLegIk(rig.desc.legs)
+    return CondMonitor(rig.plant.dof_idx.reshape(-1, 3), c.threshold, c.release)
 
 
 def _encoder_angles(cfg: Config, plant) -> np.ndarray | None:

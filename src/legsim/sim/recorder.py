@@ -39,6 +39,7 @@ def column_groups() -> dict[str, list[str]]:
         + [f"imu_accel_b_{a}_mps2" for a in AXES]
         + [f"{joint}_q_meas_rad" for joint in JOINT_NAMES]
         + [f"{joint}_tau_motor_cmd_Nm" for joint in JOINT_NAMES],
+        "monitor": [f"{leg}_cond_M" for leg in LEGS],
     }
 
 
@@ -55,10 +56,11 @@ class Recorder:
         self.rows = np.full((capacity, len(self.names)), np.nan)
         self.count = 0
         self.robot_side_start = self.names.index("est_base_roll_rad")
+        self.monitor_start = self.names.index(f"{LEGS[0]}_cond_M")
 
     def record(
         self, time_s, state, height, q_ref, tau_cmd, command, motor, foot_force_w, normal_w, contact_mode, stance,
-        view, readings, motor_cmd,
+        view, readings, motor_cmd, cond_m,
     ):
         """time_s [s]; state: RobotState; height: trunk centre above the ground under it (vertical)
         [m]; q_ref, tau_cmd: (12,) [rad], [N·m]; command: (3,) vx, vy [m/s], yaw rate [rad/s];
@@ -66,7 +68,8 @@ class Recorder:
         (4, 3) ground normal under each foot; contact_mode: (4,) 0 none / 1 stick / 2 slip; stance: (4,) planned
         support legs; view: the robot-side RobotState (estimate, encoder angles); readings: the
         SensorReadings delivered to the robot side; motor_cmd: (12,) torque commands as the drivers
-        received them (after the CAN bus and fault masks) [N·m]."""
+        received them (after the CAN bus and fault masks) [N·m]; cond_m: (4,) the cond(M) monitor's
+        latest condition number per leg (NaN with the monitor off)."""
         if self.count >= len(self.rows):
             raise IndexError(f"recorder full ({len(self.rows)} rows)")
         _write_row(
@@ -76,6 +79,7 @@ class Recorder:
         )
         _write_robot_side(self.rows[self.count], self.robot_side_start, view.base_rpy, view.base_linvel_w,
                           readings.gyro_b, readings.accel_b, view.q, motor_cmd)
+        self.rows[self.count, self.monitor_start : self.monitor_start + len(cond_m)] = cond_m
         self.count += 1
 
     def columns(self) -> dict[str, np.ndarray]:

@@ -28,6 +28,7 @@ from numba import njit
 from legsim.core.leg_geometry import LegGeometry
 from legsim.task.foothold import FootholdSelector
 from legsim.task.gait import GaitParams, is_stance, leg_phase, swing_progress_of
+from legsim.task.damped_ik import DampedLegIk
 from legsim.task.kinematics import leg_ik, leg_ik_rows, reach_limits
 from legsim.task.placement import raibert_touchdown, yaw_velocity
 from legsim.task.swing import swing_point
@@ -77,6 +78,7 @@ class TrotPlanner:
         twice = lambda a: np.concatenate([a, a])  # noqa: E731 - rows for 'now' and 'next tick'
         self._ik8 = (twice(geo.side * geo.abad_offset), geo.thigh_length, geo.shank_length, twice(d_min), twice(d_max))
         self._hip8, self._q_lower8, self._q_upper8 = twice(geo.hip_pos_b), twice(geo.q_lower), twice(geo.q_upper)
+        self.damped_ik: DampedLegIk | None = None  # legs it has switched plan with it (analytic legs only)
         self.reset()
 
     def reset(self, foot_h: np.ndarray | None = None) -> None:
@@ -154,6 +156,8 @@ class TrotPlanner:
         -> (8, 3) joint angles within the joint limits [rad]."""
         if self.geo.analytic:
             q, _ = leg_ik_rows(foot_h - self._hip8, *self._ik8)
+            if self.damped_ik is not None:  # the legs the cond(M) monitor switched
+                self.damped_ik.overwrite(foot_h - self._hip8, q)
         else:  # legs of another layout: the numeric IK
             q, _ = leg_ik(foot_h - self._hip8, self.geo)
         return np.minimum(np.maximum(q, self._q_lower8), self._q_upper8)

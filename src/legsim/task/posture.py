@@ -5,12 +5,14 @@ gait, and to lie down in a controlled way after a leg failure. The feet go to th
 footholds (trunk frame, under the hips) and the trunk height h(t) to its target, both along a
 linear ramp over ``ramp_s`` from where they were when the ramp started (feet in swing come down
 within the ramp, not at once); joint references come from the leg IK, with q̇_ref the secant to
-the next planner tick, as the trot planner does.
+the next planner tick, as the trot planner does (and, as there, the damped numeric IK for the legs
+the cond(M) monitor switched).
 """
 
 import numpy as np
 
 from legsim.core.leg_geometry import LegGeometry
+from legsim.task.damped_ik import DampedLegIk
 from legsim.task.kinematics import leg_ik
 from legsim.task.planner import Plan
 
@@ -19,11 +21,12 @@ ALL_STANCE = np.ones(4, dtype=bool)
 
 class PosturePlanner:
     """footholds_b: (4, 3) foot centres relative to the trunk centre at the start height, trunk
-    frame [m] (their z is −(height − foot radius)); geo: leg geometry; dt: planner period [s]."""
+    frame [m] (their z is −(height − foot radius)); geo: leg geometry; dt: planner period [s];
+    damped_ik: the switched legs' IK (the trot planner's, TrotPlanner.damped_ik), or None."""
 
-    def __init__(self, footholds_b: np.ndarray, geo: LegGeometry, dt: float):
+    def __init__(self, footholds_b: np.ndarray, geo: LegGeometry, dt: float, damped_ik: DampedLegIk | None = None):
         self.footholds_b = np.asarray(footholds_b, dtype=float).copy()
-        self.geo, self.dt = geo, dt
+        self.geo, self.dt, self.damped_ik = geo, dt, damped_ik
         self.start_height = float(geo.foot_radius - self.footholds_b[:, 2].mean())
         self.target_height, self.start_s, self.ramp_s = self.start_height, 0.0, 0.0
         self.start_feet_b = self._footholds(self.start_height)
@@ -60,4 +63,6 @@ class PosturePlanner:
 
     def _joints(self, feet_b: np.ndarray) -> np.ndarray:
         q, _ = leg_ik(feet_b - self.geo.hip_pos_b, self.geo)
+        if self.damped_ik is not None and self.geo.analytic:
+            self.damped_ik.overwrite(feet_b - self.geo.hip_pos_b, q)
         return q.reshape(-1)
