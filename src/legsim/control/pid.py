@@ -3,8 +3,9 @@
     e = q_ref − q
     D = kd·(q̇_ref − ẏ)   derivative on the error, using the planner's reference rate (no kick)
       = −kd·ẏ           derivative on the measurement (``derivative_on = "measurement"``)
-    ẏ: the loop's joint-velocity estimate through a 2nd-order Butterworth low-pass (default 15 Hz,
-       seed 003 §4.2), or unfiltered when derivative_filter_hz is None
+    ẏ: the loop's joint-velocity estimate through a Butterworth low-pass (2nd order, cutoff
+       control.pid.derivative_filter_hz: unset 0.4 × the control rate, 400 Hz at 1 kHz, sim/controllers.py;
+       seed 003 §4.2's 15 Hz rings the default trot), or unfiltered when derivative_filter_hz is None
     u = kp·e + I + D + τ_ff,   τ = clip(u, ±τ_max)
 
 Integrator I (bounded to ±integral_limit):
@@ -37,8 +38,9 @@ class PidGains:
     """kp [N·m/rad], ki [N·m/(rad·s)], kd [N·m·s/rad]: (n,); integral_limit [N·m];
     anti_windup 'none' | 'clamping' | 'back_calculation'; back_calculation_gain k_b [1/s];
     integral_separation_rad: |e| above which the integrator is off (None: never);
-    derivative_on 'error' | 'measurement'; derivative_filter_hz: Butterworth cutoff (None: off);
-    derivative_filter_order: Butterworth order."""
+    derivative_on 'error' | 'measurement'; derivative_filter_hz: Butterworth cutoff [Hz] (None: off;
+    the config leaves it to sim/controllers.py: 0.4 × the control rate); derivative_filter_order:
+    Butterworth order."""
 
     kp: np.ndarray
     ki: np.ndarray
@@ -48,7 +50,7 @@ class PidGains:
     back_calculation_gain: float = 10.0
     integral_separation_rad: float | None = 0.15
     derivative_on: str = "error"
-    derivative_filter_hz: float | None = 15.0
+    derivative_filter_hz: float | None = None
     derivative_filter_order: int = 2
 
 
