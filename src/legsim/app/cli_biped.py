@@ -20,25 +20,40 @@ def fopid_vs_pid_command(
 ) -> int:
     """Seed 001's FOPID-versus-PID claims on the biped: hip step, walk over seeds, ground stiffness
     x5, thigh inertia ±30 %, FOPID memory length; table, study.json and study.md (folder: last line)."""
-    from legsim.app.cli import _check_out_dir, _number, _rich_table
+    n, duration_s = _study_options(seeds, duration, out)
+    from legsim.app import study_fopid
+
+    result = study_fopid.study(n, duration_s, progress=lambda text: typer.echo(text, err=True))
+    return _publish_study(out, "study-fopid-vs-pid", result, study_fopid, "legsim study fopid-vs-pid (biped)", 170)
+
+
+def _study_options(seeds: str, duration: str, out: Path) -> tuple[int, float]:
+    """--seeds and --duration read and checked, --out checked, before anything runs."""
+    from legsim.app.cli import _check_out_dir, _number
 
     n, duration_s = _number("--seeds", seeds, int), _number("--duration", duration, float)
     if n < 1 or not 1.0 <= duration_s <= 600.0:
         raise LegsimInputError("--seeds must be >= 1 and --duration in [1, 600] s")
     _check_out_dir(out)
+    return n, duration_s
+
+
+def _publish_study(out: Path, name: str, result: dict, module, title: str, width: int) -> int:
+    """The study folder (study.json, study.md from module.markdown_table) under out, the table
+    (module.HEADER, module.table_rows) printed, the folder as the last line."""
     from rich.console import Console
 
+    from legsim.app.cli import _rich_table
     from legsim.app.rundir import folder_name, publish
-    from legsim.app.study_fopid import HEADER, markdown_table, study, table_rows
 
-    result = study(n, duration_s, progress=lambda text: typer.echo(text, err=True))
     text = json.dumps(result, indent=2)
+
     def fill(tmp: Path) -> None:
         (tmp / "study.json").write_text(text, encoding="utf-8")
-        (tmp / "study.md").write_text(markdown_table(result), encoding="utf-8")
+        (tmp / "study.md").write_text(module.markdown_table(result), encoding="utf-8")
 
-    folder = publish(out, folder_name("study-fopid-vs-pid"), fill)
-    Console(width=170).print(_rich_table("legsim study fopid-vs-pid (biped)", HEADER, table_rows(result)))
+    folder = publish(out, folder_name(name), fill)
+    Console(width=width).print(_rich_table(title, module.HEADER, module.table_rows(result)))
     typer.echo(str(folder))
     return 0
 
@@ -54,26 +69,9 @@ def delay_compensation_command(
     """The plain PID and each control.delay_compensation (predict, lead, smith) on the scenario's
     buses (seed 003's slow CAN by default): hip and knee margins at the mean and the worst delay,
     and the trot over seeds; table, study.json and study.md (folder: last line)."""
-    from legsim.app.cli import _check_out_dir, _number, _rich_table
+    n, duration_s = _study_options(seeds, duration, out)
+    from legsim.app import study_delay
 
-    n, duration_s = _number("--seeds", seeds, int), _number("--duration", duration, float)
-    if n < 1 or not 1.0 <= duration_s <= 600.0:
-        raise LegsimInputError("--seeds must be >= 1 and --duration in [1, 600] s")
-    _check_out_dir(out)
-    from rich.console import Console
-
-    from legsim.app.rundir import folder_name, publish
-    from legsim.app.study_delay import HEADER, markdown_table, study, table_rows
-
-    result = study(scenario, n, duration_s, set_, progress=lambda text: typer.echo(text, err=True))
-    text = json.dumps(result, indent=2)
-
-    def fill(tmp: Path) -> None:
-        (tmp / "study.json").write_text(text, encoding="utf-8")
-        (tmp / "study.md").write_text(markdown_table(result), encoding="utf-8")
-
-    folder = publish(out, folder_name("study-delay-compensation"), fill)
+    result = study_delay.study(scenario, n, duration_s, set_, progress=lambda text: typer.echo(text, err=True))
     title = f"legsim study delay-compensation {scenario} (delays {result['delay_steps']} control steps)"
-    Console(width=200).print(_rich_table(title, HEADER, table_rows(result)))
-    typer.echo(str(folder))
-    return 0
+    return _publish_study(out, "study-delay-compensation", result, study_delay, title, 200)
