@@ -31,7 +31,7 @@ from legsim.app.report import summary_table
 from legsim.app.scenarios import builtin_scenarios, load_config
 from legsim.core.config import Config
 from legsim.core.config_io import to_toml
-from legsim.core.errors import LegsimInputError
+from legsim.core.errors import LegsimInputError, error_line
 
 # click's UsageError (unknown option, bad value type ...), whether typer vendors click or depends on it
 UsageError = typer.BadParameter.__base__
@@ -83,12 +83,13 @@ def run_command(
     )
 
     outcome, traceback_text = _simulate(cfg, viewer)
-    folder = save_run(out, name, cfg, outcome, traceback_text)
-    Console().print(summary_table(outcome.summary, title=f"legsim run {name}"))
-    if outcome.message:
-        typer.echo(f"legsim: {_stop_reason(outcome.message, folder, traceback_text)}", err=True)
-    typer.echo(str(folder))
-    return EXIT_CODES[outcome.status]
+    saved = save_run(out, name, cfg, outcome, traceback_text)
+    print_summary(Console(), outcome.summary, f"legsim run {name}", saved)
+    line = stop_line(outcome.message, saved, traceback_text)
+    if line:
+        typer.echo(f"legsim: {line}", err=True)
+    typer.echo(str(saved.folder))
+    return EXIT_CODES[saved.status]
 
 
 @app.command("compare")
@@ -115,17 +116,21 @@ def compare_command(
     warn_robot_repairs(next(iter(configs.values()))[1])
     _check_out_dir(out)
     from legsim.app.compare import ControllerRun, header, save_comparison, table_rows
+    from legsim.app.write_steps import ERROR_FILE, failure_line
 
     runs = []
     for controller, (name, cfg) in configs.items():
         typer.echo(f"{controller}:", err=True)
         outcome, traceback_text = _simulate(cfg)
         runs.append(ControllerRun(controller, cfg, outcome, traceback_text))
-    folder = save_comparison(out, name, runs)
-    table = _rich_table(f"legsim compare {name} (seed {runs[0].cfg.sim.seed})", header(), table_rows(runs))
-    Console(width=max(Console().width, 170)).print(table)  # 11 columns: never squeeze them to 80
-    typer.echo(str(folder))
-    return max(EXIT_CODES[r.outcome.status] for r in runs)
+    saved = save_comparison(out, name, runs)
+    title = f"legsim compare {name} (seed {runs[0].cfg.sim.seed})"
+    console = Console(width=max(Console().width, 170))  # 11 columns: never squeeze them to 80
+    print_table(console, lambda: _rich_table(title, header(), table_rows(runs)), saved)
+    if saved.failures:
+        typer.echo(f"legsim: {failure_line(saved.failures, saved.folder / ERROR_FILE)}", err=True)
+    typer.echo(str(saved.folder))
+    return max(EXIT_CODES[saved.status], *(EXIT_CODES[r.outcome.status] for r in runs))
 
 
 analyze_app = typer.Typer(add_completion=False, help="Linear analysis of a control loop: margins, step, plots.")
@@ -221,11 +226,39 @@ def _check_out_dir(out: Path) -> None:
         raise LegsimInputError(f"--out {str(out)!r}: {str(existing)!r} is not writable")
 
 
-def _stop_reason(message: str, folder: Path, traceback_text: str | None) -> str:
-    """Why a run stopped early, for stderr; a crash points at its traceback."""
-    if traceback_text is None:
-        return message
-    return f"run failed: {message} (traceback in {folder / 'error.txt'})"
+def stop_line(message: str | None, saved, traceback_text: str | None) -> str | None:
+    """The one stderr line of a run that stopped early (``message``) or whose folder lost a
+    file to a writer that raised (``saved``: rundir.SavedRun); None when neither happened. A
+    crash points at its traceback in error.txt."""
+    from legsim.app.write_steps import ERROR_FILE, failure_line
+
+    error_file = saved.folder / ERROR_FILE
+    parts = []
+    if message and traceback_text is None:
+        parts.append(message)
+    elif message:
+        parts.append(f"run failed: {message}" + ("" if saved.failures else f" (traceback in {error_file})"))
+    if saved.failures:
+        parts.append(failure_line(saved.failures, error_file))
+    return "; ".join(parts) or None
+
+
+def print_summary(console: Console, summary: dict, title: str, saved) -> None:
+    """Print the run's summary table (print_table)."""
+    print_table(console, lambda: summary_table(summary, title=title), saved)
+
+
+def print_table(console: Console, build, saved) -> None:
+    """Print the table ``build()`` makes. One that cannot be made (its values are in the folder
+    either way) gets one line instead of a traceback, or none when ``saved`` (rundir.SavedRun)
+    lost a file: its line points at error.txt already."""
+    try:
+        table = build()
+    except Exception as err:  # noqa: BLE001 - the folder is written; printing must not lose its path
+        if not saved.failures:
+            typer.echo(f"legsim: the summary table cannot be shown ({error_line(err)}); see {saved.folder}", err=True)
+        return
+    console.print(table)
 
 
 def _number(option: str, text: str | None, kind: type[int] | type[float]) -> int | float | None:
@@ -257,7 +290,7 @@ def _simulate(cfg: Config, viewer: bool = False):
     except LegsimInputError:  # bad input found while building the model is still bad input
         raise
     except Exception as err:  # failed before the loop started: nothing recorded
-        message = " ".join(f"{type(err).__name__}: {err}".split())
+        message = error_line(err)
         summary = {"status": "error", "error": message, "seed": cfg.sim.seed, "legsim_version": __version__}
         return RunOutcome("error", message, {}, summary), traceback.format_exc()
     finally:

@@ -9,7 +9,18 @@ import numpy as np
 import typer
 from rich.console import Console
 
-from legsim.app.cli import EXIT_CODES, DurationOpt, OutOpt, ScenarioArg, SeedOpt, SetOpt, _check_out_dir, _number
+from legsim.app.cli import (
+    EXIT_CODES,
+    DurationOpt,
+    OutOpt,
+    ScenarioArg,
+    SeedOpt,
+    SetOpt,
+    _check_out_dir,
+    _number,
+    print_summary,
+    stop_line,
+)
 from legsim.app.scenarios import load_config
 from legsim.core.errors import LegsimInputError
 
@@ -41,7 +52,6 @@ def live_command(
     import viser
 
     from legsim.app.live import Change, LiveSession, add_controls, add_ground, set_camera
-    from legsim.app.report import summary_table
     from legsim.app.run_geometry import robot_model
     from legsim.app.rundir import save_run
     from legsim.physics.replay_kinematics import PoseProbe
@@ -66,9 +76,10 @@ def live_command(
     finally:
         signal.signal(signal.SIGINT, previous)
         server.stop()
-    folder = save_run(out, f"live-{name}", cfg, outcome, trace)
-    Console(stderr=True).print(summary_table(outcome.summary, title=f"legsim live {name}"))
-    if outcome.message:
-        typer.echo(f"legsim: {outcome.message}", err=True)
-    typer.echo(str(folder))
-    return EXIT_CODES[outcome.status]
+    saved = save_run(out, f"live-{name}", cfg, outcome, trace)
+    print_summary(Console(stderr=True), outcome.summary, f"legsim live {name}", saved)
+    line = stop_line(outcome.message, saved, trace)
+    if line:
+        typer.echo(f"legsim: {line}", err=True)
+    typer.echo(str(saved.folder))
+    return EXIT_CODES[saved.status]

@@ -18,15 +18,11 @@ RunArg = Annotated[Path, typer.Argument(help="A run folder written by `legsim ru
 def replay_command(run: RunArg, open_browser: Annotated[bool, typer.Option("--open/--no-open",
                    help="Open the page in a browser when a display is available.")] = True) -> int:
     """Rebuild RUN/replay.html from the run's config and time series; open it; print its path."""
-    cfg = run_config(run)
+    cfg, columns = read_quadruped_run(run)
     from legsim.app.replay import write_replay
     from legsim.app.run_geometry import run_geometry
-    from legsim.app.views import read_run
 
-    columns, _ = read_run(run)
     geo = run_geometry(columns, cfg)
-    if not len(geo.t):
-        raise LegsimInputError(f"RUN {str(run)!r}: the time series has no finite rows to replay")
     tmp = run / ".replay.html.tmp"
     try:
         write_replay(tmp, geo, columns, cfg, f"legsim run {run.resolve().name}")
@@ -47,6 +43,24 @@ def run_config(run: Path):
         if not (run / name).is_file():
             raise LegsimInputError(f"RUN {str(run)!r}: not a run folder (no {name})")
     return load_config(str(run / "config.toml"), [], None, None)[1]
+
+
+def read_quadruped_run(run: Path):
+    """(Config, columns) of a quadruped run folder that the replay and the video can draw; a
+    LegsimInputError when it is none (not a run folder, a file of it unreadable, a biped run,
+    no finite row)."""
+    cfg = run_config(run)
+    from legsim.app.run_geometry import geometry_columns, qpos_rows
+    from legsim.app.views import read_run
+    from legsim.sim.robot_source import runs_quadruped_loop
+
+    if not runs_quadruped_loop(cfg):
+        raise LegsimInputError(f"RUN {str(run)!r}: a {cfg.robot.source} run; the replay and the video draw quadruped runs "
+                               "only (see its plots/ and report.md)")  # fmt: skip
+    columns, _ = read_run(run, geometry_columns())
+    if not qpos_rows(columns)[0].any():
+        raise LegsimInputError(f"RUN {str(run)!r}: the time series has no finite rows to replay")
+    return cfg, columns
 
 
 def has_display() -> bool:
@@ -73,7 +87,7 @@ def video_command(
     for option, value, top in (("--width", width_px, 3840), ("--height", height_px, 2160)):
         if not (16 <= value <= top and value % 2 == 0):
             raise LegsimInputError(f"{option} {value}: expected an even number of pixels in [16, {top}]")
-    run_config(run)
+    read_quadruped_run(run)
     target = out or run / "video.mp4"
     if target.suffix.lower() != ".mp4" or not target.parent.is_dir():
         raise LegsimInputError(f"--out {str(target)!r}: expected a .mp4 file in an existing folder")

@@ -2,7 +2,8 @@
 
 ``<out>/compare-<scenario>-<UTC timestamp>/`` holds comparison.md and comparison.csv (one row per
 controller), plots/*.png overlays, and each controller's complete run folder under its name. The
-folder is filled in a hidden temporary sibling and renamed into place when complete.
+folder is filled in a hidden temporary sibling and renamed into place when complete; a writer that
+raises is recorded in error.txt and costs only its own file.
 """
 
 import csv
@@ -11,7 +12,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from legsim.app.compare_plots import write_overlay_plots
-from legsim.app.rundir import fill_run_folder, folder_name, publish
+from legsim.app.rundir import SavedRun, fill_run_folder, folder_name, publish
+from legsim.app.write_steps import ERROR_FILE, WriteSteps, failure_text
 from legsim.core.config import JOINT_CONTROLLERS, Config
 from legsim.core.errors import LegsimInputError
 from legsim.sim.loop import RunOutcome
@@ -92,20 +94,30 @@ def csv_table(runs: list[ControllerRun]) -> str:
     return buffer.getvalue()
 
 
-def save_comparison(out_dir: Path, scenario: str, runs: list[ControllerRun]) -> Path:
-    """Write the comparison folder; returns its path."""
+def save_comparison(out_dir: Path, scenario: str, runs: list[ControllerRun]) -> SavedRun:
+    """Write the comparison folder; each file a step (app/write_steps.py): a writer that raises
+    is recorded in the folder's error.txt (and in its run folder's) and the others still run.
+    The returned status is ``error`` when a writer failed, else ``ok``."""
+    steps = WriteSteps()
 
     def fill(folder: Path) -> None:
         seed = runs[0].cfg.sim.seed
-        (folder / "comparison.md").write_text(markdown_table(runs, scenario, seed), encoding="utf-8")
-        (folder / "comparison.csv").write_text(csv_table(runs), encoding="utf-8")
+        steps.run("comparison.md", lambda: (folder / "comparison.md").write_text(markdown_table(runs, scenario, seed),
+                                                                                 encoding="utf-8"))  # fmt: skip
+        steps.run("comparison.csv", lambda: (folder / "comparison.csv").write_text(csv_table(runs), encoding="utf-8"))
         for run in runs:
             (folder / run.controller).mkdir()
-            fill_run_folder(folder / run.controller, run.cfg, run.outcome, run.traceback)
+            run_steps = WriteSteps(prefix=f"{run.controller}/")
+            fill_run_folder(folder / run.controller, run.cfg, run.outcome, run.traceback, run_steps)
+            steps.failures += run_steps.failures
         if runs_quadruped_loop(runs[0].cfg):  # the overlays draw the quadruped loop's signals
-            write_overlay_plots(folder / "plots", {r.controller: r.outcome.columns for r in runs})
+            overlays = {r.controller: r.outcome.columns for r in runs}
+            steps.run("overlay plots/*.png", write_overlay_plots, folder / "plots", overlays)
+        if steps.failures:
+            (folder / ERROR_FILE).write_text(failure_text(steps.failures), encoding="utf-8")
 
-    return publish(out_dir, "compare-" + folder_name(scenario), fill)
+    folder = publish(out_dir, "compare-" + folder_name(scenario), fill)
+    return SavedRun(folder, "error" if steps.failures else "ok", steps.failures)
 
 
 def _raw(value) -> str:

@@ -39,6 +39,16 @@ class RunGeometry:
     desc: QuadrupedDescription
 
 
+def geometry_columns() -> list[str]:
+    """The time-series columns that run_geometry, the replay (app/replay.py) and the video
+    (app/video.py) read from a quadruped run's timeseries.parquet."""
+    per_joint = [f"{j}_{signal}" for j in JOINT_NAMES for signal in ("q_rad", "qd_radps", "tau_Nm", "qref_rad")]
+    per_leg = [f"{leg}_{signal}" for leg in LEGS for signal in ("contact", "foot_force_n_N", *(
+        f"foot_{kind}_w_{a}_{unit}" for kind, unit in (("pos", "m"), ("force", "N")) for a in AXES))]
+    return ["time_s", *(f"base_pos_w_{a}_m" for a in AXES), *(f"base_quat_q{c}" for c in "wxyz"),
+            "base_roll_rad", "base_pitch_rad", *per_joint, *per_leg]
+
+
 def run_geometry(columns: dict[str, np.ndarray], cfg: Config) -> RunGeometry:
     """Derive the RunGeometry of a run's columns (as in timeseries.parquet) under its config.
     Rows whose base pose or joint angles are not finite (a diverged run's tail) are left out."""

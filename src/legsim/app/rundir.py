@@ -1,15 +1,17 @@
 """The run folder ``<out>/<scenario>-<UTC timestamp>/``: config.toml, summary.json,
 timeseries.parquet, plots/*.png, report.md (and replay.html for the quadruped loop's runs), status
-(and error.txt when the simulation raised).
+(and error.txt when the simulation or a writer raised).
 
 It is filled in a hidden temporary sibling and renamed into place only when complete, so a run
-folder that exists is whole; on any exception the temporary folder is removed."""
+folder that exists is whole. A writer that raises (a plot, the replay, the report) costs only its
+own file: the data are still written and the folder says what failed (app/write_steps.py)."""
 
 import json
 import math
 import os
 import secrets
 import shutil
+from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Callable
@@ -22,18 +24,30 @@ from legsim.app.biped_plots import has_biped_columns, write_biped_plots
 from legsim.app.plots import write_plots
 from legsim.app.report_md import write_report
 from legsim.app.views import folder_title, write_views
+from legsim.app.write_steps import ERROR_FILE, StepFailure, WriteSteps, failure_text
 from legsim.core.config import Config
 from legsim.core.config_io import to_toml
 from legsim.sim.loop import RunOutcome
 from legsim.sim.robot_source import runs_quadruped_loop
 
+@dataclass(frozen=True)
+class SavedRun:
+    """folder: the run folder; status: as written to its status file (the run's, or ``error``
+    when a writer failed); failures: the writers that raised (app/write_steps.py)."""
+
+    folder: Path
+    status: str
+    failures: list[StepFailure]
+
 
 def save_run(
     out_dir: Path, scenario: str, cfg: Config, outcome: RunOutcome, traceback_text: str | None = None
-) -> Path:
-    """Write a complete run folder inside ``out_dir`` (created if needed); returns its path.
-    ``traceback_text`` (status ``error``) goes to error.txt."""
-    return publish(out_dir, folder_name(scenario), lambda tmp: fill_run_folder(tmp, cfg, outcome, traceback_text))
+) -> SavedRun:
+    """Write a run folder inside ``out_dir`` (created if needed). ``traceback_text`` (status
+    ``error``) goes to error.txt; so does the traceback of any writer that raised."""
+    steps = WriteSteps()
+    folder = publish(out_dir, folder_name(scenario), lambda tmp: fill_run_folder(tmp, cfg, outcome, traceback_text, steps))
+    return SavedRun(folder, run_status(outcome, steps.failures), steps.failures)
 
 
 def folder_name(scenario: str) -> str:
@@ -70,21 +84,60 @@ def _rename_free(tmp: Path, out_dir: Path, name: str) -> Path:
     raise FileExistsError(f"no free run folder name for {out_dir / name}")
 
 
-def fill_run_folder(folder: Path, cfg: Config, outcome: RunOutcome, traceback_text: str | None) -> None:
-    """Write a run's files into an existing ``folder`` (the report and the replay: app/views.py)."""
-    (folder / "config.toml").write_text(to_toml(cfg), encoding="utf-8")
-    (folder / "summary.json").write_text(summary_json(outcome.summary), encoding="utf-8")
-    if traceback_text is not None:
-        (folder / "error.txt").write_text(traceback_text, encoding="utf-8")
+def fill_run_folder(
+    folder: Path, cfg: Config, outcome: RunOutcome, traceback_text: str | None, steps: WriteSteps
+) -> None:
+    """Write a run's files into an existing ``folder``: the data first (config.toml,
+    timeseries.parquet), then the plots, the replay and the report (app/views.py), then
+    summary.json, error.txt and status. Each writer is a step of ``steps``: one that raises is
+    recorded there and in the folder (status ``error``, its traceback in error.txt, the step in
+    summary.json's ``write_failures``), and the others still run."""
+    steps.run("config.toml", lambda: (folder / "config.toml").write_text(to_toml(cfg), encoding="utf-8"))
+    replay = False
     if outcome.columns and len(outcome.columns["time_s"]):
-        write_timeseries(folder / "timeseries.parquet", outcome.columns)
+        steps.run("timeseries.parquet", write_timeseries, folder / "timeseries.parquet", outcome.columns)
         if runs_quadruped_loop(cfg):  # plots and replay draw the quadruped loop's signals
-            write_plots(folder / "plots", outcome.columns, cfg)
-            write_views(folder, outcome.columns, cfg, outcome.summary)
+            steps.run("plots/*.png", write_plots, folder / "plots", outcome.columns, cfg)
+            replay = write_views(steps, folder, outcome.columns, cfg)
         elif has_biped_columns(outcome.columns):  # the biped loop's: its plots and the report, no replay
-            write_biped_plots(folder / "plots", outcome.columns, cfg)
-            write_report(folder, outcome.summary, f"legsim run {folder_title(folder)}", replay=False)
-    (folder / "status").write_text(outcome.status + "\n", encoding="utf-8")
+            steps.run("biped plots/*.png", write_biped_plots, folder / "plots", outcome.columns, cfg)
+        title = f"legsim run {folder_title(folder)}"
+        steps.run("report.md", write_report, folder, failed_summary(outcome, steps.failures), title, replay)
+    _write_summary(folder / "summary.json", outcome, steps)
+    if traceback_text is not None or steps.failures:
+        (folder / ERROR_FILE).write_text(failure_text(steps.failures, traceback_text), encoding="utf-8")
+    (folder / "status").write_text(run_status(outcome, steps.failures) + "\n", encoding="utf-8")
+
+
+def run_status(outcome: RunOutcome, failures: list[StepFailure]) -> str:
+    """The run folder's status: the run's own, or ``error`` when a writer failed."""
+    return "error" if failures else outcome.status
+
+
+def failed_summary(outcome: RunOutcome, failures: list[StepFailure]) -> dict:
+    """The run's summary with the writers' failures: status ``error``, the run's own status as
+    ``simulation_status``, ``write_failures`` [{step, error}], and an ``error`` line (the
+    simulation's own error line when it had one). Unchanged without failures."""
+    if not failures:
+        return outcome.summary
+    first = failures[0]
+    return outcome.summary | {
+        "status": "error",
+        "simulation_status": outcome.status,
+        "error": outcome.summary.get("error") or f"writing {first.step} failed: {first.error}",
+        "write_failures": [{"step": f.step, "error": f.error} for f in failures],
+    }
+
+
+def _write_summary(path: Path, outcome: RunOutcome, steps: WriteSteps) -> None:
+    """summary.json; when the full summary cannot be written, one with status and error only."""
+    failed_before = len(steps.failures)
+    steps.run("summary.json", lambda: path.write_text(summary_json(failed_summary(outcome, steps.failures)),
+                                                      encoding="utf-8"))  # fmt: skip
+    if len(steps.failures) > failed_before:
+        kept = ("status", "simulation_status", "error", "write_failures", "seed", "legsim_version")
+        short = {k: v for k, v in failed_summary(outcome, steps.failures).items() if k in kept}
+        path.write_text(json.dumps(short, indent=2, default=str) + "\n", encoding="utf-8")
 
 
 def summary_json(summary: dict) -> str:
@@ -107,6 +160,11 @@ def _jsonable(value):
 
 
 def write_timeseries(path: Path, columns: dict[str, np.ndarray]) -> None:
-    """One parquet column per signal (names carry units), zstd-compressed."""
+    """One parquet column per signal (names carry units), zstd-compressed; a write that fails
+    leaves no partial file."""
     table = pa.table({name: pa.array(np.asarray(values)) for name, values in columns.items()})
-    pq.write_table(table, path, compression="zstd")
+    try:
+        pq.write_table(table, path, compression="zstd")
+    except BaseException:
+        path.unlink(missing_ok=True)
+        raise

@@ -18,3 +18,12 @@ class SimulationDiverged(RuntimeError):
         self.time_s = time_s
         self.quantity = quantity
         super().__init__(f"simulation diverged at t = {time_s:.4f} s: {quantity}; {hint}")
+
+
+MAX_ERROR_LINE = 400  # [characters] an error line longer than this is cut
+
+
+def error_line(err: BaseException) -> str:
+    """``<Type>: <message>`` on one line (whitespace runs become one space), cut to MAX_ERROR_LINE."""
+    line = " ".join(f"{type(err).__name__}: {err}".split())
+    return line if len(line) <= MAX_ERROR_LINE else line[: MAX_ERROR_LINE - 1] + "…"
