@@ -8,7 +8,8 @@ for each on the backend and hands each row to ``on_row`` in the driver as soon a
 Local: a ``fork`` pool (``spawn`` where fork does not exist) of long-lived worker processes,
 forked at the first batch, before any thread (the progress bar) exists. The driver warms up
 first (imports and the numba kernels, loaded from their on-disk cache), so forked workers start
-warm; each worker then keeps its own compiled MuJoCo models (campaign_worker.MODELS).
+warm; each worker then keeps its own compiled MuJoCo models (campaign_worker.MODELS). Workers die
+with the driver, even when it is killed (campaign_worker.die_with_parent).
 
 Ray: ``ray.init(address)`` ("auto" finds a running cluster, "local" starts a one-machine
 instance without the dashboard); usage statistics are off (RAY_USAGE_STATS_ENABLED=0: nothing
@@ -17,6 +18,7 @@ is sent anywhere); each task is a ``ray.remote`` call of run_task.
 
 import multiprocessing
 import os
+import threading
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from typing import Callable
@@ -58,7 +60,11 @@ class LocalRunner:
         context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
         if self.warm_task is not None and context.get_start_method() == "fork":
             warm_up(self.base, self.warm_task)
-        self.pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=context)
+        from legsim.app.campaign_worker import die_with_parent
+
+        forks_from_main = threading.current_thread() is threading.main_thread()  # run() submits here too
+        self.pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=context, initializer=die_with_parent,
+                                        initargs=(os.getpid(), forks_from_main))  # fmt: skip
         return self
 
     def run(self, tasks: list[dict], on_row: RowCallback, submitted: Callable[[], None] = lambda: None) -> None:

@@ -6,17 +6,24 @@ raises, diverges or passes its time limit gives a row with status ``error`` / ``
 its error line; the row never raises.
 """
 
+import ctypes
 import os
+import signal
+import sys
+import threading
 import time
 
 import numpy as np
 
 from legsim.app.campaign_spec import resolve
+from legsim.core.errors import error_line
 from legsim.physics.model_cache import ModelCache
 from legsim.sim.loop import run
 
 MODELS = ModelCache()  # this process's compiled models
 FAILED = ("error", "diverged")
+PR_SET_PDEATHSIG = 1  # prctl(2) option: the signal this process gets when its parent dies
+PARENT_POLL_S = 0.5  # [s] the watchdog's interval between looks at the parent pid
 
 
 class RunTimeLimit(Exception):
@@ -38,10 +45,33 @@ def run_task(base: dict, task: dict, time_limit_s: float | None) -> dict:
         row |= {"status": outcome.status, "error": outcome.message if outcome.status in FAILED else None}
         row |= {k: v for k, v in summary.items() if _scalar(v) and k not in row and k != "error"}
     except Exception as err:  # noqa: BLE001 - a campaign records a crashed run and goes on
-        row |= {"status": "error", "error": " ".join(f"{type(err).__name__}: {err}".split())}
+        row |= {"status": "error", "error": error_line(err)}
     row["run_wall_s"] = time.perf_counter() - started
     row["worker_pid"] = os.getpid()
     return row
+
+
+def die_with_parent(parent_pid: int, death_signal: bool) -> None:
+    """Pool initializer: end this worker as soon as the driver ``parent_pid`` dies, even by
+    SIGKILL (nothing else would: an orphaned worker runs its task to the end and then idles).
+    ``death_signal``: ask Linux for SIGKILL when the parent dies (prctl PR_SET_PDEATHSIG; only
+    when the driver forks its workers from its main thread: the signal follows the forking
+    thread); a daemon thread also checks the parent pid every PARENT_POLL_S (every platform)."""
+    if death_signal and sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):  # no prctl in this libc: the watchdog alone
+            pass
+    if os.getppid() != parent_pid:  # the driver died before the signal was set
+        os._exit(1)
+    threading.Thread(target=_watch_parent, args=(parent_pid,), name="legsim-parent-watchdog", daemon=True).start()
+
+
+def _watch_parent(parent_pid: int) -> None:
+    """Exit the process once it has been orphaned (re-parented away from ``parent_pid``)."""
+    while os.getppid() == parent_pid:
+        time.sleep(PARENT_POLL_S)
+    os._exit(1)
 
 
 def fault_columns(faults: list[dict] | None) -> dict:

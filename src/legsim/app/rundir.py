@@ -8,7 +8,7 @@ own file: the data are still written and the folder says what failed (app/write_
 
 import json
 import math
-import os
+import re
 import secrets
 import shutil
 from dataclasses import dataclass
@@ -22,6 +22,7 @@ import pyarrow.parquet as pq
 
 from legsim.app.biped_plots import has_biped_columns, write_biped_plots
 from legsim.app.plots import write_plots
+from legsim.app.processes import owner_alive, owner_tag
 from legsim.app.report_md import write_report
 from legsim.app.views import folder_title, write_views
 from legsim.app.write_steps import ERROR_FILE, StepFailure, WriteSteps, failure_text
@@ -29,6 +30,10 @@ from legsim.core.config import Config
 from legsim.core.config_io import to_toml
 from legsim.sim.loop import RunOutcome
 from legsim.sim.robot_source import runs_quadruped_loop
+
+# publish's temporary folders: .<name>.<pid>-<start>-<host>-<hex>.tmp (older legsim wrote .<name>.<pid>-<hex>.tmp)
+TEMPORARY = re.compile(r"^\..+\.(?P<pid>\d+)-(?:(?P<start>\d+)-(?P<host>[0-9a-f]{8})-)?[0-9a-f]{8}\.tmp$")
+
 
 @dataclass(frozen=True)
 class SavedRun:
@@ -56,10 +61,13 @@ def folder_name(scenario: str) -> str:
 
 
 def publish(out_dir: Path, name: str, fill: Callable[[Path], None]) -> Path:
-    """Call ``fill(tmp)`` on a hidden temporary folder in ``out_dir``, then rename it to ``name``
-    (``name-2``, ``name-3`` ... if taken). On any exception the temporary folder is removed."""
+    """Call ``fill(tmp)`` on a hidden temporary folder ``.<name>.<owner tag>-<hex>.tmp`` in
+    ``out_dir``, then rename it to ``name`` (``name-2``, ``name-3`` ... if taken). On any
+    exception the temporary folder is removed; those of processes killed while filling one
+    (SIGKILL, power loss) are removed here, at the next publish into ``out_dir``."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    tmp = out_dir / f".{name}.{os.getpid()}-{secrets.token_hex(4)}.tmp"
+    remove_stale_temporaries(out_dir)
+    tmp = out_dir / f".{name}.{owner_tag()}-{secrets.token_hex(4)}.tmp"
     tmp.mkdir()
     try:
         fill(tmp)
@@ -67,6 +75,22 @@ def publish(out_dir: Path, name: str, fill: Callable[[Path], None]) -> Path:
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+
+
+def remove_stale_temporaries(out_dir: Path) -> list[Path]:
+    """Remove the temporary folders in ``out_dir`` whose owner process is dead (or whose pid now
+    names a process that started later); never one of a live process, nor of another host, nor
+    anything not named like publish's folders. Returns the removed paths."""
+    removed = []
+    for path in out_dir.glob(".*.tmp"):
+        owner = TEMPORARY.match(path.name)
+        if owner is None or not path.is_dir():
+            continue
+        start, host = owner["start"], owner["host"]
+        if not owner_alive(int(owner["pid"]), None if start is None else int(start), host):
+            shutil.rmtree(path, ignore_errors=True)
+            removed.append(path)
+    return removed
 
 
 def _rename_free(tmp: Path, out_dir: Path, name: str) -> Path:

@@ -29,7 +29,7 @@ def write_views(steps: WriteSteps, folder: Path, columns: dict[str, np.ndarray],
 
 
 def folder_title(folder: Path) -> str:
-    """The run folder's name without the hidden temporary wrapping (``.<name>.<pid>-<hex>.tmp``)."""
+    """The run folder's name without the hidden temporary wrapping (``.<name>.<owner>-<hex>.tmp``)."""
     name = folder.name
     return name[1:].rsplit(".", 2)[0] if name.startswith(".") and name.endswith(".tmp") else name
 
