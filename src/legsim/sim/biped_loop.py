@@ -25,6 +25,7 @@ from legsim.core.rotations import body_z_axis
 from legsim.sim.biped_assemble import BipedRig, assemble_biped
 from legsim.sim.biped_metrics import biped_summary
 from legsim.sim.biped_record import write_row
+from legsim.sim.compile_watch import watch_compiles
 from legsim.sim.control_io import accumulate_torque, interpolate_reference
 from legsim.sim.stepping import step_to_end
 from legsim.task.balance import center_of_pressure
@@ -64,11 +65,12 @@ def run_biped(cfg: Config, rng: np.random.Generator, progress: Callable[[float],
 
     loop = BipedLoop(assemble_biped(cfg), rng)
     wall = time.perf_counter()
-    status, message = loop.run(progress)
+    with watch_compiles() as compiling:
+        status, message = loop.run(progress)
     wall_s = time.perf_counter() - wall
     rows = loop.rows[:loop.rows_done]
     columns = {name: rows[:, i].copy() for i, name in enumerate(COLUMNS)} if loop.rows_done else {}
-    summary = biped_summary(cfg, columns, loop, status, wall_s)
+    summary = biped_summary(cfg, columns, loop, status, wall_s, compiling.seconds)
     return RunOutcome(status, message, columns, summary)
 
 

@@ -6,18 +6,20 @@ import numpy as np
 from legsim import __version__
 from legsim.core.constants import GRAVITY
 from legsim.sim.controllers import safety_events
+from legsim.sim.metrics import wall_clock_fields
 
 SETTLE_S = 0.1  # [s]
 
 
-def biped_summary(cfg, columns: dict, loop, status: str, wall_s: float) -> dict:
-    """The summary of a finished (or stopped) biped run; ``loop`` is its sim.biped_loop.BipedLoop."""
+def biped_summary(cfg, columns: dict, loop, status: str, wall_s: float, compile_s: float = 0.0) -> dict:
+    """The summary of a finished (or stopped) biped run; ``loop`` is its sim.biped_loop.BipedLoop;
+    wall_s, compile_s [s]: its wall time and numba's compile time within it."""
     sim_s = loop.steps_done * loop.dt
     out = {
         "status": status, "robot": "builtin:biped", "seed": cfg.sim.seed, "controller": cfg.control.joint,
         "legsim_version": __version__, "fell": loop.fell_at_s is not None, "fell_at_s": loop.fell_at_s, "sim_time_s": sim_s,
         "commanded_speed_mps": cfg.command.vx, "energy_J": loop.rig.plant.energy_J, "foot_slip_m": loop.rig.plant.slip_m,
-        "wall_time_s": wall_s, "realtime_factor": sim_s / wall_s if wall_s > 0 else None,
+        **wall_clock_fields(sim_s, wall_s, compile_s),
         "total_mass_kg": loop.rig.desc.total_mass, "safety_events": safety_events(loop.controller),
     }
     if not columns:

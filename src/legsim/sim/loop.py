@@ -14,7 +14,8 @@ Every physics step (``sim.physics_dt``, default 1 ms):
                                  implicit contact solve, MuJoCo integration
 5. on log ticks a row of the time series; on planner ticks the fall check (on the truth)
 
-Logic uses simulation time only; the wall clock is read for the real-time factor and nothing else.
+Logic uses simulation time only; the wall clock is read for the real-time factor (numba's compile
+time left out: sim/compile_watch.py) and nothing else.
 """
 
 import time
@@ -41,6 +42,7 @@ from legsim.sim.control_io import (
     interpolate_reference,
     measure_joints,
 )
+from legsim.sim.compile_watch import watch_compiles
 from legsim.sim.controllers import bus_delay_steps, find_wrapped, make_velocity_observer, safety_events
 from legsim.sim.fault_effects import apply_fault
 from legsim.sim.metrics import Accumulators, summarize
@@ -83,10 +85,11 @@ def run(
     loop.on_control_tick = on_control_tick
     wall_start = time.perf_counter()
     trace = None
-    try:
-        status, message = loop.run(progress)
-    except Exception as err:  # a bug, not bad input: keep what was recorded and say what happened
-        status, message, trace = "error", " ".join(f"{type(err).__name__}: {err}".split()), traceback.format_exc()
+    with watch_compiles() as compiling:  # kernels not in numba's cache compile at their first call
+        try:
+            status, message = loop.run(progress)
+        except Exception as err:  # a bug, not bad input: keep what was recorded and say what happened
+            status, message, trace = "error", " ".join(f"{type(err).__name__}: {err}".split()), traceback.format_exc()
     wall_s = time.perf_counter() - wall_start
     loop.collect_totals(loop.steps_done)
     columns = loop.recorder.columns()
@@ -98,6 +101,7 @@ def run(
         fell_at_s=loop.fell_at_s,
         seed=cfg.sim.seed,
         wall_s=wall_s,
+        compile_s=compiling.seconds,
     )
     if status in ("diverged", "error"):
         summary["error"] = message

@@ -34,12 +34,13 @@ class Accumulators:
     control_dt_s: float = 0.0
 
 
-def summarize(columns, acc: Accumulators, *, total_mass, status, fell_at_s, seed, wall_s):
+def summarize(columns, acc: Accumulators, *, total_mass, status, fell_at_s, seed, wall_s, compile_s=0.0):
     """summary.json content. columns: recorded signals (see recorder.column_names).
 
     distance_m is the path length of the trunk's horizontal track over the logged samples,
     displacement_m the straight line from start to end; mean_speed_mps = distance / time and
-    commanded_speed_mps is the time average of the (ramped) commanded planar speed."""
+    commanded_speed_mps is the time average of the (ramped) commanded planar speed; wall_s [s]
+    the loop's wall time, compile_s [s] numba's compile time within it (wall_clock_fields)."""
     t = columns["time_s"]
     sim_time = float(t[-1]) if len(t) else 0.0
     x, y = columns["base_pos_w_x_m"], columns["base_pos_w_y_m"]
@@ -72,14 +73,22 @@ def summarize(columns, acc: Accumulators, *, total_mass, status, fell_at_s, seed
         "torque_variation_Nm_per_s": _mean_rate(acc.torque_variation_Nm, acc.tracking_samples, acc.control_dt_s),
         "foot_slip_m": acc.foot_slip_m,
         "total_mass_kg": float(total_mass),
-        "wall_time_s": wall_s,
-        "realtime_factor": sim_time / wall_s if wall_s > 0 else None,
+        **wall_clock_fields(sim_time, wall_s, compile_s),
         "seed": seed,
         "legsim_version": __version__,
     }
 
 
-WALL_CLOCK_FIELDS = ("wall_time_s", "realtime_factor")
+WALL_CLOCK_FIELDS = ("wall_time_s", "compile_s", "realtime_factor")
+
+
+def wall_clock_fields(sim_time_s: float, wall_s: float, compile_s: float) -> dict:
+    """wall_time_s: the loop's wall time [s], compilation included; compile_s: numba's compile
+    time within it [s] (0 once the kernels are cached); realtime_factor: simulated time per
+    wall second of simulating, sim_time_s / (wall_s − compile_s) (None without wall time)."""
+    simulating_s = wall_s - compile_s
+    return {"wall_time_s": wall_s, "compile_s": compile_s,
+            "realtime_factor": sim_time_s / simulating_s if simulating_s > 0 else None}
 
 
 def _mean_rate(total: float, joint_samples: int, control_dt_s: float) -> float:
