@@ -1,7 +1,8 @@
 """The offline 3D replay (acceptance 1 of issue 5): replay.html opened from a file:// URL in
 headless Chromium (Debian's, driven by Playwright) makes no network request, draws the scene, the
-slider moves the robot, and the stability indicator agrees with the run's data where the COM
-projection is inside the support polygon and where it is outside (a standing robot pushed over).
+slider moves the robot, the stability indicator agrees with the run's data where the COM
+projection is inside the support polygon and where it is outside (a standing robot pushed over),
+and the drawn foot-force arrows and joint-power colours agree with the time series' row.
 
 The expected stability is recomputed here independently of legsim's geometry code: COM
 = Σ m_b x_b / Σ m_b over MuJoCo's bodies at the logged pose, support polygon by scipy's Qhull and
@@ -130,6 +131,74 @@ def test_slider_moves_robot_and_stability_matches_data(page, tipped_run):
     page.evaluate(f"window.legsimReplay.setTime({inside[-1]})")
     page.evaluate("window.legsimReplay.drawn()")
     assert page.get_attribute("#stability", "data-stable") == "true"
+
+
+RED, BLUE = "rgb(220,40,30)", "rgb(40,90,220)"  # the page's colours: joint power > 0 (consuming), < 0
+BAR_RED, BAR_BLUE = "rgb(220, 50, 40)", "rgb(40, 90, 220)"  # the side bars' (as the browser writes styles)
+ARROW_M_PER_WEIGHT = 0.3  # [m] the README's arrow length of a force equal to the robot's weight
+CLEAR_FORCE_N = 5.0  # [N] frames tested have each foot in contact pushing harder than this
+CLEAR_POWER_W = 0.5  # [W] joint powers this far from 0 have a sign the test checks
+
+
+def logged_rows(run: Path) -> dict[str, np.ndarray]:
+    log = pq.read_table(run / "timeseries.parquet")
+    return {name: log.column(name).to_numpy() for name in log.column_names}
+
+
+def foot_data(col: dict[str, np.ndarray], row: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(feet (4, 3) [m], foot forces in the world (4, 3) [N], in contact (4,) bool) at ``row``."""
+    feet = np.array([[col[f"{leg}_foot_pos_w_{a}_m"][row] for a in "xyz"] for leg in LEGS])
+    forces = np.array([[col[f"{leg}_foot_force_w_{a}_N"][row] for a in "xyz"] for leg in LEGS])
+    return feet, forces, np.array([col[f"{leg}_contact"][row] > 0 for leg in LEGS])
+
+
+def clear_frame(col, row: int, feet_down: int | None) -> bool:
+    """Whether ``row`` is one the test can judge: the feet in contact push > CLEAR_FORCE_N, the
+    others carry nothing, and (``feet_down``) that many are down, else (None) some are up, some
+    down and the joint powers have both signs."""
+    _, forces, contact = foot_data(col, row)
+    magnitude = np.linalg.norm(forces, axis=1)
+    if not (np.all(magnitude[contact] > CLEAR_FORCE_N) and np.all(magnitude[~contact] == 0)):
+        return False
+    if feet_down is not None:
+        return contact.sum() == feet_down
+    power = np.array([col[f"{j}_tau_Nm"][row] * col[f"{j}_qd_radps"][row] for j in JOINT_NAMES])
+    return 0 < contact.sum() < 4 and (power > CLEAR_POWER_W).any() and (power < -CLEAR_POWER_W).any()
+
+
+SCENE_TRACES = """() => { const d = document.getElementById('view3d').data;
+  return {ax: d[2].x, ay: d[2].y, az: d[2].z, colour: d[4].marker.color, text: d[4].text,
+          bars: Array.from(document.querySelectorAll('#power .bar')).map(b => b.style.background)}; }"""
+
+
+def test_force_arrows_and_power_colours_match_the_data(page, tipped_run):
+    """At a frame with four feet down and at one with some lifted: an arrow from each foot in
+    contact, tip − foot = (0.3 m / m g)·F (length ∝ force, along it), none from a lifted foot;
+    each joint's dot (and bar) red where τ·q̇ > 0, blue where < 0, labelled with τ·q̇ [W]."""
+    col = logged_rows(tipped_run)
+    cfg = load_config(str(tipped_run / "config.toml"), [], None, None)[1]
+    model = build_quadruped_spec(describe_quadruped(cfg.robot), cfg.sim.physics_dt, make_terrain(cfg.terrain)).compile()
+    m_per_N = ARROW_M_PER_WEIGHT / (model.body_mass.sum() * -model.opt.gravity[2])
+    frame_times = np.array(page.evaluate("window.legsimReplay.frame_times_s"))
+    rows = np.searchsorted(col["time_s"], col["time_s"][0] + frame_times - 1e-9)
+    signs = set()
+    for feet_down in (4, None):
+        frame = next(n for n, r in enumerate(rows) if clear_frame(col, r, feet_down))
+        set_slider(page, frame_times[frame])
+        drawn = page.evaluate(SCENE_TRACES)
+        feet, forces, contact = foot_data(col, rows[frame])
+        arrows = np.array([drawn[a] for a in ("ax", "ay", "az")], dtype=float).T.reshape(-1, 3, 3)  # start, tip, gap
+        assert len(arrows) == contact.sum() and np.isnan(arrows[:, 2]).all()
+        np.testing.assert_allclose(arrows[:, 0], feet[contact], atol=1e-4)
+        np.testing.assert_allclose(arrows[:, 1] - arrows[:, 0], m_per_N * forces[contact], atol=2e-4)
+        power = np.array([col[f"{j}_tau_Nm"][rows[frame]] * col[f"{j}_qd_radps"][rows[frame]] for j in JOINT_NAMES])
+        clear = np.abs(power) > CLEAR_POWER_W
+        colours, labels, bars = drawn["colour"][-12:], drawn["text"][-12:], drawn["bars"]
+        assert [c for c, ok in zip(colours, clear) if ok] == [RED if p > 0 else BLUE for p in power[clear]]
+        assert [b for b, ok in zip(bars, clear) if ok] == [BAR_RED if p > 0 else BAR_BLUE for p in power[clear]]
+        assert [float(label.split()[-2]) for label in labels] == pytest.approx(power, abs=0.051)
+        signs |= set(np.sign(power[clear]))
+    assert signs == {-1.0, 1.0}
 
 
 def test_replay_command_rebuilds_and_prints_path(tipped_run, tmp_path):
