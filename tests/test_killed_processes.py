@@ -67,10 +67,11 @@ def test_killed_run_leaves_a_temporary_folder_that_the_next_run_removes(tmp_path
     sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
     try:
         pid, start, host = sleeper.pid, start_ticks(sleeper.pid), host_hash()
+        other_host = "f" * 8 if host != "f" * 8 else "0" * 8
         kept = {
             "alive": out / f".default-x.{pid}-{start}-{host}-0123abcd.tmp",
             "alive, older format": out / f".default-x.{pid}-0123abcd.tmp",
-            "another host's": out / f".default-x.{run.pid}-{start}-{'f' * 8 if host != 'f' * 8 else '0' * 8}-0123abcd.tmp",
+            "another host's": out / f".default-x.{run.pid}-{start}-{other_host}-0123abcd.tmp",
             "not legsim's": out / ".notes.tmp",
         }
         removed = {
@@ -118,22 +119,29 @@ def _workers(driver: int) -> list[int]:
     return workers
 
 
-def test_sweep_workers_die_with_their_killed_driver(tmp_path):
-    driver = _legsim("sweep", "--grid", "control.pid.kp=60,80", "--workers", "2", "--duration", "20",
-                     "--out", str(tmp_path), cwd=tmp_path)  # fmt: skip
+def _kill_driver_then_expect_its_workers_gone(driver: subprocess.Popen, n_workers: int, startup_s: float) -> None:
+    """Once ``driver`` has ``n_workers`` pool workers (within ``startup_s``) busy for a moment,
+    SIGKILL it: its workers must be gone within WORKERS_GONE_S (any left are killed here, so a
+    failed test leaves no orphan running)."""
     workers: list[int] = []
     try:
-        workers = _wait_for(lambda: (found := _workers(driver.pid)) and len(found) == 2 and found, 300,
-                            "two pool workers", every_s=0.1)  # fmt: skip
-        time.sleep(1.0)  # let them start their 20 s runs
+        workers = _wait_for(lambda: (found := _workers(driver.pid)) and len(found) == n_workers and found,
+                            startup_s, f"{n_workers} pool worker(s)", every_s=0.05)  # fmt: skip
+        time.sleep(1.0)  # let them start their tasks
         assert all(_alive(pid) for pid in workers)
     finally:
         _kill(driver)
     try:
         _wait_for(lambda: not any(_alive(pid) for pid in workers), WORKERS_GONE_S, "the workers to exit", every_s=0.05)
-    finally:  # a failed test leaves no orphan running
+    finally:
         for pid in filter(_alive, workers):
             os.kill(pid, signal.SIGKILL)
+
+
+def test_sweep_workers_die_with_their_killed_driver(tmp_path):
+    driver = _legsim("sweep", "--grid", "control.pid.kp=60,80", "--workers", "2", "--duration", "20",
+                     "--out", str(tmp_path), cwd=tmp_path)  # fmt: skip
+    _kill_driver_then_expect_its_workers_gone(driver, 2, 300)
 
 
 # a driver whose worker is told to watch its parent pid only (no parent-death signal): the
@@ -150,16 +158,5 @@ time.sleep(60)
 
 
 def test_the_watchdog_alone_ends_an_orphaned_worker(tmp_path):
-    driver = subprocess.Popen([sys.executable, "-c", WATCHDOG_DRIVER], cwd=tmp_path)
-    workers: list[int] = []
-    try:
-        workers = _wait_for(lambda: _workers(driver.pid), 60, "the pool worker", every_s=0.05)
-        time.sleep(0.5)
-        assert all(_alive(pid) for pid in workers)
-    finally:
-        _kill(driver)
-    try:
-        _wait_for(lambda: not any(_alive(pid) for pid in workers), WORKERS_GONE_S, "the worker to exit", every_s=0.05)
-    finally:
-        for pid in filter(_alive, workers):
-            os.kill(pid, signal.SIGKILL)
+    _kill_driver_then_expect_its_workers_gone(subprocess.Popen([sys.executable, "-c", WATCHDOG_DRIVER], cwd=tmp_path),
+                                              1, 120)  # fmt: skip

@@ -7,7 +7,7 @@ timeseries.parquet, less the file whose writer failed), status ``error``, error.
 traceback, the failed step in summary.json, exit code 1 and one stderr line naming the step and
 pointing at error.txt, never a traceback. Part 5: ``replay`` and ``video`` on a run folder with
 one file damaged (corrupt, truncated, empty, missing, the wrong content) say so in one line and
-exit 2, writing nothing."""
+exit 2, writing nothing; so does a campaign's damaged result on --resume."""
 
 import json
 import re
@@ -20,7 +20,7 @@ import pyarrow.parquet as pq
 import pytest
 from cli_runner import legsim_inline
 
-from legsim.app import biped_plots, cli, compare, plots_geometry, report, report_md, rundir, views
+from legsim.app import biped_plots, campaign_store, cli, compare, plots_geometry, report, report_md, rundir, views
 from legsim.app.scenarios import load_config
 from legsim.core.config_io import to_toml
 from legsim.sim.loop import RunOutcome, run
@@ -206,7 +206,7 @@ def _truncate(path: Path) -> None:
 DAMAGED_RUNS = [
     ("parquet-garbage", lambda f: (f / "timeseries.parquet").write_bytes(bytes(range(256)) * 40),
      "timeseries.parquet is not a readable parquet file"),
-    ("parquet-truncated", lambda f: _truncate(f / "timeseries.parquet"), "timeseries.parquet is not a readable parquet"),
+    ("parquet-truncated", lambda f: _truncate(f / "timeseries.parquet"), "timeseries.parquet is not a readable"),
     ("parquet-empty", lambda f: (f / "timeseries.parquet").write_bytes(b""), "timeseries.parquet is not a readable"),
     ("parquet-a-folder", lambda f: _replace_with_folder(f / "timeseries.parquet"), "no timeseries.parquet"),
     ("parquet-missing", lambda f: (f / "timeseries.parquet").unlink(), "no timeseries.parquet"),
@@ -216,7 +216,7 @@ DAMAGED_RUNS = [
     ("parquet-no-rows", lambda f: _rewrite_parquet(f, lambda t: t.slice(0, 0)), "no finite rows"),
     ("parquet-all-nan", lambda f: _rewrite_parquet(f, lambda t: _set_column(t, "base_pos_w_z_m", [np.nan] * len(t))),
      "no finite rows"),
-    ("summary-not-json", lambda f: (f / "summary.json").write_text('{"status": "ok"'), "summary.json is not readable JSON"),
+    ("summary-not-json", lambda f: (f / "summary.json").write_text('{"status": "ok"'), "summary.json is not readable"),
     ("summary-not-utf8", lambda f: (f / "summary.json").write_bytes('{"é": 1}'.encode("latin-1")),
      "summary.json is not readable JSON"),
     ("summary-a-list", lambda f: (f / "summary.json").write_text("[1, 2]"), "summary.json holds a list"),
@@ -239,3 +239,17 @@ def test_a_damaged_run_folder_is_one_line_and_exit_2(command, damage, expected, 
     line = _one_line(err)
     assert line.startswith("legsim: error: ") and str(folder) in line and expected in line
     assert sorted(p.name for p in folder.iterdir()) == before  # nothing written, no temporary file left
+
+
+@pytest.mark.parametrize("damage", [lambda part: part.write_bytes(b"PAR1 not really"),
+                                    lambda part: pq.write_table(pa.table({"run": [0, 1]}), part)],
+                         ids=["garbage", "two-rows"])  # fmt: skip
+def test_a_damaged_campaign_result_is_one_line_on_resume(damage, capsys, tmp_path):
+    task = {"index": 0, "config_hash": "0123abcd", "seed": 0, "overrides": {}}
+    folder = campaign_store.create(tmp_path, "sweep-default", {"kind": "sweep", "base": {}, "tasks": [task],
+                                                               "time_limit_s": None})  # fmt: skip
+    damage(folder / "parts" / "0123abcd.parquet")  # stored, so nothing is left to run
+    code, out, err = legsim_inline(["sweep", "--resume", str(folder), "--workers", "1"], capsys)
+    last = err.strip().splitlines()[-1]
+    assert code == 2 and out == "" and "Traceback" not in err
+    assert last.startswith(f"legsim: error: {folder / 'parts' / '0123abcd.parquet'}: a damaged result")

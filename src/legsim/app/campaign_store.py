@@ -20,7 +20,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from legsim.app.rundir import folder_name, publish
-from legsim.core.errors import LegsimInputError
+from legsim.core.errors import LegsimInputError, error_line
 
 SPEC, PARTS, RESULTS, ERRORS = "spec.json", "parts", "results.parquet", "errors.txt"
 FAILED = ("error", "diverged")
@@ -62,9 +62,24 @@ def remove_stale_temporaries(folder: Path) -> None:
 
 
 def rows(folder: Path) -> list[dict]:
-    """Every stored row, sorted by run index."""
-    found = [pq.read_table(p).to_pylist()[0] for p in (folder / PARTS).glob("*.parquet")]
-    return sorted(found, key=lambda r: r["run"])
+    """Every stored row, sorted by run index; a part that is not one row of a run (damaged on
+    disk) is a LegsimInputError naming it."""
+    return sorted((_read_part(p) for p in (folder / PARTS).glob("*.parquet")), key=lambda r: r["run"])
+
+
+def _read_part(path: Path) -> dict:
+    try:
+        found = pq.read_table(path).to_pylist()
+    except (OSError, ValueError, pa.ArrowException) as err:  # ArrowInvalid is a ValueError
+        raise _damaged(path, error_line(err)) from None
+    if len(found) != 1 or not isinstance(found[0].get("run"), int):
+        raise _damaged(path, f"{len(found)} rows, expected one result row")
+    return found[0]
+
+
+def _damaged(path: Path, reason: str) -> LegsimInputError:
+    return LegsimInputError(f"{path}: a damaged result ({reason}); delete it and resume the campaign (--resume) "
+                            "to run it again")  # fmt: skip
 
 
 def compact(folder: Path, found: list[dict] | None = None) -> list[dict]:

@@ -55,8 +55,8 @@ def read_quadruped_run(run: Path):
     from legsim.sim.robot_source import runs_quadruped_loop
 
     if not runs_quadruped_loop(cfg):
-        raise LegsimInputError(f"RUN {str(run)!r}: a {cfg.robot.source} run; the replay and the video draw quadruped runs "
-                               "only (see its plots/ and report.md)")  # fmt: skip
+        raise LegsimInputError(f"RUN {str(run)!r}: a {cfg.robot.source} run; the replay and the video draw "
+                               "quadruped runs only (see its plots/ and report.md)")  # fmt: skip
     columns, _ = read_run(run, geometry_columns())
     if not qpos_rows(columns)[0].any():
         raise LegsimInputError(f"RUN {str(run)!r}: the time series has no finite rows to replay")

@@ -51,7 +51,8 @@ def save_run(
     """Write a run folder inside ``out_dir`` (created if needed). ``traceback_text`` (status
     ``error``) goes to error.txt; so does the traceback of any writer that raised."""
     steps = WriteSteps()
-    folder = publish(out_dir, folder_name(scenario), lambda tmp: fill_run_folder(tmp, cfg, outcome, traceback_text, steps))
+    fill = lambda tmp: fill_run_folder(tmp, cfg, outcome, traceback_text, steps)  # noqa: E731
+    folder = publish(out_dir, folder_name(scenario), fill)
     return SavedRun(folder, run_status(outcome, steps.failures), steps.failures)
 
 

@@ -42,10 +42,12 @@ def read_run(folder: Path, required: Iterable[str] = ()) -> tuple[dict[str, np.n
     try:
         table = pq.read_table(folder / "timeseries.parquet")
     except (OSError, ValueError, pa.ArrowException) as err:  # ArrowInvalid is a ValueError
-        raise LegsimInputError(f"{where}: timeseries.parquet is not a readable parquet file ({error_line(err)})") from None
+        reason = error_line(err)
+        raise LegsimInputError(f"{where}: timeseries.parquet is not a readable parquet file ({reason})") from None
     missing = [name for name in required if name not in table.column_names]
     if missing:
-        raise LegsimInputError(f"{where}: timeseries.parquet lacks {len(missing)} column(s) a run logs, e.g. {missing[0]}")
+        raise LegsimInputError(f"{where}: timeseries.parquet lacks {len(missing)} column(s) a run logs, "
+                               f"e.g. {missing[0]}")  # fmt: skip
     for name in required:
         kind = table.schema.field(name).type
         if not (pa.types.is_floating(kind) or pa.types.is_integer(kind) or pa.types.is_boolean(kind)):
