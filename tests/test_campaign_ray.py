@@ -13,7 +13,9 @@ import pytest
 os.environ["RAY_USAGE_STATS_ENABLED"] = "0"  # nothing leaves the machine
 from ray.cluster_utils import Cluster  # noqa: E402
 
-VOLATILE = {"wall_time_s", "realtime_factor", "run_wall_s", "worker_pid"}
+from legsim.sim.metrics import WALL_CLOCK_FIELDS  # noqa: E402
+
+VOLATILE = {*WALL_CLOCK_FIELDS, "run_wall_s", "worker_pid"}  # compile_s too: a Ray worker may compile
 SWEEP = ["sweep", "default", "--grid", "control.pid.kp=60:140:20", "--seeds", "4", "--duration", "0.2"]
 
 
