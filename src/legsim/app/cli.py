@@ -300,10 +300,12 @@ def _simulate(cfg: Config, viewer: bool = False):
 
 
 def _announce_compiling() -> None:
-    """Say why a fresh install's first run sits still: numba is compiling (sim/compile_watch.py)."""
+    """Say why a fresh install's first run sits still: numba is compiling (sim/compile_watch.py).
+    Printed to sys.stderr, which the live progress bar redirects above itself (click's echo would
+    write past it, onto the bar's line)."""
     from legsim.sim.compile_watch import COMPILE_NOTICE
 
-    typer.echo(COMPILE_NOTICE, err=True)
+    print(COMPILE_NOTICE, file=sys.stderr, flush=True)
 
 
 @contextmanager

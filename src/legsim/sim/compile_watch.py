@@ -10,7 +10,7 @@ from typing import Callable, Iterator
 
 from numba.core import event
 
-COMPILE_NOTICE = "legsim: compiling the numba kernels (first run after an install or update only; about a minute)…"
+COMPILE_NOTICE = "legsim: compiling the numba kernels (first run only; about a minute)…"
 
 
 class CompileWatch(event.Listener):
