@@ -12,7 +12,7 @@ import pytest
 from cli_runner import legsim_inline
 from numba import njit
 
-from legsim.app import rundir
+from legsim.app import campaign_backend, rundir
 from legsim.app.scenarios import load_config
 from legsim.sim import loop
 from legsim.sim.compile_watch import COMPILE_NOTICE, watch_compiles
@@ -81,3 +81,11 @@ def test_run_says_it_is_compiling_only_when_it_compiles(monkeypatch, capsys, tmp
     assert 0 < cold["compile_s"] < cold["wall_time_s"]
     simulating_s = cold["wall_time_s"] - cold["compile_s"]
     assert cold["realtime_factor"] == pytest.approx(cold["sim_time_s"] / simulating_s)
+
+
+def test_a_campaign_says_it_is_compiling_when_its_warm_up_compiles(monkeypatch, capsys):
+    outer = _fresh_kernels()
+    monkeypatch.setattr(campaign_backend, "warm_up", lambda base, task: outer(1.0))
+    with campaign_backend.LocalRunner({}, 1, None, warm_task={}):
+        pass
+    assert capsys.readouterr().err.count(COMPILE_NOTICE) == 1

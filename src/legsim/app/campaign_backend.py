@@ -59,7 +59,10 @@ class LocalRunner:
         methods = multiprocessing.get_all_start_methods()
         context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
         if self.warm_task is not None and context.get_start_method() == "fork":
-            warm_up(self.base, self.warm_task)
+            from legsim.sim.compile_watch import announce_compiling, watch_compiles
+
+            with watch_compiles(on_first=announce_compiling):  # a cold cache: the warm-up compiles
+                warm_up(self.base, self.warm_task)
         from legsim.app.campaign_worker import die_with_parent
 
         forks_from_main = threading.current_thread() is threading.main_thread()  # run() submits here too

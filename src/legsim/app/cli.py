@@ -276,7 +276,7 @@ def _simulate(cfg: Config, viewer: bool = False):
     """(RunOutcome, traceback text or None): an unexpected exception becomes status ``error``,
     with the data recorded up to it when the loop was already running. ``viewer``: show the run
     in MuJoCo's viewer, at real time (physics/viewer.py)."""
-    from legsim.sim.compile_watch import watch_compiles
+    from legsim.sim.compile_watch import announce_compiling, watch_compiles
     from legsim.sim.loop import RunOutcome, run
 
     hook = None
@@ -285,7 +285,7 @@ def _simulate(cfg: Config, viewer: bool = False):
 
         hook = ViewerHook()
     try:
-        with _progress_bar(cfg.sim.duration_s) as progress, watch_compiles(on_first=_announce_compiling):
+        with _progress_bar(cfg.sim.duration_s) as progress, watch_compiles(on_first=announce_compiling):
             outcome = run(cfg, np.random.default_rng(cfg.sim.seed), progress, hook)
             return outcome, outcome.traceback
     except LegsimInputError:  # bad input found while building the model is still bad input
@@ -297,15 +297,6 @@ def _simulate(cfg: Config, viewer: bool = False):
     finally:
         if hook is not None:
             hook.close()
-
-
-def _announce_compiling() -> None:
-    """Say why a fresh install's first run sits still: numba is compiling (sim/compile_watch.py).
-    Printed to sys.stderr, which the live progress bar redirects above itself (click's echo would
-    write past it, onto the bar's line)."""
-    from legsim.sim.compile_watch import COMPILE_NOTICE
-
-    print(COMPILE_NOTICE, file=sys.stderr, flush=True)
 
 
 @contextmanager

@@ -4,6 +4,7 @@ edited kernel), and are loaded from it afterwards. Numba's event API reports eac
 ("numba:compile", not a cache load); a CompileWatch adds up the outermost ones and can announce
 the first."""
 
+import sys
 import time
 from contextlib import contextmanager
 from typing import Callable, Iterator
@@ -36,6 +37,12 @@ class CompileWatch(event.Listener):
         self._depth -= 1
         if self._depth == 0:
             self.seconds += time.perf_counter() - self._started
+
+
+def announce_compiling() -> None:
+    """Say why a fresh install's first run sits still. Printed to sys.stderr, which a live rich
+    progress bar redirects above itself (click's echo would write onto the bar's line)."""
+    print(COMPILE_NOTICE, file=sys.stderr, flush=True)
 
 
 @contextmanager
