@@ -119,15 +119,24 @@ def _workers(driver: int) -> list[int]:
     return workers
 
 
+def _steady_workers(driver: int, n_workers: int) -> list[int] | None:
+    """The driver's ``n_workers`` workers once the same ones are there a second apart (a child
+    forked to exec another program shows the driver's command line for a moment too)."""
+    found = sorted(_workers(driver))
+    if len(found) != n_workers:
+        return None
+    time.sleep(1.0)  # and the workers have started their tasks
+    return found if sorted(_workers(driver)) == found else None
+
+
 def _kill_driver_then_expect_its_workers_gone(driver: subprocess.Popen, n_workers: int, startup_s: float) -> None:
-    """Once ``driver`` has ``n_workers`` pool workers (within ``startup_s``) busy for a moment,
-    SIGKILL it: its workers must be gone within WORKERS_GONE_S (any left are killed here, so a
-    failed test leaves no orphan running)."""
+    """Once ``driver`` has ``n_workers`` pool workers (within ``startup_s``), SIGKILL it: its
+    workers must be gone within WORKERS_GONE_S (any left are killed here, so a failed test leaves
+    no orphan running)."""
     workers: list[int] = []
     try:
-        workers = _wait_for(lambda: (found := _workers(driver.pid)) and len(found) == n_workers and found,
-                            startup_s, f"{n_workers} pool worker(s)", every_s=0.05)  # fmt: skip
-        time.sleep(1.0)  # let them start their tasks
+        workers = _wait_for(lambda: _steady_workers(driver.pid, n_workers), startup_s, f"{n_workers} pool worker(s)",
+                            every_s=0.05)  # fmt: skip
         assert all(_alive(pid) for pid in workers)
     finally:
         _kill(driver)
