@@ -1,5 +1,7 @@
 """Leg FK/IK (acceptance 5) and their agreement with the MuJoCo model the physics layer builds."""
 
+import dataclasses
+
 import mujoco
 import numpy as np
 import pytest
@@ -100,3 +102,25 @@ def test_fk_matches_the_mujoco_model(geo):
         sites = np.array([data.site(f"{leg}_foot").xpos for leg in LEGS])
         expected = geo.hip_pos_b + leg_fk(q, geo) + np.array([0.0, 0.0, 0.5])
         np.testing.assert_allclose(sites, expected, atol=1e-12)
+
+
+@pytest.mark.parametrize("knee_lower, knee_upper, bent, straight", [
+    (-np.inf, np.inf, np.pi, 0.0),  # a continuous knee (mini cheetah, laikago): folded to straight
+    (-2.7, 0.3, 2.7, 0.0),  # a range through 0 reaches straight
+    (-4.0, -0.5, np.pi, 0.5),  # a knee cannot fold further than π
+])
+def test_workspace_of_unlimited_or_wide_knees_is_finite(geo, knee_lower, knee_upper, bent, straight):
+    """reach_limits = sqrt(l1² + l2² + 2 l1 l2 cos θk) at the most bent and straightest knee
+    the range allows, with numpy's warnings raised as errors (cos(inf) used to give NaN bounds
+    and NaN joint targets on continuous knees); the IK of targets everywhere stays finite."""
+    lower, upper = geo.q_lower.copy(), geo.q_upper.copy()
+    lower[:, 2], upper[:, 2] = knee_lower, knee_upper
+    wide = dataclasses.replace(geo, q_lower=lower, q_upper=upper)
+    l1, l2 = geo.thigh_length, geo.shank_length
+    with np.errstate(all="raise"):
+        d_min, d_max = reach_limits(wide)
+        targets = np.random.default_rng(0).uniform(-0.5, 0.5, (400, 3))
+        q, _ = leg_ik(targets, wide)
+    np.testing.assert_allclose(d_min, np.sqrt(l1**2 + l2**2 + 2 * l1 * l2 * np.cos(bent)), atol=1e-12)
+    np.testing.assert_allclose(d_max, np.sqrt(l1**2 + l2**2 + 2 * l1 * l2 * np.cos(straight)), atol=1e-12)
+    assert np.all(np.isfinite(q))

@@ -66,11 +66,16 @@ def _leg_fk(q, y0, l1, l2):
 
 
 def reach_limits(geo: LegGeometry) -> tuple[np.ndarray, np.ndarray]:
-    """(4,) minimum and maximum hip-pitch-axis-to-foot distance allowed by the knee range [m]."""
+    """(4,) minimum and maximum hip-pitch-axis-to-foot distance allowed by the knee range [m]:
+    D² = l1² + l2² + 2 l1 l2 cos θk at the most bent and the straightest knee the range allows.
+    A knee bends at most π (folded: D = |l1 − l2|), an unlimited knee reaches both ends and a
+    range that holds 0 reaches straight (D = l1 + l2), so the limits are always finite."""
     l1, l2 = geo.thigh_length, geo.shank_length
-    bent = np.maximum(np.abs(geo.q_lower[:, 2]), np.abs(geo.q_upper[:, 2]))
-    straight = np.minimum(np.abs(geo.q_lower[:, 2]), np.abs(geo.q_upper[:, 2]))
-    d_min = np.sqrt(l1 * l1 + l2 * l2 + 2 * l1 * l2 * np.cos(bent))
+    lower, upper = geo.q_lower[:, 2], geo.q_upper[:, 2]
+    bent = np.minimum(np.maximum(np.abs(lower), np.abs(upper)), np.pi)
+    straight = np.where((lower <= 0) & (upper >= 0), 0.0, np.minimum(np.abs(lower), np.abs(upper)))
+    straight = np.minimum(straight, np.pi)
+    d_min = np.sqrt(np.maximum(l1 * l1 + l2 * l2 + 2 * l1 * l2 * np.cos(bent), 0.0))
     d_max = np.sqrt(l1 * l1 + l2 * l2 + 2 * l1 * l2 * np.cos(straight))
     return d_min, d_max
 
