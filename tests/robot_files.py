@@ -22,38 +22,48 @@ def quadruped_urdf(
     knee_axis="0 1 0",
     effort=25.0,
     knee_xyz="0 0 -0.18",
+    numbering=None,
+    link_name="{leg}_{part}",
+    knee_limits="-2.6 -0.6",
+    foot_xyz="0 0 -0.18",
+    foot_sphere=True,
+    hip_axis="0 1 0",
+    hip_drop=0.0,
 ) -> str:
-    """A 7 kg quadruped with 0.18 + 0.18 m legs (A1-like layout) as URDF text."""
+    """A 7 kg quadruped with 0.18 + 0.18 m legs (A1-like layout) as URDF text. Joint names come
+    from ``joint_name`` ({leg}, {kind} = hip/thigh/calf, {n} = the joint's number: 1..12 in file
+    order, or ``numbering[i]`` for the i-th joint), link names from ``link_name`` ({leg}, {part}
+    = hip/thigh/calf/foot, {n} = the leg's index in ``legs``)."""
     trunk_geom = f'<mesh filename="{trunk_mesh}"/>' if trunk_mesh else '<box size="0.3 0.2 0.1"/>'
     parts = [f'<robot name="gen"><link name="base"><collision><geometry>{trunk_geom}</geometry></collision>'
              f'{_inertial(4.0, (0.02, 0.05, 0.06))}</link>']
     count = 0
-    for leg in legs:
+    for index, leg in enumerate(legs):
         fx, sy = SIGN[leg]
         names = []
         for kind in KINDS:
+            n = count + 1 if numbering is None else numbering[count]
             count += 1
-            names.append(joint_name.format(leg=leg, kind=kind, n=count))
-        links = [f"{leg}_hip", f"{leg}_thigh", f"{leg}_calf", f"{leg}_foot"]
-        origins = (f"{fx * 0.15} {sy * 0.05} 0", f"0 {sy * 0.06} 0", knee_xyz)
-        axes = ("1 0 0", "0 1 0", knee_axis)
+            names.append(joint_name.format(leg=leg, kind=kind, n=n))
+        links = [link_name.format(leg=leg, part=part, n=index) for part in (*KINDS, "foot")]
+        origins = (f"{fx * 0.15} {sy * 0.05} 0", f"0 {sy * 0.06} {-hip_drop}", knee_xyz)
+        axes = ("1 0 0", hip_axis, knee_axis)
         types = ("revolute", "revolute", knee_type)
         inertials = (_inertial(0.4, (3e-4, 4e-4, 3e-4)), _inertial(0.6, thigh_inertia),
                      _inertial(calf_mass, (5e-4, 5e-4, 2e-5)) if calf_mass else "")
         parents = ["base", *links[:2]]
-        for name, parent, child, origin, axis, kind, inertial in zip(names, parents, links, origins, axes, types,
-                                                                       inertials):
-            limits = {"hip": "-0.8 0.8", "thigh": "-1.0 3.5", "calf": "-2.6 -0.6"}[child.split("_")[1]]
-            lower, upper = limits.split()
-            parts.append(f'<joint name="{name}" type="{kind}"><origin xyz="{origin}"/><parent link="{parent}"/>'
+        for kind, name, parent, child, origin, axis, joint_type, inertial in zip(
+                KINDS, names, parents, links, origins, axes, types, inertials):
+            lower, upper = {"hip": "-0.8 0.8", "thigh": "-1.0 3.5", "calf": knee_limits}[kind].split()
+            parts.append(f'<joint name="{name}" type="{joint_type}"><origin xyz="{origin}"/><parent link="{parent}"/>'
                          f'<child link="{child}"/><axis xyz="{axis}"/>'
                          f'<limit effort="{effort}" lower="{lower}" upper="{upper}" velocity="25"/></joint>')
             parts.append(f'<link name="{child}"><collision><origin xyz="0 0 -0.09"/><geometry>'
                          f'<box size="0.02 0.02 0.14"/></geometry></collision>{inertial}</link>')
-        parts.append(f'<joint name="{leg}_foot_fixed" type="fixed"><origin xyz="0 0 -0.18"/>'
-                     f'<parent link="{leg}_calf"/><child link="{leg}_foot"/></joint>')
-        parts.append(f'<link name="{leg}_foot"><collision><geometry><sphere radius="0.02"/></geometry></collision>'
-                     f'{_inertial(0.03, (1e-5, 1e-5, 1e-5))}</link>')
+        parts.append(f'<joint name="{links[3]}_fixed" type="fixed"><origin xyz="{foot_xyz}"/>'
+                     f'<parent link="{links[2]}"/><child link="{links[3]}"/></joint>')
+        sphere = '<collision><geometry><sphere radius="0.02"/></geometry></collision>' if foot_sphere else ""
+        parts.append(f'<link name="{links[3]}">{sphere}{_inertial(0.03, (1e-5, 1e-5, 1e-5))}</link>')
     parts.append("</robot>")
     return "\n".join(parts)
 

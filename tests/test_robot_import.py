@@ -3,6 +3,8 @@ one clear line (exit 2) for every file it cannot simulate. Test robots are gener
 (tests/robot_files.py); the Unitree A1 comes from the pybullet wheel (test-only dependency)."""
 
 import json
+import subprocess
+import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -161,7 +163,9 @@ def test_leg_names_in_common_conventions(name, leg):
     assert leg_of(name) == leg
 
 
-# (case, file name, file text or None (not written), extra CLI args, words of the one-line error)
+DIRECTORY = object()  # the table's file text for "a folder of that name"
+NAN_MASS = quadruped_urdf(calf_mass="nan")
+# (case, file name, file text (None: not written, DIRECTORY: a folder), extra CLI args, words of the one-line error)
 BAD_FILES = [
     ("missing-mesh", "mesh.urdf", quadruped_urdf(trunk_mesh="meshes/trunk.stl"), [],
      ["link 'base'", "mesh file 'meshes/trunk.stl' not found"]),
@@ -171,37 +175,103 @@ BAD_FILES = [
     ("malformed-mjcf", "broken.xml", "<mujoco><worldbody><body></mujoco>", [], ["broken.xml", "malformed XML"]),
     ("three-legs", "three.urdf", quadruped_urdf(legs=("FL", "FR", "RL")), [],
      ["found 3 legs (FL, FR, RL), missing RR", "FR_calf_joint"]),
-    ("unmappable-names", "numbered.urdf", quadruped_urdf(joint_name="joint{n}"), [],
-     ["cannot tell which leg", "joint1", "robot_file.joint_map"]),
+    ("five-chains", "tail.urdf", quadruped_urdf(legs=("FL", "FR", "RL", "RR", "RR"), link_name="{leg}{n}_{part}",
+                                                 joint_name="j{n}"), [],
+     ["found 5 chains of revolute joints leaving the trunk", "j13 at x = -0.150, y = -0.050 m"]),
+    ("legs-not-apart", "samespot.urdf", quadruped_urdf(legs=("FL", "FL", "RL", "RR"), link_name="{leg}{n}_{part}",
+                                                        joint_name="j{n}"), [],
+     ["cannot tell the legs apart", "j1 at x = +0.150, y = +0.050 m; j4 at x = +0.150, y = +0.050 m"]),
     ("prismatic-knee", "slide.urdf", quadruped_urdf(knee_type="prismatic"), [], ["FL_calf_joint", "not revolute"]),
-    ("two-joint-legs", "fixedknee.urdf", quadruped_urdf(knee_type="fixed"), [],
-     ["leg FL has 2 unmapped revolute joints", "FL_hip_joint, FL_thigh_joint", "3 places"]),
+    ("leg-without-knee", "fixedknee.urdf", quadruped_urdf(knee_type="fixed"), [],
+     ["leg FL has 2 revolute joints (FL_hip_joint, FL_thigh_joint): a leg with no knee", "abad, hip, knee"]),
+    ("knee-limits-reversed", "reversed.urdf", quadruped_urdf(knee_limits="-0.6 -2.6"), [],
+     ["reversed.urdf", "joint 'FL_calf_joint'", "lower limit -0.6 is above upper limit -2.6"]),
+    ("abad-limits-reversed-mjcf", "reversed.xml",
+     '<mujoco><worldbody><body name="t"><freejoint/><geom size="0.1"/><body name="a"><joint name="abad" '
+     'limited="true" range="0.5 -0.5"/><geom size="0.05"/></body></body></worldbody></mujoco>', [],
+     ["reversed.xml", "joint 'abad'", "lower limit 0.5 is above upper limit -0.5"]),
+    ("knee-bends-forwards", "forward.urdf", quadruped_urdf(knee_limits="0.6 2.6"), [],
+     ["leg FL", "knee (joint 'FL_calf_joint') only bends forwards", "[0.6, 2.6]"]),
+    ("nan-mass", "nan.urdf", NAN_MASS, [], ["nan.urdf", "link 'FL_calf'", "<mass value='nan'>: not a finite number"]),
+    ("inf-inertia", "inf.urdf", quadruped_urdf(thigh_inertia=(2e-3, "inf", 3e-4)), [],
+     ["link 'FL_thigh'", "<inertia iyy='inf'>: not a finite number"]),
+    ("nan-origin", "origin.urdf", quadruped_urdf(knee_xyz="0 nan -0.18"), [],
+     ["joint 'FL_calf_joint'", "<origin xyz='0 nan -0.18'>"]),
+    ("nan-in-mjcf", "nan.xml", '<mujoco><worldbody><body name="t" pos="0 0 NaN"><freejoint/><geom size="0.1"/>'
+     '</body></worldbody></mujoco>', [], ["nan.xml", "body 't'", "not a finite number"]),
+    ("negative-mass", "negative.urdf", quadruped_urdf(calf_mass=-0.12), [],
+     ["link 'FL_calf'", "negative mass -0.12 kg", "must be >= 0"]),
+    ("zero-length-shank", "noshank.urdf", quadruped_urdf(foot_xyz="0 0 0", foot_sphere=False), [],
+     ["leg FL: zero-length shank", "origin of link 'FL_foot', which has no collision geometry", "FL_calf_joint"]),
+    ("zero-length-thigh", "nothigh.urdf", quadruped_urdf(knee_xyz="0 0 0"), [],
+     ["leg FL: zero-length thigh", "'FL_calf_joint' sits on the hip joint 'FL_thigh_joint'"]),
+    ("knee-axis-along-thigh", "axis.urdf", quadruped_urdf(knee_axis="0 0 1"), [],
+     ["leg FL", "knee axis (joint 'FL_calf_joint') runs through the hip", "parallel to the thigh"]),
+    ("repeated-differing-axis", "twoaxes.urdf", quadruped_urdf().replace('<axis xyz="1 0 0"/>',
+                                                                          '<axis xyz="1 0 0"/><axis xyz="0 1 0"/>'), [],
+     ["joint 'FL_hip_joint' has 2 <axis> elements that differ"]),
+    ("directory", "robot.urdf", DIRECTORY, [], ["robot.urdf", "is a directory"]),
+    ("directory-no-suffix", "robots", DIRECTORY, [], ["robots", "is a directory"]),
     ("not-a-urdf", "sdf.urdf", "<sdf version='1.6'/>", [], ["root element <robot>", "<sdf>"]),
     ("missing-file", "absent.urdf", None, [], ["absent.urdf", "file not found"]),
     ("wrong-kind", "robot.sdf", "<sdf/>", [], ["robot.sdf", "builtin:<name>", ".urdf"]),
     ("joint-map-unknown", "gen.urdf", quadruped_urdf(), ["--set", 'robot_file.joint_map.FL_abad="nope"'],
      ["joint_map", "nope", "FR_hip_joint"]),
+    ("joint-map-not-a-chain", "gen.urdf", quadruped_urdf(), ["--set", 'robot_file.joint_map.FL_abad="FR_hip_joint"'],
+     ["joint_map gives leg FL the joints FR_hip_joint, FL_thigh_joint, FL_calf_joint", "not one chain"]),
     ("mjcf-missing-mesh", "mesh.xml",
      '<mujoco><asset><mesh name="m" file="gone.stl"/></asset><worldbody><body name="b"><freejoint/>'
      '<geom type="mesh" mesh="m"/></body></worldbody></mujoco>', [], ["mesh.xml", "gone.stl"]),
 ]
 
 
+def bad_file(tmp_path: Path, name: str, text) -> Path:
+    """The table's file (written, a folder, or left absent)."""
+    path = tmp_path / name
+    if text is DIRECTORY:
+        path.mkdir()
+    elif text is not None:
+        write(tmp_path, name, text)
+    return path
+
+
 @pytest.mark.parametrize("case, name, text, extra, words", BAD_FILES, ids=[c[0] for c in BAD_FILES])
 def test_bad_robot_file_is_one_clear_line(tmp_path, capsys, case, name, text, extra, words):
-    path = tmp_path / name if text is None else write(tmp_path, name, text)
-    code, out, err = legsim(capsys, "check-model", path, *extra)
+    """check-model: exit 2, one line naming what in the file is wrong; never a config key the user
+    did not set (the old laikago.urdf message blamed robot.shank_length), never a traceback."""
+    code, out, err = legsim(capsys, "check-model", bad_file(tmp_path, name, text), *extra)
     lines = err.strip().splitlines()
     assert code == 2 and out == ""
     assert len(lines) == 1 and lines[0].startswith("legsim: error: ")
+    assert "config error" not in lines[0]
     for word in words:
         assert word in lines[0]
 
 
-def test_bad_robot_file_in_run_writes_nothing(tmp_path, capsys):
-    path = write(tmp_path, "three.urdf", quadruped_urdf(legs=("FL", "FR", "RL")))
-    code, _, err = legsim(capsys, "run", "--robot", path, "--out", tmp_path / "runs")
-    assert code == 2 and "found 3 legs" in err and not (tmp_path / "runs").exists()
+RUN_CASES = ["three-legs", "knee-limits-reversed", "nan-mass", "negative-mass", "zero-length-shank", "directory"]
+
+
+@pytest.mark.parametrize("case", RUN_CASES)
+def test_bad_robot_file_in_run_writes_nothing(tmp_path, capsys, case):
+    """run --robot: the same line as check-model, exit 2, no run folder (the reversed knee limits
+    used to run and fail with an error folder blaming the gains or the contact stiffness)."""
+    _, name, text, _, words = next(c for c in BAD_FILES if c[0] == case)
+    code, _, err = legsim(capsys, "run", "--robot", bad_file(tmp_path, name, text), "--out", tmp_path / "runs")
+    assert code == 2 and len(err.strip().splitlines()) == 1 and not (tmp_path / "runs").exists()
+    assert all(word in err for word in words)
+
+
+def test_nan_mass_prints_no_mujoco_warning_and_leaves_no_log(tmp_path):
+    """A separate process in a clean folder: stderr is the one line, stdout empty, and MuJoCo
+    wrote no MUJOCO_LOG.TXT there (its parser warns 'XML contains a NaN' when it sees one)."""
+    path = write(tmp_path, "nan.urdf", NAN_MASS)
+    cwd = tmp_path / "cwd"
+    cwd.mkdir()
+    done = subprocess.run([sys.executable, "-m", "legsim", "check-model", str(path)], cwd=cwd, capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 2 and done.stdout == ""
+    assert done.stderr.strip().splitlines() == [done.stderr.strip()] and "not a finite number" in done.stderr
+    assert list(cwd.iterdir()) == []
 
 
 def test_unknown_builtin_robot(capsys):

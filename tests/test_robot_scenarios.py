@@ -69,10 +69,11 @@ def test_zoo_robot_trots_its_default_scenario(robot):
 
 
 def test_robot_of_another_leg_layout_trots_on_the_numeric_ik(tmp_path, monkeypatch):
-    """The knee 4 cm in front of the hip at q = 0 (thigh slanted): not the analytic abad-hip-knee
-    leg, so FK, Jacobians and IK run on the measured chain (damped least squares). During a 3 s
-    trot every IK call, warm-started from the last solution, converges in at most 20 steps."""
-    path = write(tmp_path, "slanted.urdf", quadruped_urdf(knee_xyz="0.04 0 -0.175"))
+    """The hip pitch axis 3 cm below the abad axis: not the analytic abad-hip-knee leg (whose
+    hip axis meets the abad axis; a thigh slanted at q = 0 is one since legsim turns its zero),
+    so FK, Jacobians and IK run on the measured chain (damped least squares). During a 3 s trot
+    every IK call, warm-started from the last solution, converges in at most 20 steps."""
+    path = write(tmp_path, "dropped.urdf", quadruped_urdf(hip_drop=0.03))
     steps = []
     solve = chain_ik.chain_ik
 

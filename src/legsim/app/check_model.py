@@ -1,8 +1,10 @@
 """``legsim check-model ROBOT``: can this robot be simulated, and can its motors hold it up?
 
-The report: total and per-link masses, the inertia repairs of the import, joint ranges and motor
-limits, the leg mapping and foot points, the standing height, the standing torques and the
-torque margin, and M(q) over a grid of leg postures.
+The report: total and per-link masses, the inertia repairs of the import, joint names that
+contradict the legs' positions, how the file was read (its trunk frame, joints whose angle
+legsim counts with another sign or zero), joint ranges and motor limits, the leg mapping and
+foot points, the standing height, the standing torques and the torque margin, and M(q) over a
+grid of leg postures.
 
 - Standing torques: the joint rows of M q̈ + C q̇ + G = τ + Σ Jᵢᵀ Fᵢ at rest (q̇ = q̈ = 0) with
   the weight shared equally by the four feet, F_i = m g / 4 ẑ (control/feedforward.py), at the
@@ -63,6 +65,8 @@ def check_model(cfg: Config) -> CheckResult:
         "total_mass_kg": round(desc.total_mass, 6),
         "link_masses_kg": {k: round(v, 6) for k, v in pose.link_mass.items()},
         "inertia_repairs": list(getattr(desc, "repairs", [])),
+        "mapping_warnings": list(getattr(desc, "warnings", [])),
+        "import_notes": list(getattr(desc, "notes", [])),
         "joints": _joints(desc, pose),
         "motor": {"peak_torque_nm": motor.peak_torque, "stall_torque_nm": stall_nm,
                   "no_load_speed_rad_s": motor.no_load_speed, "gear_ratio": motor.gear_ratio},
@@ -130,8 +134,8 @@ def _joints(desc, pose) -> list[dict]:
     effort = getattr(desc, "effort_nm", np.full(len(JOINT_NAMES), np.nan))
     velocity = getattr(desc, "velocity_rad_s", np.full(len(JOINT_NAMES), np.nan))
     return [
-        {"joint": name, "file_joint": mapping[name], "lower_rad": float(pose.q_lower[i]),
-         "upper_rad": float(pose.q_upper[i]), "file_effort_nm": _num(effort[i]), "file_velocity_rad_s": _num(velocity[i])}
+        {"joint": name, "file_joint": mapping[name], "lower_rad": _num(pose.q_lower[i]),
+         "upper_rad": _num(pose.q_upper[i]), "file_effort_nm": _num(effort[i]), "file_velocity_rad_s": _num(velocity[i])}
         for i, name in enumerate(JOINT_NAMES)
     ]
 
@@ -144,6 +148,7 @@ def _legs(desc, pose) -> dict:
 
 
 def _num(value: float) -> float | None:
+    """The value, or None (JSON null) where it is unset (nan) or unlimited (±inf)."""
     return None if not np.isfinite(value) else float(value)
 
 
@@ -154,10 +159,13 @@ def summary_lines(report: dict) -> list[str]:
              f"total mass      {report['total_mass_kg']:.3f} kg"]
     lines += [f"  link {name:<22} {mass:8.4f} kg" for name, mass in report["link_masses_kg"].items()]
     lines += [f"inertia repair  {r}" for r in report["inertia_repairs"]] or ["inertia repairs none"]
+    lines += [f"mapping warning {w}" for w in report["mapping_warnings"]]
+    lines += [f"import note     {n}" for n in report["import_notes"]]
     for j in report["joints"]:
         limits = f"effort {j['file_effort_nm']} N·m, velocity {j['file_velocity_rad_s']} rad/s"
-        lines.append(f"  {j['joint']:<8} = {j['file_joint']:<20} [{j['lower_rad']:+.3f}, {j['upper_rad']:+.3f}] rad, "
-                     f"file {limits}")
+        span = ("unlimited" if j["lower_rad"] is None else
+                f"[{j['lower_rad']:+.3f}, {j['upper_rad']:+.3f}] rad")  # a joint has both limits or none
+        lines.append(f"  {j['joint']:<8} = {j['file_joint']:<20} {span}, file {limits}")
     lines.append(f"motors          peak {motor['peak_torque_nm']:.3g} N·m, stall {motor['stall_torque_nm']:.3g} N·m, "
                  f"no-load {motor['no_load_speed_rad_s']:.3g} rad/s (gear {motor['gear_ratio']:g})")
     for leg, info in report["legs"].items():

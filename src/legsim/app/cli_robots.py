@@ -69,10 +69,12 @@ def check_model_command(
 
 
 def warn_robot_repairs(cfg) -> None:
-    """One ``legsim: warning:`` line on stderr per link an imported robot file had repaired."""
+    """One ``legsim: warning:`` line on stderr per link an imported robot file had repaired and
+    per leg whose joint names contradict its position."""
     if cfg.robot.source.startswith("builtin:"):
         return
     from legsim.sim.robot_source import import_robot
 
-    for repair in import_robot(cfg.robot.source, cfg.robot_file).desc.repairs:
+    desc = import_robot(cfg.robot.source, cfg.robot_file).desc
+    for repair in desc.repairs + desc.warnings:
         typer.echo(f"legsim: warning: {cfg.robot.source}: {repair}", err=True)

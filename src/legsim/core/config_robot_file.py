@@ -1,7 +1,7 @@
 """The `robot_file` config table: how to read a robot given as a URDF or MJCF file
 (``robot.source = "path/to/robot.urdf"``). Every table is empty by default: the importer finds
-the legs from the joint names and the kinematic tree, the feet as the legs' leaf links, and
-meshes relative to the file."""
+the legs from the kinematic tree and where they leave the trunk (robots/leg_mapping.py), the feet
+as the legs' leaf links, and meshes relative to the file."""
 
 from pydantic import model_validator
 
@@ -14,7 +14,7 @@ class RobotFileConfig(Section):
         {}, "-", "package://NAME/... mesh paths: NAME = folder, e.g. { a1_description = \"/opt/a1\" }"
     )
     joint_map: dict[str, str] = field(
-        {}, "-", "our joint name = the file's joint name, e.g. { FL_abad = \"lf_haa\" }; the rest found by name"
+        {}, "-", "our joint name = the file's joint name, e.g. { FL_abad = \"lf_haa\" }; the rest found by position"
     )
     feet: dict[str, str] = field({}, "-", "leg = foot link name, e.g. { FL = \"lf_foot\" }; default: the leg's leaf link")
 

@@ -11,7 +11,9 @@ class LegGeometry:
 
     hip_pos_b: (4, 3) abad axis origins in the trunk frame [m]
     side: (4,) +1 for left legs, -1 for right legs
-    abad_offset: lateral distance from the abad axis to the hip pitch axis [m]
+    abad_offset: lateral distance from the abad axis to the leg's plane (hip pitch axis, knee and
+        foot centre), outwards [m]: one for all legs, or (4,) per leg (an imported file's legs
+        may differ by a few mm)
     thigh_length, shank_length: hip-to-knee and knee-to-foot-centre lengths [m]
     foot_radius: spherical foot radius [m]
     q_lower, q_upper: (4, 3) joint limits (abad, hip, knee) [rad]
@@ -25,7 +27,7 @@ class LegGeometry:
 
     hip_pos_b: np.ndarray
     side: np.ndarray
-    abad_offset: float
+    abad_offset: float | np.ndarray
     thigh_length: float
     shank_length: float
     foot_radius: float

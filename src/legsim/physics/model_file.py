@@ -1,6 +1,8 @@
 """Read a robot file (URDF or MJCF) into the XML text MuJoCo compiles, with every problem found
-up front as one clear line: a file that is missing, not XML, not a robot, or that names a mesh
-that is not there (URDF meshes and MJCF <mesh file=...> assets).
+up front as one clear line: a file that is missing (or a folder), not XML, not a robot, that
+names a mesh that is not there (URDF meshes and MJCF <mesh file=...> assets), that writes a
+number as nan or inf (MuJoCo would print warnings and carry on), or a URDF joint whose lower
+limit is above its upper limit (MuJoCo's URDF import would silently drop the limits).
 
 URDF meshes resolve relative to the file; ``package://NAME/rest`` resolves to ``DIR/rest`` through
 ``package_paths`` (NAME -> DIR). The rewritten URDF carries a ``<mujoco><compiler/></mujoco>``
@@ -10,12 +12,17 @@ inertias for our own repair (balanceinertia off). Joint effort [N·m] and veloci
 are read from the URDF ``<limit>``, or from an MJCF joint's actuatorfrcrange / actuator forcerange.
 """
 
+import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from legsim.core.errors import LegsimInputError
 
+NAMED_OWNERS = ("link", "joint", "body")  # what a bad number's message names it by
+SINGLE_JOINT_ELEMENTS = ("origin", "parent", "child", "axis", "limit", "dynamics", "calibration", "mimic",
+                         "safety_controller")
+NAME_KEYS = {"name", "link", "joint", "body", "mesh", "material", "class", "childclass", "filename", "file", "type"}
 MUJOCO_COMPILER = {"strippath": "false", "discardvisual": "true", "fusestatic": "false", "balanceinertia": "false"}
 
 
@@ -35,6 +42,9 @@ class RobotFile:
 def read_robot_file(source: str, package_paths: dict[str, str]) -> RobotFile:
     """Check and read ``source`` (.urdf or .xml); LegsimInputError on any problem."""
     path = Path(source)
+    if path.is_dir():
+        raise LegsimInputError(f"robot.source {source!r}: is a directory; expected a .urdf or an .xml (MJCF) file "
+                               f"in it, or builtin:<name> (see legsim robots)")
     if path.suffix.lower() not in (".urdf", ".xml"):
         raise LegsimInputError(
             f"robot.source {source!r}: expected builtin:<name> (see legsim robots), a .urdf or an .xml (MJCF) file"
@@ -48,6 +58,7 @@ def read_robot_file(source: str, package_paths: dict[str, str]) -> RobotFile:
         raise LegsimInputError(f"{source}: cannot read robot file: {err}") from None
     except ET.ParseError as err:
         raise LegsimInputError(f"{source}: malformed XML: {err}") from None
+    _check_numbers(source, root)
     if path.suffix.lower() == ".urdf":
         return _read_urdf(source, path, root, package_paths)
     if root.tag != "mujoco":
@@ -79,8 +90,10 @@ def _read_urdf(source: str, path: Path, root: ET.Element, package_paths: dict[st
             mesh.set("filename", str(_resolve_mesh(source, path, link.get("name", "?"), mesh, package_paths)))
     effort, velocity = {}, {}
     for joint in root.iter("joint"):
+        _drop_repeated(source, joint)
         limit = joint.find("limit")
         name = joint.get("name", "")
+        _check_limit_order(source, name, joint.get("type"), limit)
         for key, table in (("effort", effort), ("velocity", velocity)):
             value = _positive_float(limit.get(key) if limit is not None else None)
             if value is not None:
@@ -91,6 +104,62 @@ def _read_urdf(source: str, path: Path, root: ET.Element, package_paths: dict[st
     ET.SubElement(extension, "compiler", MUJOCO_COMPILER)
     root.insert(0, extension)
     return RobotFile(source, "urdf", path, ET.tostring(root, encoding="unicode"), effort, velocity)
+
+
+def _check_numbers(source: str, root: ET.Element) -> None:
+    """LegsimInputError naming the element, and the link, joint or body it is in, whose attribute
+    holds nan or inf."""
+    parent = {child: node for node in root.iter() for child in node}
+    for element in root.iter():
+        for key, value in element.attrib.items():
+            if key in NAME_KEYS:
+                continue
+            if any(_not_finite(token) for token in value.replace(",", " ").split()):
+                owner = element
+                while owner is not None and owner.tag not in NAMED_OWNERS:
+                    owner = parent.get(owner)
+                where = "" if owner is None else f"{owner.tag} {owner.get('name', '?')!r}: "
+                raise LegsimInputError(f"{source}: {where}<{element.tag} {key}={value!r}>: not a finite number")
+
+
+def _not_finite(token: str) -> bool:
+    try:
+        return not math.isfinite(float(token))
+    except ValueError:
+        return False
+
+
+def _drop_repeated(source: str, joint: ET.Element) -> None:
+    """A URDF joint has at most one of each of its elements (urdfdom and pybullet read the first);
+    identical repeats are dropped (MuJoCo's parser refuses them: spirit40newer.urdf repeats
+    <axis>), differing ones are an error naming the joint."""
+    for tag in SINGLE_JOINT_ELEMENTS:
+        found = joint.findall(tag)
+        if len(found) < 2:
+            continue
+        first, *repeats = found
+        for repeat in repeats:
+            if repeat.attrib != first.attrib or len(repeat):
+                raise LegsimInputError(f"{source}: joint {joint.get('name', '?')!r} has {1 + len(repeats)} <{tag}> "
+                                       f"elements that differ; a URDF joint has one")
+            joint.remove(repeat)
+
+
+def _check_limit_order(source: str, joint: str, kind: str | None, limit: ET.Element | None) -> None:
+    """LegsimInputError when a revolute or prismatic joint's <limit> has lower > upper."""
+    if limit is None or kind not in ("revolute", "prismatic"):
+        return
+    try:
+        lower, upper = float(limit.get("lower", "0")), float(limit.get("upper", "0"))
+    except ValueError:
+        return  # MuJoCo's parser names the bad number
+    if lower > upper:
+        raise LegsimInputError(reversed_range(source, joint, lower, upper))
+
+
+def reversed_range(label: str, joint: str, lower: float, upper: float) -> str:
+    """The one line for a joint range whose lower end is above its upper end."""
+    return f"{label}: joint {joint!r}: lower limit {lower:g} is above upper limit {upper:g}; expected lower <= upper"
 
 
 def _resolve_mesh(source: str, path: Path, link: str, mesh: ET.Element, package_paths: dict[str, str]) -> Path:

@@ -1,14 +1,20 @@
-"""Map a robot file's joints onto the FL, FR, RL, RR × (abad, hip, knee) layout.
+"""Map a robot file's joints onto the FL, FR, RL, RR × (abad, hip, knee) layout by geometry.
 
-The kinematic tree decides the joint kind: each leg is a chain of three revolute joints from the
-trunk to a leaf, in the order abad, hip, knee. The joint names decide the leg: the first name
-token (or the first two) says which leg, in the common conventions: ``FR_hip_joint`` /
-``FR_thigh_joint`` / ``FR_calf_joint`` (Unitree), ``lf_haa`` / ``lf_hfe`` / ``lf_kfe`` (ANYmal:
-left-front, h = hind), ``front_left_hip``, ``FL_abad``. ``robot_file.joint_map`` maps any joint
-explicitly (our name -> the file's name) and wins over the names.
+The kinematic tree gives the legs: the chains of revolute joints from the trunk to a leaf, and a
+chain's joints are abad, hip, knee in that order from the trunk out. Where a chain's first joint
+sits on the trunk at the written pose (in legsim's trunk frame, robots/trunk_frame.py) gives its
+leg: front or rear of the middle of the hips along x, left or right of it along y. Joint names
+are not needed (``8``, ``j0``, ``joint3`` work); when they do name a leg (``FR_hip_joint``,
+``lf_haa``, ``front_left_knee``, ``torso_to_abduct_hr_j``: h = hind = rear) they only confirm:
+where they name another leg than the position says, the position wins and a warning names both
+(a mislabelled or mirrored file is likelier than geometry that lies; robot_file.joint_map fixes
+either). ``robot_file.joint_map`` (our name -> the file's name) wins over both; joints it leaves
+out keep the leg and place the geometry gives them.
 """
 
 import re
+
+import numpy as np
 
 from legsim.core.errors import LegsimInputError
 from legsim.core.layout import JOINT_KINDS, JOINT_NAMES, LEGS
@@ -21,20 +27,21 @@ LEG_TOKENS = {
     "rr": "RR", "rh": "RR", "hr": "RR", "br": "RR", "rb": "RR",
     "rearright": "RR", "hindright": "RR", "backright": "RR", "rightrear": "RR", "righthind": "RR", "rightback": "RR",
 }
+MIN_OFFSET_M = 1e-3  # [m] a hip this close to the middle along x or y cannot be told front/rear, left/right
 EXPECTED = (
-    "4 legs of 3 revolute joints each (abad, hip, knee from the trunk out), named by leg like "
-    "FR_hip_joint / lf_haa / FL_abad, or mapped in robot_file.joint_map"
+    "4 legs of 3 revolute joints each (abad, hip, knee from the trunk out), the legs told apart by where they "
+    "leave the trunk; or map them in robot_file.joint_map"
 )
 
 
 def leg_of(joint_name: str) -> str | None:
-    """'FR_thigh_joint' -> 'FR', 'lf_haa' -> 'FL', 'front_left_knee' -> 'FL'; None if no leg token."""
-    tokens = [t for t in re.split(r"[^a-z0-9]+", joint_name.lower()) if t]
-    for candidate in (tokens[:1], tokens[:2]):
-        leg = LEG_TOKENS.get("".join(candidate))
-        if leg is not None:
-            return leg
-    return None
+    """The leg a joint name names, from any of its word tokens or two neighbouring ones:
+    'FR_thigh_joint' -> 'FR', 'lf_haa' -> 'FL', 'front_left_knee' -> 'FL', 'torso_to_abduct_hr_j'
+    -> 'RR'; None when it names no leg or several."""
+    tokens = re.findall(r"[a-z]+|[0-9]+", joint_name.lower())
+    words = tokens + ["".join(pair) for pair in zip(tokens, tokens[1:])]
+    legs = {LEG_TOKENS[w] for w in words if w in LEG_TOKENS}
+    return legs.pop() if len(legs) == 1 else None
 
 
 def leaf_chains(parents: dict[str, str | None]) -> list[list[str]]:
@@ -52,43 +59,103 @@ def leaf_chains(parents: dict[str, str | None]) -> list[list[str]]:
     return chains
 
 
-def map_legs(parents: dict[str, str | None], joint_map: dict[str, str], source: str) -> dict[str, str]:
-    """Our joint name (JOINT_NAMES) -> the file's joint name, or LegsimInputError listing the
-    joints found and the mapping expected. ``source`` names the file in the message."""
-    found = ", ".join(parents) or "none"
-    unknown = sorted(set(joint_map.values()) - set(parents))
+def map_legs(chains: list[list[str]], hips_b: np.ndarray, joint_map: dict[str, str],
+             source: str) -> tuple[dict[str, str], list[str]]:
+    """Our joint name (JOINT_NAMES) -> the file's joint name, and warnings (names that contradict
+    the positions). chains: leaf_chains; hips_b (n, 3): each chain's first joint anchor in
+    legsim's trunk frame [m]; ``source`` names the file in the messages (LegsimInputError)."""
+    found = ", ".join(j for chain in chains for j in chain) or "none"
+    unknown = sorted(set(joint_map.values()) - {j for chain in chains for j in chain})
     if unknown:
         raise LegsimInputError(
             f"{source}: robot_file.joint_map names joints that are not revolute joints of the file: "
             f"{', '.join(unknown)}; revolute joints found: {found}"
         )
-    mapping = dict(joint_map)
-    taken = set(joint_map.values())
-    legs: dict[str, list[str]] = {}
-    for chain in leaf_chains(parents):
-        free = [j for j in chain if j not in taken]
-        if not free:
-            continue
-        named = {leg_of(j) for j in free} - {None}
-        if len(named) != 1:
+    if set(joint_map) == set(JOINT_NAMES):
+        mapping, warnings = {name: joint_map[name] for name in JOINT_NAMES}, []
+    else:
+        legs = classify_chains(chains, hips_b, source)
+        by_geometry = {f"{leg}_{kind}": joint for leg, chain in zip(legs, chains)
+                       for kind, joint in zip(JOINT_KINDS, chain)}
+        mapping = _override(by_geometry, joint_map, source)
+        mapped = set(joint_map.values())
+        warnings = [w for leg, chain in zip(legs, chains)
+                    if not mapped & set(chain) and (w := _name_warning(leg, chain))]
+    for leg in LEGS:
+        joints = [mapping[f"{leg}_{kind}"] for kind in JOINT_KINDS]
+        if joints not in chains:
             raise LegsimInputError(
-                f"{source}: cannot tell which leg the joints {', '.join(free)} belong to; joints found: {found}; "
-                f"expected {EXPECTED}"
+                f"{source}: robot_file.joint_map gives leg {leg} the joints {', '.join(joints)}, which are not one "
+                f"chain from the trunk out (abad, hip, knee); chains found: "
+                f"{'; '.join(', '.join(chain) for chain in chains)}"
             )
-        legs.setdefault(named.pop(), []).extend(free)
-    for leg, joints in legs.items():
-        missing = [f"{leg}_{kind}" for kind in JOINT_KINDS if f"{leg}_{kind}" not in mapping]
-        if len(joints) != len(missing):
-            raise LegsimInputError(
-                f"{source}: leg {leg} has {len(joints)} unmapped revolute joints ({', '.join(joints)}) for "
-                f"{len(missing)} places ({', '.join(missing) or 'none'}); expected {EXPECTED}"
-            )
-        mapping.update(zip(missing, joints))
-    absent = [leg for leg in LEGS if not all(f"{leg}_{k}" in mapping for k in JOINT_KINDS)]
-    if absent:
-        have = [leg for leg in LEGS if leg not in absent]
+    return mapping, warnings
+
+
+def classify_chains(chains: list[list[str]], hips_b: np.ndarray, source: str) -> list[str]:
+    """The leg of each chain from its first joint's position (module docstring); LegsimInputError
+    unless there are four chains of three joints, one in each quarter of the trunk."""
+    hips_b = np.asarray(hips_b, dtype=float).reshape(-1, 3)
+    middle = 0.5 * (hips_b.min(axis=0) + hips_b.max(axis=0)) if len(hips_b) else np.zeros(3)
+    offset = hips_b[:, :2] - middle[:2]
+    legs = [("F" if dx > 0 else "R") + ("L" if dy > 0 else "R") for dx, dy in offset]
+    unclear = [chain[0] for chain, off in zip(chains, offset) if np.abs(off).min() < MIN_OFFSET_M]
+    where = "; ".join(f"{chain[0]} at {_xy(hip)}" for chain, hip in zip(chains, hips_b))
+    joints = ", ".join(j for chain in chains for j in chain) or "none"
+    if len(chains) > len(LEGS):
+        per_leg = {legs.count(leg) for leg in LEGS}
+        pairs = (f", {per_leg.pop()} in each quarter of the trunk: a leg driven by several motors through a closed "
+                 f"linkage (like the Minitaur's) is not a serial leg" if len(per_leg) == 1 and 0 not in per_leg else "")
+        raise LegsimInputError(f"{source}: found {len(chains)} chains of revolute joints leaving the trunk{pairs} "
+                               f"({where}); expected {EXPECTED}")
+    if unclear or len(set(legs)) != len(legs):
         raise LegsimInputError(
-            f"{source}: found {len(have)} legs ({', '.join(have) or 'none'}), missing {', '.join(absent)}; "
-            f"joints found: {found}; expected {EXPECTED}"
+            f"{source}: cannot tell the legs apart by where they leave the trunk (x forward, y left, relative to "
+            f"the middle of the hips): {where}; expected {EXPECTED}"
         )
+    if len(chains) < len(LEGS):
+        missing = [leg for leg in LEGS if leg not in legs]
+        raise LegsimInputError(f"{source}: found {len(chains)} legs ({', '.join(legs) or 'none'}), missing "
+                               f"{', '.join(missing)}; joints found: {joints}; expected {EXPECTED}")
+    for leg, chain in zip(legs, chains):
+        if len(chain) != len(JOINT_KINDS):
+            lacks = "a leg with no knee, " if len(chain) < len(JOINT_KINDS) else ""
+            raise LegsimInputError(
+                f"{source}: leg {leg} has {len(chain)} revolute joints ({', '.join(chain)}): {lacks}expected 3 "
+                f"from the trunk out (abad, hip, knee); map the legs in robot_file.joint_map if the file has more"
+            )
+    return legs
+
+
+def _override(by_geometry: dict[str, str], joint_map: dict[str, str], source: str) -> dict[str, str]:
+    """by_geometry with joint_map's entries put in; a joint that joint_map moved leaves its place
+    to the one joint of the same kind that is left over (else LegsimInputError)."""
+    mapping = dict(joint_map)
+    for name in JOINT_NAMES:
+        if name not in mapping and by_geometry[name] not in joint_map.values():
+            mapping[name] = by_geometry[name]
+    kind_of = {joint: name.split("_")[1] for name, joint in by_geometry.items()}
+    left = [j for j in by_geometry.values() if j not in mapping.values()]
+    for name in [n for n in JOINT_NAMES if n not in mapping]:
+        same_kind = [j for j in left if kind_of[j] == name.split("_")[1]]
+        if len(same_kind) != 1:
+            raise LegsimInputError(
+                f"{source}: robot_file.joint_map leaves {name} without a joint (joints left over: "
+                f"{', '.join(left) or 'none'}); map {name} too"
+            )
+        mapping[name] = same_kind[0]
+        left.remove(same_kind[0])
     return {name: mapping[name] for name in JOINT_NAMES}
+
+
+def _name_warning(leg: str, chain: list[str]) -> str:
+    """A warning when the chain's joint names agree on another leg than its position; else ''."""
+    named = {leg_of(j) for j in chain} - {None}
+    if len(named) != 1 or named == {leg}:
+        return ""
+    return (f"joints {', '.join(chain)}: the names say leg {named.pop()}, their position on the trunk says {leg}; "
+            f"mapped by position (robot_file.joint_map overrides)")
+
+
+def _xy(point: np.ndarray) -> str:
+    return f"x = {point[0]:+.3f}, y = {point[1]:+.3f} m"

@@ -147,9 +147,7 @@ def _build_file(cfg: Config, terrain) -> tuple[Any, Any]:
 
     robot = import_robot(cfg.robot.source, cfg.robot_file)
     desc = robot.description(cfg.robot.rotor_inertia * cfg.robot.gear_ratio**2)
-    spec, _ = build_imported_spec(robot.file, desc.mapping, desc.feet, cfg.sim.physics_dt, terrain, desc.armature,
-                                  robot.default_radius)
-    return desc, spec
+    return desc, build_imported_spec(robot.file, robot.plan, cfg.sim.physics_dt, terrain, desc.armature)
 
 
 FILE_ROBOT = RobotKind("a URDF or MJCF file", _file_defaults, _build_file)
