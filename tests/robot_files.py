@@ -29,11 +29,13 @@ def quadruped_urdf(
     foot_sphere=True,
     hip_axis="0 1 0",
     hip_drop=0.0,
+    link_mesh: str | None = None,
 ) -> str:
     """A 7 kg quadruped with 0.18 + 0.18 m legs (A1-like layout) as URDF text. Joint names come
     from ``joint_name`` ({leg}, {kind} = hip/thigh/calf, {n} = the joint's number: 1..12 in file
     order, or ``numbering[i]`` for the i-th joint), link names from ``link_name`` ({leg}, {part}
-    = hip/thigh/calf/foot, {n} = the leg's index in ``legs``)."""
+    = hip/thigh/calf/foot, {n} = the leg's index in ``legs``); ``link_mesh``: the leg links'
+    collision mesh (else a box)."""
     trunk_geom = f'<mesh filename="{trunk_mesh}"/>' if trunk_mesh else '<box size="0.3 0.2 0.1"/>'
     parts = [f'<robot name="gen"><link name="base"><collision><geometry>{trunk_geom}</geometry></collision>'
              f'{_inertial(4.0, (0.02, 0.05, 0.06))}</link>']
@@ -58,8 +60,9 @@ def quadruped_urdf(
             parts.append(f'<joint name="{name}" type="{joint_type}"><origin xyz="{origin}"/><parent link="{parent}"/>'
                          f'<child link="{child}"/><axis xyz="{axis}"/>'
                          f'<limit effort="{effort}" lower="{lower}" upper="{upper}" velocity="25"/></joint>')
-            parts.append(f'<link name="{child}"><collision><origin xyz="0 0 -0.09"/><geometry>'
-                         f'<box size="0.02 0.02 0.14"/></geometry></collision>{inertial}</link>')
+            shape = f'<mesh filename="{link_mesh}"/>' if link_mesh else '<box size="0.02 0.02 0.14"/>'
+            parts.append(f'<link name="{child}"><collision><origin xyz="0 0 -0.09"/><geometry>{shape}</geometry>'
+                         f'</collision>{inertial}</link>')
         parts.append(f'<joint name="{links[3]}_fixed" type="fixed"><origin xyz="{foot_xyz}"/>'
                      f'<parent link="{links[2]}"/><child link="{links[3]}"/></joint>')
         sphere = '<collision><geometry><sphere radius="0.02"/></geometry></collision>' if foot_sphere else ""
@@ -72,3 +75,12 @@ def write(folder: Path, name: str, text: str) -> Path:
     path = folder / name
     path.write_text(text, encoding="utf-8")
     return path
+
+
+def box_obj(size: tuple[float, float, float]) -> str:
+    """A box of ``size`` (3,) [m] centred on the origin as Wavefront OBJ text."""
+    half = [v / 2 for v in size]
+    vertices = [f"v {x} {y} {z}" for x in (-half[0], half[0]) for y in (-half[1], half[1]) for z in (-half[2], half[2])]
+    faces = ["f 1 2 4 3", "f 5 7 8 6", "f 1 5 6 2", "f 3 4 8 7", "f 1 3 7 5", "f 2 6 8 4"]
+    return "\n".join(vertices + faces)
+

@@ -56,27 +56,3 @@ def test_geometry_reproduces_logged_feet_and_com(default_run):
     half = np.asarray(cfg.robot.body_size) / 2
     assert np.all(np.abs(geo.poses.com_w[0] - base[0]) < half)
     assert geo.stable[0] and geo.margin_m[0] > 0.05  # standing on four feet, COM well inside
-
-
-def test_geometry_plots_of_a_robot_drawn_only_with_meshes(tmp_path):
-    """A robot whose every geom is a mesh has no drawable geom (the replay draws boxes, capsules,
-    cylinders and spheres): the 3D foot plot draws the trunk's track from the logged base
-    position (it indexed the first geom: IndexError, and no run folder, on laikago_toes_zup)."""
-    from legsim.app.plots_geometry import write_geometry_plots
-    from legsim.app.run_geometry import RunGeometry
-    from legsim.core.layout import JOINT_NAMES
-    from legsim.physics.replay_kinematics import RunPoses
-
-    n = 40
-    t = np.arange(n) * 0.01
-    feet = np.zeros((n, 4, 3))
-    feet[:, :, 0] = t[:, None]
-    poses = RunPoses([], np.zeros((n, 0, 3)), np.zeros((n, 0, 3, 3)), np.zeros((n, 12, 3)), np.zeros((n, 3)))
-    hull = np.array([[0.2, 0.1], [0.2, -0.1], [-0.2, -0.1], [-0.2, 0.1]])
-    geo = RunGeometry(t, poses, feet, np.zeros((n, 4, 3)), np.ones((n, 4), bool), [hull] * n, np.full(n, 0.1),
-                      np.ones(n, bool), np.zeros((n, 2)), np.zeros((n, 12)), None, None)
-    columns = {"time_s": t, "base_pos_w_x_m": t, "base_pos_w_y_m": 0 * t, "base_pos_w_z_m": 0.3 + 0 * t}
-    columns |= {f"{j}_{kind}_rad": 0 * t for j in JOINT_NAMES for kind in ("q", "qref")}
-    written = write_geometry_plots(tmp_path, geo, columns)
-    assert {p.name for p in written} == {"feet_3d.png", "support.png", "joint_error.png"}
-    assert all(p.stat().st_size > 0 for p in written)

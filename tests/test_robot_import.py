@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 import pybullet_data
 import pytest
-from robot_files import quadruped_urdf, write
+from robot_files import box_obj, quadruped_urdf, write
 
 from legsim.app import cli
 from legsim.app.run_geometry import robot_model
@@ -297,3 +297,19 @@ def test_replay_and_video_draw_the_imported_robot_itself():
     mujoco.mj_comPos(rig.plant.model, data)
     np.testing.assert_allclose(probe.com_w, data.subtree_com[probe.trunk], atol=1e-12)
     assert model.body(probe.trunk).name == rig.plant.model.body(probe.trunk).name
+
+
+def test_run_of_a_robot_drawn_only_with_meshes_writes_its_plots_and_replay(tmp_path, capsys):
+    """Every geom a mesh, the feet without geometry: the replay draws no geom of it, so the 3D
+    foot plot and the replay's terrain follow the trunk frame's track, not geom 0 (IndexError
+    after laikago_toes_zup's run, and no run folder)."""
+    (tmp_path / "trunk.obj").write_text(box_obj((0.3, 0.2, 0.1)))
+    (tmp_path / "link.obj").write_text(box_obj((0.02, 0.02, 0.14)))
+    text = quadruped_urdf(trunk_mesh="trunk.obj", link_mesh="link.obj", foot_sphere=False)
+    path = write(tmp_path, "meshes.urdf", text)
+    code, out, err = legsim(capsys, "run", "--robot", path, "--duration", "0.3", "--out", tmp_path / "runs")
+    folder = Path(out.strip().splitlines()[-1])
+    assert code == 0, err
+    assert {p.name for p in (folder / "plots").glob("*.png")} >= {"feet_3d.png", "support.png", "joint_error.png"}
+    assert (folder / "replay.html").is_file()
+

@@ -22,16 +22,16 @@ def write_geometry_plots(folder: Path, geo: RunGeometry, columns: dict[str, np.n
 
 
 def _feet_3d(fig: Figure, geo: RunGeometry, columns) -> None:
-    """Each foot's path in the world, dots where it is in contact; the trunk's track (its logged
-    base position: a robot drawn only with meshes has no geom to follow)."""
+    """Each foot's path in the world, dots where it is in contact; the trunk frame's track (not a
+    geom's: a robot drawn only with meshes has none)."""
     ax = fig.add_subplot(projection="3d")
     for leg_index, leg in enumerate(LEGS):
         p, colour = geo.foot_pos_w[:, leg_index], LEG_COLOURS[leg]
         ax.plot(p[:, 0], p[:, 1], p[:, 2], color=colour, lw=0.8, label=f"{leg} foot")
         on = geo.in_contact[:, leg_index]
         ax.plot(p[on, 0], p[on, 1], p[on, 2], ".", ms=2, color=colour)
-    base = [np.asarray(columns[f"base_pos_w_{axis}_m"], dtype=float) for axis in "xyz"]  # any robot, meshes or not
-    ax.plot(*base, color="k", lw=1, ls="--", label="trunk origin")
+    base = geo.poses.trunk_pos_w
+    ax.plot(base[:, 0], base[:, 1], base[:, 2], color="k", lw=1, ls="--", label="trunk origin")
     ax.set_xlabel("x, world [m]")
     ax.set_ylabel("y, world [m]")
     ax.set_zlabel("z, world [m]")

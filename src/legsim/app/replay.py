@@ -108,7 +108,7 @@ def _frame(geo: RunGeometry, i: int, weight: float) -> dict:
 
 def _terrain_grid(geo: RunGeometry) -> dict:
     """Ground heights on a grid around the trunk's track: {x (nx,), y (ny,), z (ny, nx)} [m]."""
-    base = geo.poses.geom_pos_w[:, 0, :2] if len(geo.t) else np.zeros((1, 2))
+    base = geo.poses.trunk_pos_w[:, :2] if len(geo.t) else np.zeros((1, 2))
     x, y, z = terrain_grid(geo.terrain, base.min(axis=0) - TERRAIN_MARGIN_M, base.max(axis=0) + TERRAIN_MARGIN_M)
     return {"x": _r(x), "y": _r(y), "z": _r(z)}
 

@@ -37,13 +37,15 @@ class GeomShape:
 @dataclass(frozen=True)
 class RunPoses:
     """Per logged row n: ``geom_pos_w`` (n, g, 3) [m], ``geom_rot_w`` (n, g, 3, 3) local→world,
-    ``joint_pos_w`` (n, 12, 3) [m] joint anchors, ``com_w`` (n, 3) [m] robot COM."""
+    ``joint_pos_w`` (n, 12, 3) [m] joint anchors, ``com_w`` (n, 3) [m] robot COM, ``trunk_pos_w``
+    (n, 3) [m] the trunk frame's origin (a robot drawn only with meshes has g = 0 geoms)."""
 
     shapes: list[GeomShape]
     geom_pos_w: np.ndarray
     geom_rot_w: np.ndarray
     joint_pos_w: np.ndarray
     com_w: np.ndarray
+    trunk_pos_w: np.ndarray
 
 
 class PoseProbe:
@@ -96,6 +98,11 @@ class PoseProbe:
         return self.data.xanchor[self.joint_ids]
 
     @property
+    def trunk_pos_w(self) -> np.ndarray:
+        """(3,) origin of the trunk frame, world [m]."""
+        return self.data.xpos[self.trunk]
+
+    @property
     def com_w(self) -> np.ndarray:
         """(3,) centre of mass of the whole robot, world [m]."""
         return self.data.subtree_com[self.trunk]
@@ -114,8 +121,9 @@ def run_poses(model: mujoco.MjModel, qpos: np.ndarray) -> RunPoses:
     probe = PoseProbe(model)
     n, g = len(qpos), len(probe.geoms)
     geom_pos, geom_rot = np.empty((n, g, 3)), np.empty((n, g, 3, 3))
-    joint_pos, com = np.empty((n, len(JOINT_NAMES), 3)), np.empty((n, 3))
+    joint_pos, com, trunk = np.empty((n, len(JOINT_NAMES), 3)), np.empty((n, 3)), np.empty((n, 3))
     for i, row in enumerate(qpos):
         probe.at(row)
-        geom_pos[i], geom_rot[i], joint_pos[i], com[i] = probe.geom_pos_w, probe.geom_rot_w, probe.joint_pos_w, probe.com_w
-    return RunPoses(probe.shapes, geom_pos, geom_rot, joint_pos, com)
+        geom_pos[i], geom_rot[i], joint_pos[i] = probe.geom_pos_w, probe.geom_rot_w, probe.joint_pos_w
+        com[i], trunk[i] = probe.com_w, probe.trunk_pos_w
+    return RunPoses(probe.shapes, geom_pos, geom_rot, joint_pos, com, trunk)
