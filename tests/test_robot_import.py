@@ -218,7 +218,7 @@ BAD_FILES = [
     ("joint-map-unknown", "gen.urdf", quadruped_urdf(), ["--set", 'robot_file.joint_map.FL_abad="nope"'],
      ["joint_map", "nope", "FR_hip_joint"]),
     ("joint-map-not-a-chain", "gen.urdf", quadruped_urdf(), ["--set", 'robot_file.joint_map.FL_abad="FR_hip_joint"'],
-     ["joint_map gives leg FL the joints FR_hip_joint, FL_thigh_joint, FL_calf_joint", "not one chain"]),
+     ["joint_map gives leg FL the joints FR_hip_joint, FL_thigh_joint, FL_calf_joint", "not the first three of one chain"]),
     ("mjcf-missing-mesh", "mesh.xml",
      '<mujoco><asset><mesh name="m" file="gone.stl"/></asset><worldbody><body name="b"><freejoint/>'
      '<geom type="mesh" mesh="m"/></body></worldbody></mujoco>', [], ["mesh.xml", "gone.stl"]),

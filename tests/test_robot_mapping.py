@@ -124,3 +124,20 @@ def test_check_model_names_how_the_file_was_read(tmp_path, capsys):
     code, out, _ = legsim(capsys, "check-model", path)
     assert code == 0
     assert "import note     FL_hip (hip): legsim's angle = −(file angle)\n" in out
+
+
+def test_leg_with_a_fourth_joint_needs_joint_map_and_then_imports(tmp_path, capsys):
+    """A revolute joint below each knee (a toe joint): four joints per chain is not a leg legsim
+    can place by itself (one line); robot_file.joint_map naming the first three of each chain
+    imports it, the toe joint left passive."""
+    from test_robot_import import legsim
+
+    text = quadruped_urdf().replace('_foot_fixed" type="fixed">', '_foot_fixed" type="revolute"><axis xyz="0 1 0"/>'
+                                    '<limit effort="1" lower="-0.5" upper="0.5" velocity="1"/>')
+    path = write(tmp_path, "toes.urdf", text)
+    code, _, err = legsim(capsys, "check-model", path)
+    assert code == 2 and "leg FL has 4 revolute joints" in err
+    names = {f"{leg}_{kind}": f"{leg}_{theirs}_joint" for leg in LEGS for kind, theirs in
+             zip(JOINT_KINDS, KIND_OF)}
+    robot = import_robot(str(path), RobotFileConfig(joint_map=names))
+    assert robot.desc.mapping == names and robot.desc.feet["FL"] == "FL_calf"

@@ -83,10 +83,10 @@ def map_legs(chains: list[list[str]], hips_b: np.ndarray, joint_map: dict[str, s
                     if not mapped & set(chain) and (w := _name_warning(leg, chain))]
     for leg in LEGS:
         joints = [mapping[f"{leg}_{kind}"] for kind in JOINT_KINDS]
-        if joints not in chains:
+        if joints not in [chain[:len(JOINT_KINDS)] for chain in chains]:
             raise LegsimInputError(
-                f"{source}: robot_file.joint_map gives leg {leg} the joints {', '.join(joints)}, which are not one "
-                f"chain from the trunk out (abad, hip, knee); chains found: "
+                f"{source}: robot_file.joint_map gives leg {leg} the joints {', '.join(joints)}, which are not the "
+                f"first three of one chain from the trunk out (abad, hip, knee); chains found: "
                 f"{'; '.join(', '.join(chain) for chain in chains)}"
             )
     return mapping, warnings

@@ -12,7 +12,7 @@ from pydantic import ValidationError
 from legsim.core.config import RobotConfig
 from legsim.core.config_robot_file import RobotFileConfig
 from legsim.core.errors import LegsimInputError
-from legsim.core.layout import JOINT_NAMES, LEGS
+from legsim.core.layout import JOINT_KINDS, JOINT_NAMES, LEGS
 from legsim.physics.model_file import RobotFile, read_robot_file
 from legsim.physics.model_import import (
     JointTree,
@@ -97,7 +97,7 @@ def import_plan(spec, tree: JointTree, kin: FileKinematics, options: RobotFileCo
     mapping, warnings = map_legs(chains, hips_f @ rot.T, options.joint_map, label)
     feet, foot_pos, radii, legs = {}, np.zeros((len(LEGS), 3)), np.zeros(len(LEGS)), []
     for i, leg in enumerate(LEGS):
-        joints = tuple(mapping[f"{leg}_{kind}"] for kind in ("abad", "hip", "knee"))
+        joints = tuple(mapping[f"{leg}_{kind}"] for kind in JOINT_KINDS)
         feet[leg] = _foot_link(spec, tree, joints[2], options.feet.get(leg), leg, label)
         centre, radii[i], what = foot_point(kin, feet[leg], kin.anchor[joints[2]], default_radius)
         foot_pos[i] = kin.link_rot[feet[leg]].T @ (centre - kin.link_pos[feet[leg]])
