@@ -25,7 +25,8 @@ def leg_chain(geo: LegGeometry, leg: int) -> LegChain:
         return LegChain(geo.chain_anchor_b[leg], geo.chain_axis_b[leg], geo.chain_foot_b[leg], geo.q_lower[leg],
                         geo.q_upper[leg])
     abad = geo.hip_pos_b[leg]
-    hip = abad + np.array([0.0, geo.side[leg] * geo.abad_offset, 0.0])
+    abad_offset = np.broadcast_to(geo.abad_offset, geo.side.shape)[leg]  # one for all legs, or per leg
+    hip = abad + np.array([0.0, geo.side[leg] * abad_offset, 0.0])
     knee = hip - np.array([0.0, 0.0, geo.thigh_length])
     foot = knee - np.array([0.0, 0.0, geo.shank_length])
     return LegChain(np.stack([abad, hip, knee]), np.stack([X_AXIS, Y_AXIS, Y_AXIS]), foot, geo.q_lower[leg],
