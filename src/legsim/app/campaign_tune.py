@@ -4,6 +4,8 @@ objective, "must not fall" as a constraint, runs in parallel batches on the camp
     --param control.pid.kp=40:200        uniform float in [40, 200]
     --param control.pid.kd=0.5:10:log    log-uniform
     --param control.joint="pid","smc"    categorical
+    --param control.pid.kd.knee=0.2:3    one joint kind's element of a per-kind value (.abad, .hip,
+                                         .knee); the other kinds keep the scenario's values
 
 Each batch asks the study for ``workers`` trials, runs them (an already-run config is not run
 again), and tells the results in trial order, so a tuning run is reproducible for a given seed
@@ -17,6 +19,7 @@ import optuna
 
 from legsim.app.campaign_spec import config_hash, resolve, split_option, toml_value
 from legsim.core.errors import LegsimInputError
+from legsim.core.layout import JOINT_KINDS
 
 MINIMIZE = ("cost_of_transport", "energy_J", "joint_rmse_rad", "roll_rms_deg", "pitch_rms_deg", "roll_max_deg",
             "pitch_max_deg", "foot_slip_m", "torque_variation_Nm_per_s", "peak_torque_cmd_Nm",
@@ -78,9 +81,7 @@ def scenario_values(base: dict, params: list[tuple[str, str, list]], seed: int) 
     (trial 0 then runs the scenario as given: the baseline)."""
     cfg, values = resolve(base, {"overrides": {}, "seed": seed}), {}
     for key, kind, args in params:
-        value = cfg
-        for part in key.split("."):
-            value = getattr(value, part, None)
+        value = _value_at(cfg, key)
         if kind == "categorical":
             inside = value in args
         else:
@@ -88,6 +89,39 @@ def scenario_values(base: dict, params: list[tuple[str, str, list]], seed: int) 
         if inside:
             values[key] = value
     return values
+
+
+def trial_overrides(base: dict, values: dict, seed: int) -> dict:
+    """A trial's parameter values as config overrides: ``KEY.abad|hip|knee`` values become one
+    (abad, hip, knee) list for KEY, the kinds not tuned keeping the scenario's values."""
+    overrides: dict = {}
+    for key, value in values.items():
+        field, kind = _split_kind(key)
+        if kind is None:
+            overrides[key] = value
+            continue
+        if field not in overrides:
+            current = _value_at(resolve(base, {"overrides": {}, "seed": seed}), field)
+            overrides[field] = list(current) if isinstance(current, tuple) else [current] * len(JOINT_KINDS)
+        overrides[field][kind] = value
+    return overrides
+
+
+def _split_kind(key: str) -> tuple[str, int | None]:
+    """("control.pid.kp", 2) for "control.pid.kp.knee"; (key, None) for a key without a kind."""
+    head, _, last = key.rpartition(".")
+    return (head, JOINT_KINDS.index(last)) if head and last in JOINT_KINDS else (key, None)
+
+
+def _value_at(cfg, key: str):
+    """The resolved value of a dotted key (an element of a per-kind value for KEY.kind); None if absent."""
+    field, kind = _split_kind(key)
+    value = cfg
+    for part in field.split("."):
+        value = getattr(value, part, None)
+    if kind is None:
+        return value
+    return value[kind] if isinstance(value, tuple) else value
 
 
 def tune(base: dict, params: list, metric: str, direction: str, trials: int, seed: int, batch_size: int,
@@ -101,11 +135,12 @@ def tune(base: dict, params: list, metric: str, direction: str, trials: int, see
         study.enqueue_trial(own)
     while len(rows) < trials:
         asked = [study.ask() for _ in range(min(batch_size, trials - len(rows)))]
-        tasks = [_task(base, len(rows) + i, suggest(t, params), seed) for i, t in enumerate(asked)]
+        suggested = [suggest(t, params) for t in asked]
+        tasks = [_task(base, len(rows) + i, trial_overrides(base, v, seed), seed) for i, v in enumerate(suggested)]
         fresh = {t["config_hash"]: t for t in tasks if t["config_hash"] not in seen}
         seen |= {r["config_hash"]: r for r in run_batch(list(fresh.values()))}
-        for trial, task in zip(asked, tasks):
-            row = dict(seen[task["config_hash"]], run=task["index"], trial=trial.number)
+        for trial, task, values in zip(asked, tasks, suggested):
+            row = dict(seen[task["config_hash"]], run=task["index"], trial=trial.number) | values
             _tell(study, trial, row, metric)
             rows.append(row)
             on_trial(row)

@@ -11,7 +11,7 @@ from legsim.app.campaign_backend import Backend, runner
 from legsim.app.campaign_finish import finish
 from legsim.app.campaign_run import progress_bar
 from legsim.app.campaign_spec import resolve
-from legsim.app.campaign_tune import feasible_value, pareto_front, tune
+from legsim.app.campaign_tune import feasible_value, pareto_front, trial_overrides, tune
 from legsim.core.config_io import to_toml
 
 BEST = "best.toml"
@@ -46,7 +46,7 @@ def run_tuning(out: Path, name: str, spec: dict, params: list, trials: int, seed
 
 
 def _save_best(path: Path, base: dict, best: dict, params: list, metric: str) -> None:
-    overrides = {key: best[key] for key, _, _ in params}
+    overrides = trial_overrides(base, {key: best[key] for key, _, _ in params}, best["seed"])
     cfg = resolve(base, {"overrides": overrides, "seed": best["seed"]})
     header = (f"# legsim tune: best feasible trial {best['trial']}, {metric} = {best[metric]!r}\n"
               f"# run it with: legsim run {path.name}\n")

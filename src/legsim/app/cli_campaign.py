@@ -214,10 +214,11 @@ def tune_command(
 def _check_params(base: dict, params: list, seed: int) -> None:
     """Each range's ends (each choice) must give a valid config: say which before any run."""
     from legsim.app.campaign_spec import resolve
+    from legsim.app.campaign_tune import trial_overrides
 
     for key, kind, args in params:
         for value in args:
             try:
-                resolve(base, {"overrides": {key: value}, "seed": seed})
+                resolve(base, {"overrides": trial_overrides(base, {key: value}, seed), "seed": seed})
             except LegsimInputError as err:
                 raise LegsimInputError(f"--param {key}={value!r}: {err}") from None
