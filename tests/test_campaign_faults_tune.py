@@ -11,7 +11,8 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from legsim.app.campaign_faults import FAULT_WINDOW, SIZES, fault_lists, survival_table, wilson_interval
+from legsim.app.campaign_faults import FAULT_WINDOW, fault_lists, survival_table, wilson_interval
+from legsim.core.random_faults import SIZES
 from legsim.app.campaign_tune import pareto_front, parse_objective, parse_param
 from legsim.app.scenarios import load_config
 from legsim.core.config_faults import FAULT_KINDS
@@ -77,7 +78,7 @@ def test_fault_campaign_reports_survival_with_wilson_intervals(fault_campaign):
     assert {r["fault.kind"] for r in rows} == {"push", "can_loss"}
     pushes = [r for r in rows if r["fault.kind"] == "push"]
     assert len(pushes) == 50 and len({r["fault.direction_deg"] for r in pushes}) == 50
-    table = {t["kind"]: t for t in survival_table(rows)}
+    table = {t["fault.kind"]: t for t in survival_table(rows)}
     report = (fault_campaign / "report.md").read_text()
     for kind in ("push", "can_loss"):
         survived = sum(r["status"] == "ok" for r in rows if r["fault.kind"] == kind)

@@ -1,4 +1,4 @@
-"""The end of a campaign: its report, by kind (sweep, faults, tune), and the lines printed."""
+"""The end of a campaign: its report, by kind (sweep, faults, matrix, tune), and the lines printed."""
 
 from pathlib import Path
 
@@ -8,12 +8,17 @@ from legsim.app.campaign_report import sweep_section, write_report
 
 
 def finish(folder: Path, spec: dict, rows: list[dict]) -> None:
-    """Write report.md (and plots) for the campaign's kind; print the counts."""
+    """Write report.md (and plots) for the campaign's kind; print the counts (a matrix: its cells)."""
     kind = spec["kind"]
     if kind == "faults":
         from legsim.app.campaign_faults import faults_section
 
         sections = faults_section(folder, rows)
+    elif kind == "matrix":
+        from legsim.app.campaign_matrix import matrix_section, print_cells
+
+        sections, cells = matrix_section(folder, spec, rows)
+        print_cells(cells)
     elif kind == "tune":
         sections = spec.get("report", [])
     else:

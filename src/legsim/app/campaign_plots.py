@@ -41,10 +41,36 @@ def survival_by_fault(path: Path, table: list[dict]) -> Path:
     low, high = np.array([t["ci_low"] for t in table]), np.array([t["ci_high"] for t in table])
     ax.bar(x, rate, color="tab:blue", alpha=0.7)
     ax.errorbar(x, rate, yerr=[rate - low, high - rate], fmt="none", ecolor="k", capsize=4)
-    ax.set_xticks(x, [t["kind"] for t in table], rotation=30, ha="right")
+    ax.set_xticks(x, [t["fault.kind"] for t in table], rotation=30, ha="right")
     ax.set_ylim(0, 1.05)
     ax.set_ylabel("survival rate (95 % Wilson interval)")
     ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def survival_matrix(path: Path, table: list[dict], controllers: list[str], scenarios: list[str],
+                    kinds: list[str]) -> Path:
+    """Heatmap of a stress matrix: one row per (scenario, controller), one column per fault kind,
+    colour = survival rate, text = rate and its Wilson 95 % interval (blank: no counted run)."""
+    cells = {(t["scenario"], t["control.joint"], t["fault.kind"]): t for t in table if "survival" in t}
+    labels = [(s, c) for s in scenarios for c in controllers]
+    rate = np.full((len(labels), len(kinds)), np.nan)
+    fig = Figure(figsize=(1.6 * len(kinds) + 3.0, 0.55 * len(labels) + 1.6), dpi=DPI)
+    ax = fig.add_subplot(1, 1, 1)
+    for i, (scenario, controller) in enumerate(labels):
+        for j, kind in enumerate(kinds):
+            cell = cells.get((scenario, controller, kind))
+            if cell is not None:
+                rate[i, j] = cell["survival"]
+                ax.text(j, i, f"{cell['survival']:.0%}\n{cell['ci_low']:.0%}–{cell['ci_high']:.0%}", ha="center",
+                        va="center", fontsize=8)
+    image = ax.imshow(rate, cmap="RdYlGn", vmin=0.0, vmax=1.0, aspect="auto")
+    ax.set_xticks(np.arange(len(kinds)), kinds)
+    ax.set_yticks(np.arange(len(labels)), [f"{s} / {c}" for s, c in labels])
+    ax.set_xlabel("fault")
+    ax.set_ylabel("scenario / controller")
+    fig.colorbar(image, ax=ax, label="survival rate")
     fig.tight_layout()
     return _save(fig, path)
 

@@ -6,8 +6,9 @@
            (uniform(a,b), loguniform(a,b), normal(mean,std), randint(a,b) inclusive, choice(a,b,...))
 
 A sweep's runs are the Cartesian product grid × samples × seeds. Every run is a JSON-able task
-``{"index", "overrides", "seed", "faults"?, "config_hash"}``; its config is the base scenario
-table (scenario <- --set <- --duration) with the task's overrides and seed applied, and its
+``{"index", "overrides", "seed", "faults"?, "base"?, "config_hash"}``; its config is the base
+scenario table (scenario <- --set <- --duration; the task's own ``base`` in a matrix campaign,
+which crosses scenarios) with the task's overrides and seed applied, and its
 ``config_hash`` (SHA-256 of the resolved config) names its result in the store, so a resumed
 campaign skips what it already holds. All configs are validated before any run starts.
 """
@@ -41,12 +42,14 @@ def base_table(raw: dict, sets: list[str], duration_s: float | None) -> dict:
 
 
 def resolve(base: dict, task: dict) -> Config:
-    """The validated Config of one task: base table <- overrides <- faults <- seed."""
-    table = copy.deepcopy(base)
+    """The validated Config of one task: base table (the task's own ``base`` where it has one: a
+    matrix crosses scenarios) <- overrides <- faults <- seed."""
+    table = copy.deepcopy(task.get("base", base))
     for key, value in task["overrides"].items():
         apply_override(table, key, value)
-    if task.get("faults") is not None:
+    if task.get("faults") is not None:  # the task's faults replace the scenario's, random ones too
         table["faults"] = task["faults"]
+        table.pop("faults_random", None)
     apply_override(table, "sim.seed", task["seed"])
     return build_robot_config(table)
 

@@ -175,6 +175,49 @@ def faults_command(
     return start_campaign(out, f"faults-{name}", _spec("faults", name, base, tasks, time_limit, options), backend)
 
 
+@campaign_app.command("matrix")
+def matrix_command(
+    controllers: Annotated[str, typer.Option(
+        metavar="A,B,...", help="Joint controllers, e.g. pid,smc,fopid.")] = "pid,smc,fopid",
+    scenarios: Annotated[str, typer.Option(
+        metavar="A,B,...", help="Scenarios (built-in names or .toml paths), e.g. default,rough,slope.")] = "default",
+    faults: Annotated[str, typer.Option(
+        metavar="A,B,...", help="Fault kinds, e.g. push,can_loss,imu_failure.")] = "push,can_loss,imu_failure",
+    seeds: Annotated[str, typer.Option(metavar="N", help="Runs (seeds) per cell.")] = "20",
+    workers: WorkersOpt = None,
+    ray: RayOpt = None,
+    sets: SetOpt = None,
+    seed: SeedOpt = None,
+    duration: DurationOpt = None,
+    time_limit: TimeLimitOpt = None,
+    out: CampaignOutOpt = Path("runs"),
+    robot: RobotOpt = None,
+    package_path: PackagePathOpt = None,
+) -> int:
+    """Cross controllers × scenarios × fault kinds × N seeds (one random fault per run); report
+    survival per cell with Wilson 95 % intervals and the worst cell."""
+    from legsim.app.campaign_faults import parse_kinds
+    from legsim.app.campaign_matrix import matrix_tasks, parse_names
+    from legsim.app.compare import parse_controllers
+
+    backend = _backend(workers, ray)
+    names, kinds = parse_controllers(controllers), parse_kinds(faults, "--faults")
+    n_seeds, scenario_names = _count("--seeds", seeds), parse_names("--scenarios", scenarios)
+    bases = []
+    for scenario in scenario_names:
+        try:
+            bases.append(_base(scenario, sets, seed, duration, robot, package_path))
+        except LegsimInputError as err:
+            raise LegsimInputError(f"--scenarios {scenario}: {err}") from None
+    if len({b.name for b in bases}) < len(bases):
+        raise LegsimInputError(f"--scenarios {scenarios!r}: two scenarios have the same name (file stem)")
+    tasks = matrix_tasks(bases, names, kinds, n_seeds)
+    options = {"controllers": names, "scenarios": [b.name for b in bases], "faults": kinds, "seeds": n_seeds,
+               "set": bases[0].sets, "duration": duration}
+    spec = _spec("matrix", ",".join(options["scenarios"]), {}, tasks, time_limit, options)
+    return start_campaign(out, "matrix", spec, backend)
+
+
 def tune_command(
     scenario: ScenarioArg = "default",
     param: Annotated[Optional[list[str]], typer.Option(

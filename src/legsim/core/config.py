@@ -25,10 +25,11 @@ from legsim.core.config_base import (
 from legsim.core.config_biped import BipedConfig
 from legsim.core.config_bus import BusesConfig
 from legsim.core.config_estimator import EstimationConfig, check_estimator_rate
-from legsim.core.config_faults import FaultConfig
+from legsim.core.config_faults import FaultConfig, RandomFaultsConfig
 from legsim.core.config_robot_file import RobotFileConfig
 from legsim.core.config_sensors import SensorsConfig, check_sensor_rates
 from legsim.core.config_terrain import TerrainConfig, merge_material
+from legsim.core.random_faults import random_faults
 
 
 class SimConfig(Section):
@@ -354,6 +355,12 @@ class Config(Section):
     estimation: EstimationConfig = EstimationConfig()
     biped: BipedConfig = BipedConfig()
     faults: tuple[FaultConfig, ...] = field((), "-", "scheduled faults and pushes, e.g. [{ at_s = 3.0, kind = \"leg_failure\", leg = \"RL\" }]")
+    faults_random: RandomFaultsConfig = RandomFaultsConfig()
+
+    def scheduled_faults(self) -> tuple[FaultConfig, ...]:
+        """``faults`` and the ``faults_random`` draws of this run's seed (core/random_faults.py), by start time."""
+        drawn = random_faults(self.faults_random, self.sim.seed, self.sim.duration_s)
+        return tuple(sorted(self.faults + tuple(FaultConfig.model_validate(f) for f in drawn), key=lambda f: f.at_s))
 
     @model_validator(mode="before")
     @classmethod

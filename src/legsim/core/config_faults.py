@@ -5,14 +5,23 @@
       { at_s = 4.0, kind = "can_loss", value = 0.1 },
       { at_s = 5.0, kind = "push", force_N = 60.0, direction_deg = 90.0, duration_s = 0.1 },
     ]
+
+and random ones drawn from the run's seed (`faults_random`, core/random_faults.py):
+
+    [faults_random]
+    per_minute = 10.0                        # one fault in each 6 s slot of the window
+    kinds = ["push", "imu_failure", "can_loss"]
+    start_s = 5.0                            # the window: start_s to end_s (unset: the run's end)
+    push_force_N = [40.0, 100.0]
 """
 
 from typing import Literal
 
 from pydantic import model_validator
 
-from legsim.core.config_base import Num, Section, field
+from legsim.core.config_base import Num, Range, Section, field
 from legsim.core.layout import JOINT_NAMES, LEGS
+from legsim.core.random_faults import PUSH_FORCE_N, longest_duration_s
 
 FAULT_KINDS = (
     "leg_failure", "motor_weakening", "imu_failure", "sensor_freeze", "encoder_dropout", "can_loss",
@@ -48,4 +57,36 @@ class FaultConfig(Section):
                 raise ValueError(f"a {self.kind} fault needs value = {meaning} in [{low:g}, {high:g}], got {self.value}")
         if self.kind == "push" and (self.force_N <= 0 or self.duration_s is None):
             raise ValueError("a push needs force_N > 0 and duration_s (e.g. 0.1)")
+        return self
+
+
+RECOVERABLE_KINDS = tuple(k for k in FAULT_KINDS if k != "leg_failure")  # a failed leg lies the robot down
+
+
+class RandomFaultsConfig(Section):
+    per_minute: Num = field(0.0, "1/min", "random faults drawn from sim.seed: one per slot of 60/per_minute s "
+                            "of the window, starting in its first half; 0: none", ge=0, le=6000)
+    kinds: tuple[Literal[FAULT_KINDS], ...] = field(RECOVERABLE_KINDS, "-", "kinds drawn from, uniformly")
+    start_s: Num = field(2.0, "s", "start of the window the faults start in", ge=0)
+    end_s: Num | None = field(None, "s", "end of the window; unset: the end of the run", gt=0)
+    hold_s: Range = field((0.2, 2.0), "s", "duration range of kinds that would last to the end of the run "
+                          "(motor_weakening, can_loss, overheating, leg_failure)")
+    push_force_N: Range = field(PUSH_FORCE_N, "N", "push force range (0.1 s pushes, random direction)")
+
+    @model_validator(mode="after")
+    def _ranges(self):
+        if not self.kinds or len(set(self.kinds)) != len(self.kinds):
+            raise ValueError(f"faults_random.kinds = {list(self.kinds)}: expected distinct kinds from "
+                             f"{', '.join(FAULT_KINDS)}")
+        for name, (low, high) in (("hold_s", self.hold_s), ("push_force_N", self.push_force_N)):
+            if not 0 < low <= high:
+                raise ValueError(f"faults_random.{name} = {[low, high]} must be [low, high] with 0 < low <= high")
+        if self.end_s is not None and self.end_s <= self.start_s:
+            raise ValueError(f"faults_random.end_s = {self.end_s:g} s must be after start_s = {self.start_s:g} s")
+        longest_s = longest_duration_s(self.kinds, self.hold_s)
+        if self.per_minute > 0 and longest_s > 30.0 / self.per_minute:
+            raise ValueError(
+                f"faults_random.per_minute = {self.per_minute:g} leaves {30.0 / self.per_minute:.3g} s per fault, less "
+                f"than the longest fault ({longest_s:g} s): fewer faults per minute or a shorter hold_s"
+            )
         return self

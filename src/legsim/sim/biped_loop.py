@@ -133,7 +133,7 @@ class BipedLoop:
         """Pushes from the fault schedule (kind = "push"), step index -> trunk force (3,) [N] from
         that step on: force_N along direction_deg at the step within dt/2 of at_s, zeros at the one
         within dt/2 of at_s + duration_s (in fault order, a later fault's force winning)."""
-        pushes = [f for f in self.rig.cfg.faults if f.kind == "push"]
+        pushes = [f for f in self.rig.cfg.scheduled_faults() if f.kind == "push"]
         near = {round(s / self.dt) + d for f in pushes for s in (f.at_s, f.at_s + f.duration_s) for d in (-1, 0, 1)}
         schedule: dict[int, np.ndarray] = {}
         for k in sorted(k for k in near if 0 <= k < self.n_steps):

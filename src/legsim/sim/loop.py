@@ -163,7 +163,7 @@ class Loop:
         self.posture = PosturePlanner(self.feet_h, rig.desc.legs, s.planner_dt)
         self.walk_from_s = self.robot.calibration_s if cfg.gait.kind == "trot" else np.inf
         self.trot_t0: float | None = None  # when the trot planner started [s]
-        self.faults = FaultSchedule(cfg.faults)
+        self.faults = FaultSchedule(cfg.scheduled_faults())
         self.next_fault_s = self.faults.next_change_s()
         self.torque_scale = np.ones(n)  # 0 for failed motors, < 1 for weakened ones
         self.motor_cmd = np.zeros(n)

@@ -67,7 +67,7 @@ class RobotSide:
         self.any_dropped = False
         self._imu_args, self._joint_args = self.imu_bus.kernel_args(), self.joint_bus.kernel_args()
         s, b = cfg.sensors, cfg.buses
-        sensing_faults = any(f.kind in SENSING_FAULTS for f in cfg.faults)
+        sensing_faults = any(f.kind in SENSING_FAULTS for f in cfg.scheduled_faults())
         # everything ideal: the view is the truth itself, copied each step (no sampling or buses)
         self.transparent = (not (s.encoder.enabled or s.imu.enabled) and self.ground_truth and not sensing_faults
                             and not (b.enabled and (b.imu.enabled or b.joint_state.enabled)))
