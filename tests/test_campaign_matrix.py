@@ -111,15 +111,15 @@ def test_stress_faults_are_deterministic_per_seed_and_differ_across_seeds():
             slot_start = 5.0 + 5.0 * i
             assert slot_start <= f["at_s"] <= slot_start + 2.5
             assert f["at_s"] + f["duration_s"] <= slot_start + 5.0
-            assert f["kind"] in ("push", "imu_failure", "can_loss", "encoder_dropout", "motor_weakening")
+            assert f["kind"] in ("push", "imu_failure", "can_loss")
             value_range = SIZES[f["kind"]][0]
             if value_range is not None:
                 assert value_range[0] <= f["value"] <= value_range[1]
             if f["kind"] == "push":
                 assert 40.0 <= f["force_N"] <= 100.0 and f["duration_s"] == 0.1
-            if f["kind"] in ("can_loss", "motor_weakening"):
+            if f["kind"] == "can_loss":
                 assert 0.5 <= f["duration_s"] <= 2.0
-        assert len({f["kind"] for f in drawn}) == 5
+        assert len({f["kind"] for f in drawn}) == 3
     # a shorter run keeps the slots that fit: the first two of the same draw
     assert stress_faults(0, 15.0)[:-3] == first[:2]
 

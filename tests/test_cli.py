@@ -140,8 +140,8 @@ def test_scenarios_lists_the_builtins(tmp_path):
     result = legsim("scenarios", cwd=tmp_path)
     assert result.returncode == 0
     names = [line.split()[0] for line in result.stdout.splitlines()]
-    assert names == ["biped", "biped_push", "biped_slope", "biped_stand", "default", "faults", "ideal", "rough", "slope", "soft",
-                     "stairs", "stand"]
+    assert names == ["biped", "biped_push", "biped_slope", "biped_stand", "default", "faults", "ideal", "rough", "seed000",
+                     "seed001", "slope", "soft", "stairs", "stand", "stress"]
     assert "Trot 10 s at 0.5 m/s on flat concrete" in result.stdout
 
 
