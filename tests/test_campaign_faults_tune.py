@@ -14,7 +14,7 @@ import pytest
 from legsim.app.campaign_faults import FAULT_WINDOW, fault_lists, survival_table, wilson_interval
 from legsim.core.random_faults import SIZES
 from legsim.app.campaign_tune import pareto_front, parse_objective, parse_param, scenario_values, trial_overrides
-from legsim.app.scenarios import load_config, read_scenario
+from legsim.app.scenarios import load_config
 from legsim.core.config_faults import FAULT_KINDS
 from legsim.core.errors import LegsimInputError
 from legsim.sim.loop import run
@@ -109,9 +109,9 @@ def test_bad_fault_kind_and_objective_and_param():
 
 def test_a_per_kind_parameter_tunes_one_element_of_the_scenarios_gains():
     """KEY.knee sets the knee's element of a per-kind value; the other kinds keep the scenario's
-    (seed000: kp [80, 43, 54.8], kd [2, 1.75, 1.18]); a scalar value is spread to all three
-    kinds first; trial 0 starts from the scenario's own elements."""
-    _, base = read_scenario("seed000")
+    (here kp [80, 43, 54.8], kd [2, 1.75, 1.18]); a scalar value is spread to all three kinds
+    first; trial 0 starts from the scenario's own elements."""
+    base = {"control": {"pid": {"kp": [80.0, 43.0, 54.8], "kd": [2.0, 1.75, 1.18], "ki": 0.0}}}
     values = {"control.pid.kp.knee": 30.0, "control.pid.kd.hip": 1.0, "control.pid.ki.abad": 0.5, "gait.step_height": 0.05}
     assert trial_overrides(base, values, 0) == {"control.pid.kp": [80.0, 43.0, 30.0], "control.pid.kd": [2.0, 1.0, 1.18],
                                                 "control.pid.ki": [0.5, 0.0, 0.0], "gait.step_height": 0.05}

@@ -7,6 +7,7 @@ import math
 import re
 from pathlib import Path
 
+import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
@@ -15,6 +16,7 @@ from legsim.app.campaign_faults import FAULT_WINDOW
 from legsim.app.scenarios import load_config
 from legsim.core.errors import LegsimInputError
 from legsim.core.random_faults import SIZES
+from legsim.sim.loop import run
 
 Z95 = 1.959963984540054  # standard normal quantile at 0.975
 
@@ -147,3 +149,25 @@ def test_random_faults_leave_the_run_generator_and_fault_campaigns_alone():
 def test_bad_faults_random_table_is_an_input_error(override, message):
     with pytest.raises(LegsimInputError, match=re.escape(message)):
         load_config("stress", [override], None, None)
+
+
+def test_random_faults_act_in_the_run_and_leave_its_noise_alone():
+    """A run with one random push (window 1-3 s, one 2 s slot) lists it among its faults, started
+    when drawn; its noisy IMU readings up to the push are those of the run without it, bit for bit
+    (the draws have their own stream of the seed); after it the trunk moves differently."""
+    sets = ["faults_random.per_minute=30", 'faults_random.kinds=["push"]', "faults_random.start_s=1.0",
+            "faults_random.push_force_N=[80.0,80.0]"]
+    _, cfg = load_config("default", sets, 0, 3.0)
+    _, plain = load_config("default", [], 0, 3.0)
+    (push,) = cfg.scheduled_faults()
+    with_push, without = (run(c, np.random.default_rng(0)) for c in (cfg, plain))
+    (entry,) = with_push.summary["faults"]
+    assert (entry["kind"], entry["at_s"], entry["force_N"]) == ("push", push.at_s, 80.0)
+    assert push.at_s <= entry["started_s"] < push.at_s + cfg.sim.control_dt
+    pushed = with_push.columns
+    n = len(pushed["time_s"])  # up to its end or its fall
+    plain_cols = {k: v[:n] for k, v in without.columns.items()}
+    before, after = pushed["time_s"] < push.at_s, pushed["time_s"] > push.at_s + 0.1
+    gyro, speed = "imu_gyro_b_x_radps", "base_vel_w_y_mps"
+    assert before.sum() > 100 and np.array_equal(pushed[gyro][before], plain_cols[gyro][before])
+    assert np.max(np.abs(pushed[speed][after] - plain_cols[speed][after])) > 0.05
