@@ -11,8 +11,9 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from legsim.app.campaign_faults import FAULT_WINDOW, SIZES, fault_lists, survival_table, wilson_interval
-from legsim.app.campaign_tune import pareto_front, parse_objective, parse_param
+from legsim.app.campaign_faults import FAULT_WINDOW, fault_lists, survival_table, wilson_interval
+from legsim.core.random_faults import SIZES
+from legsim.app.campaign_tune import pareto_front, parse_objective, parse_param, scenario_values, trial_overrides
 from legsim.app.scenarios import load_config
 from legsim.core.config_faults import FAULT_KINDS
 from legsim.core.errors import LegsimInputError
@@ -77,7 +78,7 @@ def test_fault_campaign_reports_survival_with_wilson_intervals(fault_campaign):
     assert {r["fault.kind"] for r in rows} == {"push", "can_loss"}
     pushes = [r for r in rows if r["fault.kind"] == "push"]
     assert len(pushes) == 50 and len({r["fault.direction_deg"] for r in pushes}) == 50
-    table = {t["kind"]: t for t in survival_table(rows)}
+    table = {t["fault.kind"]: t for t in survival_table(rows)}
     report = (fault_campaign / "report.md").read_text()
     for kind in ("push", "can_loss"):
         survived = sum(r["status"] == "ok" for r in rows if r["fault.kind"] == kind)
@@ -104,6 +105,18 @@ def test_bad_fault_kind_and_objective_and_param():
         parse_param("control.pid.kp=200:40")
     assert parse_objective("cot") == ("cost_of_transport", "minimize")
     assert parse_objective("distance_m") == ("distance_m", "maximize")
+
+
+def test_a_per_kind_parameter_tunes_one_element_of_the_scenarios_gains():
+    """KEY.knee sets the knee's element of a per-kind value; the other kinds keep the scenario's
+    (here kp [80, 43, 54.8], kd [2, 1.75, 1.18]); a scalar value is spread to all three kinds
+    first; trial 0 starts from the scenario's own elements."""
+    base = {"control": {"pid": {"kp": [80.0, 43.0, 54.8], "kd": [2.0, 1.75, 1.18], "ki": 0.0}}}
+    values = {"control.pid.kp.knee": 30.0, "control.pid.kd.hip": 1.0, "control.pid.ki.abad": 0.5, "gait.step_height": 0.05}
+    assert trial_overrides(base, values, 0) == {"control.pid.kp": [80.0, 43.0, 30.0], "control.pid.kd": [2.0, 1.0, 1.18],
+                                                "control.pid.ki": [0.5, 0.0, 0.0], "gait.step_height": 0.05}
+    params = [parse_param("control.pid.kp.knee=20:100"), parse_param("control.pid.kd.hip=0.5:4:log")]
+    assert scenario_values(base, params, 0) == {"control.pid.kp.knee": 54.8, "control.pid.kd.hip": 1.75}
 
 
 def test_pareto_front_keeps_the_non_dominated_points():
