@@ -206,7 +206,7 @@ def test_body_height_must_be_below_leg_reach():
 
 # -- error messages: one line naming the dotted key -------------------------------------------
 @pytest.mark.parametrize("raw, key, says", [
-    ({"sim": {"physics_dt": 0}}, "sim.physics_dt", "must be > 0 [s]"),
+    ({"sim": {"physics_dt": 0}}, "sim.physics_dt", "must be >= 1e-05 [s]"),
     ({"sim": {"seed": 1.5}}, "sim.seed", "whole number"),
     ({"sim": {"seed": -1}}, "sim.seed", ">= 0"),
     ({"contact": {"stiffness": "high"}}, "contact.stiffness", "expected a number [N/m]"),
@@ -215,7 +215,7 @@ def test_body_height_must_be_below_leg_reach():
     ({"zzz": 1}, "zzz", "allowed: description, sim"),
     ({"terrain": {"kind": "hill"}}, "terrain.kind", "allowed values"),
     ({"robot": {"body_size": [0.4, 0.2]}}, "robot.body_size", "list of numbers [m]"),
-    ({"robot": {"body_size": [0.4, 0.2, -0.1]}}, "robot.body_size", "> 0"),
+    ({"robot": {"body_size": [0.4, 0.2, -0.1]}}, "robot.body_size", ">= 0.001 m"),
     ({"robot": {"hip_range_rad": [1.0, -1.0]}}, "robot.hip_range_rad", "low < high"),
     ({"control": {"pid": {"kp": -1.0}}}, "control.pid.kp", ">= 0"),
     ({"control": {"pid": {"kq": 1.0}}}, "control.pid.kq", "did you mean control.pid.kp?"),

@@ -13,11 +13,16 @@ from pydantic import BaseModel, model_validator
 
 from legsim.core.config_actuator import ActuatorConfig
 from legsim.core.config_base import (
+    MAX_SEED,
+    MIN_LENGTH_M,
+    MIN_MASS_KG,
     Bool,
     Int,
     Num,
     Range,
     Section,
+    check_lengths,
+    check_path,
     check_multiple,
     check_range,
     field,
@@ -31,13 +36,20 @@ from legsim.core.config_sensors import SensorsConfig, check_sensor_rates
 from legsim.core.config_terrain import TerrainConfig, merge_material
 
 
+MIN_PHYSICS_DT_S = 1e-5  # [s] 100 000 steps per simulated second
+MAX_PHYSICS_STEPS = 10**8  # physics steps of one run: hours of wall time at tens of thousands of steps per second
+MAX_LOG_ROWS = 2_000_000  # logged rows of one run: ~180 float64 columns each, about 3 GB held in memory
+
+
 class SimConfig(Section):
     duration_s: Num = field(10.0, "s", "simulated time", gt=0, le=3600)
-    physics_dt: Num = field(0.001, "s", "physics step (MuJoCo + contact layer + motors)", gt=0, le=0.005)
+    physics_dt: Num = field(
+        0.001, "s", "physics step (MuJoCo + contact layer + motors)", ge=MIN_PHYSICS_DT_S, le=0.005
+    )
     control_dt: Num = field(0.001, "s", "joint controller period (1 kHz, seed 001 §6.2)", gt=0, le=0.1)
     planner_dt: Num = field(0.01, "s", "gait planner period (100 Hz, seed 001 §6.2)", gt=0, le=0.5)
     log_dt: Num = field(0.005, "s", "time-series logging period (200 Hz)", gt=0, le=1.0)
-    seed: Int = field(0, "-", "seed of the run's numpy Generator", ge=0)
+    seed: Int = field(0, "-", "seed of the run's numpy Generator", ge=0, le=MAX_SEED)
 
     @model_validator(mode="after")
     def _rates_divide(self):
@@ -47,23 +59,38 @@ class SimConfig(Section):
         check_multiple("sim.duration_s", self.duration_s, "sim.physics_dt", self.physics_dt)
         return self
 
+    @model_validator(mode="after")
+    def _run_fits(self):
+        steps, rows = round(self.duration_s / self.physics_dt), round(self.duration_s / self.log_dt)
+        if steps > MAX_PHYSICS_STEPS:
+            raise ValueError(
+                f"sim.duration_s / sim.physics_dt = {self.duration_s:g} s / {self.physics_dt:g} s = {steps:.3g} "
+                f"physics steps, more than {MAX_PHYSICS_STEPS:.0e}: shorten the run or raise sim.physics_dt"
+            )
+        if rows > MAX_LOG_ROWS:
+            raise ValueError(
+                f"sim.duration_s / sim.log_dt = {self.duration_s:g} s / {self.log_dt:g} s = {rows:.3g} logged rows, "
+                f"more than {MAX_LOG_ROWS:.0e} (about 3 GB): shorten the run or raise sim.log_dt"
+            )
+        return self
+
 
 class RobotConfig(Section):
     source: str = field("builtin:quadruped", "-", "robot: builtin:<name> (legsim robots) or a .urdf/.xml path")
-    body_mass: Num = field(6.5, "kg", "trunk mass (box inertia)", gt=0, le=500)
+    body_mass: Num = field(6.5, "kg", "trunk mass (box inertia)", ge=MIN_MASS_KG, le=500)
     body_size: tuple[Num, Num, Num] = field((0.40, 0.20, 0.10), "m", "trunk box length, width, height")
-    hip_offset_x: Num = field(0.19, "m", "abad axis position from trunk centre along x", gt=0, le=2)
+    hip_offset_x: Num = field(0.19, "m", "abad axis position from trunk centre along x", ge=MIN_LENGTH_M, le=2)
     hip_offset_y: Num = field(0.05, "m", "abad axis position from trunk centre along y", ge=0, le=1)
-    abad_link_length: Num = field(0.08, "m", "lateral offset from abad axis to hip pitch axis", gt=0, le=1)
-    thigh_length: Num = field(0.20, "m", "hip pitch axis to knee axis", gt=0, le=2)
-    shank_length: Num = field(0.20, "m", "knee axis to foot centre", gt=0, le=2)
-    abad_link_mass: Num = field(0.55, "kg", "abad link (hip motor housing) mass, cylinder inertia", gt=0, le=50)
-    thigh_mass: Num = field(0.70, "kg", "thigh mass, cylinder inertia (drawn as a capsule)", gt=0, le=50)
-    shank_mass: Num = field(0.15, "kg", "shank mass incl. foot, cylinder inertia (drawn as a capsule)", gt=0, le=50)
-    abad_link_radius: Num = field(0.04, "m", "abad link cylinder radius", gt=0, le=0.5)
-    thigh_radius: Num = field(0.022, "m", "thigh radius", gt=0, le=0.5)
-    shank_radius: Num = field(0.012, "m", "shank radius", gt=0, le=0.5)
-    foot_radius: Num = field(0.02, "m", "spherical foot radius (contact point)", gt=0, le=0.2)
+    abad_link_length: Num = field(0.08, "m", "lateral offset from abad axis to hip pitch axis", ge=MIN_LENGTH_M, le=1)
+    thigh_length: Num = field(0.20, "m", "hip pitch axis to knee axis", ge=MIN_LENGTH_M, le=2)
+    shank_length: Num = field(0.20, "m", "knee axis to foot centre", ge=MIN_LENGTH_M, le=2)
+    abad_link_mass: Num = field(0.55, "kg", "abad link (hip motor housing) mass, cylinder inertia", ge=MIN_MASS_KG, le=50)
+    thigh_mass: Num = field(0.70, "kg", "thigh mass, cylinder inertia (drawn as a capsule)", ge=MIN_MASS_KG, le=50)
+    shank_mass: Num = field(0.15, "kg", "shank mass incl. foot, cylinder inertia (drawn as a capsule)", ge=MIN_MASS_KG, le=50)
+    abad_link_radius: Num = field(0.04, "m", "abad link cylinder radius", ge=MIN_LENGTH_M, le=0.5)
+    thigh_radius: Num = field(0.022, "m", "thigh radius", ge=MIN_LENGTH_M, le=0.5)
+    shank_radius: Num = field(0.012, "m", "shank radius", ge=MIN_LENGTH_M, le=0.5)
+    foot_radius: Num = field(0.02, "m", "spherical foot radius (contact point)", ge=MIN_LENGTH_M, le=0.2)
     abad_range_rad: Range = field((-0.8, 0.8), "rad", "abad joint range; + moves the foot to +y")
     hip_range_rad: Range = field((-1.6, 2.6), "rad", "hip pitch range; + swings the foot backwards")
     knee_range_rad: Range = field((-2.7, -0.5), "rad", "knee range; negative = knee bent backwards")
@@ -72,10 +99,10 @@ class RobotConfig(Section):
 
     @model_validator(mode="after")
     def _ranges(self):
+        check_path("robot.source", self.source)
         for name in ("abad_range_rad", "hip_range_rad", "knee_range_rad"):
             check_range(f"robot.{name}", getattr(self, name))
-        if any(v <= 0 for v in self.body_size):
-            raise ValueError(f"robot.body_size = {list(self.body_size)} must be three lengths > 0 [m]")
+        check_lengths("robot.body_size", self.body_size)
         if self.knee_range_rad[1] >= 0:
             raise ValueError("robot.knee_range_rad must stay negative (knee bent backwards), e.g. [-2.7, -0.5]")
         return self

@@ -5,27 +5,27 @@ inductance 0.015 H, §3.4; 3.5 N·m joint torque, §6.4)."""
 
 from pydantic import model_validator
 
-from legsim.core.config_base import Num, Section, field
+from legsim.core.config_base import MIN_LENGTH_M, MIN_MASS_KG, Num, Section, check_lengths, field
 
 
 class BipedConfig(Section):
-    torso_mass: Num = field(2.64, "kg", "torso incl. head and arms (one rigid body)", gt=0, le=100)
+    torso_mass: Num = field(2.64, "kg", "torso incl. head and arms (one rigid body)", ge=MIN_MASS_KG, le=100)
     torso_size: tuple[Num, Num, Num] = field((0.10, 0.14, 0.18), "m", "torso box edge lengths")
     torso_com_offset_z: Num = field(-0.032, "m", "measured CG offset from the torso box centre (seed 001 §3.1)", ge=-0.2, le=0.2)
-    hip_offset_y: Num = field(0.05, "m", "hip joint centre from the torso mid-plane", gt=0, le=0.5)
-    hip_offset_z: Num = field(0.085, "m", "hip joint centre below the torso frame origin", gt=0, le=0.5)
-    thigh_length: Num = field(0.10, "m", "hip to knee", gt=0, le=1)
-    shank_length: Num = field(0.1029, "m", "knee to ankle", gt=0, le=1)
-    ankle_height: Num = field(0.04519, "m", "ankle joint centre above the sole", gt=0, le=0.3)
-    foot_length: Num = field(0.16, "m", "rectangular sole length (x)", gt=0, le=0.5)
-    foot_width: Num = field(0.09, "m", "rectangular sole width (y)", gt=0, le=0.5)
-    hip_link_mass: Num = field(0.21, "kg", "hip yaw + roll links, per leg", gt=0, le=20)
-    thigh_mass: Num = field(0.39, "kg", "thigh, per leg (cylinder inertia)", gt=0, le=20)
-    thigh_inertia_scale: Num = field(1.0, "-", "factor on the thigh's inertia (robustness studies)", gt=0, le=10)
-    shank_mass: Num = field(0.29, "kg", "shank, per leg (cylinder inertia)", gt=0, le=20)
-    foot_mass: Num = field(0.29, "kg", "ankle link + foot, per leg (box inertia)", gt=0, le=20)
-    link_radius: Num = field(0.025, "m", "thigh and shank cylinder radius", gt=0, le=0.2)
-    contact_radius: Num = field(0.004, "m", "radius of the four sole-corner contact points", gt=0, le=0.05)
+    hip_offset_y: Num = field(0.05, "m", "hip joint centre from the torso mid-plane", ge=MIN_LENGTH_M, le=0.5)
+    hip_offset_z: Num = field(0.085, "m", "hip joint centre below the torso frame origin", ge=MIN_LENGTH_M, le=0.5)
+    thigh_length: Num = field(0.10, "m", "hip to knee", ge=MIN_LENGTH_M, le=1)
+    shank_length: Num = field(0.1029, "m", "knee to ankle", ge=MIN_LENGTH_M, le=1)
+    ankle_height: Num = field(0.04519, "m", "ankle joint centre above the sole", ge=MIN_LENGTH_M, le=0.3)
+    foot_length: Num = field(0.16, "m", "rectangular sole length (x)", ge=MIN_LENGTH_M, le=0.5)
+    foot_width: Num = field(0.09, "m", "rectangular sole width (y)", ge=MIN_LENGTH_M, le=0.5)
+    hip_link_mass: Num = field(0.21, "kg", "hip yaw + roll links, per leg", ge=MIN_MASS_KG, le=20)
+    thigh_mass: Num = field(0.39, "kg", "thigh, per leg (cylinder inertia)", ge=MIN_MASS_KG, le=20)
+    thigh_inertia_scale: Num = field(1.0, "-", "factor on the thigh's inertia (robustness studies)", ge=0.01, le=10)
+    shank_mass: Num = field(0.29, "kg", "shank, per leg (cylinder inertia)", ge=MIN_MASS_KG, le=20)
+    foot_mass: Num = field(0.29, "kg", "ankle link + foot, per leg (box inertia)", ge=MIN_MASS_KG, le=20)
+    link_radius: Num = field(0.025, "m", "thigh and shank cylinder radius", ge=MIN_LENGTH_M, le=0.2)
+    contact_radius: Num = field(0.004, "m", "radius of the four sole-corner contact points", ge=MIN_LENGTH_M, le=0.05)
     gear_ratio: Num = field(130.0, "-", "joint gear reduction", gt=0, le=1000)
     rotor_inertia: Num = field(1.0e-7, "kg*m^2", "rotor inertia (reflected as I*gear^2)", ge=0, le=1e-3)
     resistance: Num = field(4.97, "ohm", "armature resistance", gt=0, le=100)
@@ -50,8 +50,7 @@ class BipedConfig(Section):
 
     @model_validator(mode="after")
     def _reach(self):
-        if any(v <= 0 for v in self.torso_size):
-            raise ValueError(f"biped.torso_size = {list(self.torso_size)} must be three lengths > 0 [m]")
+        check_lengths("biped.torso_size", self.torso_size)
         if self.com_height >= self.thigh_length + self.shank_length + self.ankle_height + self.hip_offset_z:
             raise ValueError("biped.com_height must be below the straight-leg height (thigh + shank + ankle + hip offset)")
         return self

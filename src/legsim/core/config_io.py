@@ -3,6 +3,9 @@ validation errors into one clear line, and printing a resolved config back as co
 
 import difflib
 import json
+import math
+import re
+import sys
 import tomllib
 import typing
 from typing import Any
@@ -10,15 +13,77 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from legsim.core.config import Config
-from legsim.core.errors import LegsimInputError
+from legsim.core.errors import LegsimInputError, clip
+
+MAX_DEPTH = 16  # nesting of tables and lists; the config's deepest (control.pid.schedule.kp_scale's rows) is 6
+MAX_DIGITS = sys.get_int_max_str_digits() or 4300  # Python's limit on the digits of an integer it reads
+_INT64_MIN, _INT64_MAX = -(2**63), 2**63 - 1  # TOML integers are 64-bit signed
 
 
 def parse_toml(text: str, source: str) -> dict:
-    """Parse TOML text; ``source`` names the file in the error message."""
+    """Parse TOML text; ``source`` names the file in the error message (malformed TOML, an
+    integer of more than MAX_DIGITS digits, nesting deeper than MAX_DEPTH)."""
     try:
-        return tomllib.loads(text)
+        table = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise LegsimInputError(f"{source}: malformed TOML: {err}") from None
+    except (ValueError, RecursionError) as err:
+        long_number = re.search(rf"\d{{{MAX_DIGITS + 1}}}", text)
+        where = f"{source}: line {text.count(chr(10), 0, long_number.start()) + 1}" if long_number else source
+        raise LegsimInputError(f"{where}: {_unreadable(err)}") from None
+    check_value(table, source)
+    return table
+
+
+def toml_value(text: str, source: str = "value") -> Any:
+    """``text`` read as a TOML value (number, "string", true/false, [list], {table}); text that is
+    not TOML is kept as a bare string. ``source`` names it in the error message (an integer of
+    more than MAX_DIGITS digits, nesting deeper than MAX_DEPTH)."""
+    text = text.strip()
+    try:
+        value = tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+    except (ValueError, RecursionError) as err:
+        raise LegsimInputError(f"{source}: {_unreadable(err)}") from None
+    check_value(value, source)
+    return value
+
+
+def _unreadable(err: Exception) -> str:
+    """Why tomllib failed outside its own errors: a nesting too deep for its recursion, or an
+    integer with more digits than Python converts."""
+    if isinstance(err, RecursionError):
+        return f"tables or lists nested too deep; at most {MAX_DEPTH} levels"
+    if "digits" in str(err):
+        return f"an integer of more than {MAX_DIGITS} digits; no config value needs more than 19"
+    return f"unreadable value: {' '.join(str(err).split())}"
+
+
+def check_value(value: Any, source: str) -> None:
+    """LegsimInputError when tables and lists in ``value`` nest deeper than MAX_DEPTH (deeper
+    values would exhaust the recursion of the code that copies and validates them) or an
+    integer lies outside TOML's 64-bit range (such an integer cannot be written back)."""
+    level = [value]
+    for _ in range(MAX_DEPTH + 1):
+        big = next((v for v in level if isinstance(v, int) and not _INT64_MIN <= v <= _INT64_MAX), None)
+        if big is not None:
+            raise LegsimInputError(f"{source}: the integer {_digits(big)} lies outside TOML's 64-bit range "
+                                   f"{_INT64_MIN} .. {_INT64_MAX}")  # fmt: skip
+        containers = [item for item in level if isinstance(item, (dict, list))]
+        if not containers:
+            return
+        level = [v for item in containers for v in (item.values() if isinstance(item, dict) else item)]
+    raise LegsimInputError(f"{source}: tables or lists nested more than {MAX_DEPTH} levels deep")
+
+
+def _digits(number: int) -> str:
+    """An integer as the user may have written it (clipped); hexadecimal when it has too many
+    decimal digits for Python to print."""
+    try:
+        return clip(str(number))
+    except ValueError:
+        return clip(hex(number))
 
 
 def parse_override(assignment: str) -> tuple[str, Any]:
@@ -27,12 +92,9 @@ def parse_override(assignment: str) -> tuple[str, Any]:
     key = key.strip()
     if not sep or not key or any(not part for part in key.split(".")):
         raise LegsimInputError(f"--set {assignment!r}: expected dotted.key=value, e.g. contact.mu_static=1.0")
-    raw = raw.strip()
-    try:
-        value = tomllib.loads(f"v = {raw}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = raw
-    return key, value
+    if key.count(".") >= MAX_DEPTH:
+        raise LegsimInputError(f"--set {clip(key)}: a key of more than {MAX_DEPTH} parts; the deepest config key has 4")
+    return key, toml_value(raw, f"--set {clip(key)}")
 
 
 def apply_override(raw: dict, key: str, value: Any) -> None:
@@ -62,13 +124,18 @@ def describe_validation_error(err: ValidationError) -> str:
         model, path = _walk(Config, loc[:-1])
         return _unknown_key(model, path, str(loc[-1]))
     if kind == "value_error":
-        where = ".".join(str(part) for part in loc)
-        return f"config error: {where + ': ' if where else ''}{ctx.get('error', first['msg'])}"
+        where, text = ".".join(str(part) for part in loc), str(ctx.get("error", first["msg"]))
+        named = not where or text.startswith(f"{where}.")  # the check's message names its key already
+        return f"config error: {'' if named else where + ': '}{text}"
     model, path = _walk(Config, loc)
-    if len(loc) > len(path) and isinstance(loc[len(path)], str):  # a union field: number or list
+    if isinstance(got, float) and not math.isfinite(got):  # inf or nan, whatever else the field takes
+        kind = "finite_number"
+    elif len(loc) > len(path) and isinstance(loc[len(path)], str):  # a union field: number or list
         kind = "number_or_list"
     elif kind == "missing" and len(loc) > len(path):  # a list too short for its tuple field
         kind = "too_short"
+    elif kind == "tuple_type" and path and _list_element_model(model.model_fields[path[-1]].annotation):
+        kind = "table_list"
     unit = _unit_of(model, path[-1]) if path else ""
     default = _default_of(model, path[-1]) if path else ""
     return f"config error: {'.'.join(path) or 'config'} = {_show(got)}: {_allowed(kind, ctx, unit)}{default}"
@@ -131,7 +198,7 @@ _BOUND_WORDS = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<
 def _allowed(kind: str, ctx: dict, unit: str) -> str:
     if kind in _BOUND_WORDS:
         bound = next(iter(ctx.values()))
-        return f"must be {_BOUND_WORDS[kind]} {bound:g}{unit}"
+        return f"must be {_BOUND_WORDS[kind]} {bound if isinstance(bound, int) else format(bound, 'g')}{unit}"
     if kind in ("float_type", "float_parsing", "int_type", "int_from_float"):
         return f"expected a {'whole ' if kind.startswith('int') else ''}number{unit}"
     if kind == "literal_error":
@@ -142,6 +209,8 @@ def _allowed(kind: str, ctx: dict, unit: str) -> str:
         return f"expected a number or a list of 3 numbers (abad, hip, knee){unit}"
     if kind in ("tuple_type", "too_short", "too_long"):
         return f"expected a list of numbers{unit} of the default's length"
+    if kind == "table_list":
+        return "expected a list of tables, [{ key = value, ... }, ...]"
     if kind in ("model_type", "dict_type"):
         return "expected a table of keys"
     if kind == "bool_type":
@@ -152,7 +221,8 @@ def _allowed(kind: str, ctx: dict, unit: str) -> str:
 
 
 def _show(value: Any) -> str:
-    return json.dumps(value) if isinstance(value, (str, list, tuple)) else repr(value)
+    """The value as the user wrote it, cut to a readable length (errors.clip)."""
+    return clip(json.dumps(value, default=str) if isinstance(value, (str, list, tuple, dict)) else repr(value))
 
 
 def to_toml(config: BaseModel) -> str:

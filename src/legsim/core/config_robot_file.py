@@ -5,7 +5,7 @@ meshes relative to the file."""
 
 from pydantic import model_validator
 
-from legsim.core.config_base import Section, field
+from legsim.core.config_base import Section, check_path, field
 from legsim.core.layout import JOINT_NAMES, LEGS
 
 
@@ -20,6 +20,8 @@ class RobotFileConfig(Section):
 
     @model_validator(mode="after")
     def _known_names(self):
+        for name, folder in self.package_paths.items():
+            check_path(f"robot_file.package_paths.{name}", folder)
         for key in self.joint_map:
             if key not in JOINT_NAMES:
                 raise ValueError(f"robot_file.joint_map: unknown joint {key!r}; allowed: {', '.join(JOINT_NAMES)}")

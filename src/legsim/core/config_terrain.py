@@ -20,7 +20,7 @@ from typing import Literal
 
 from pydantic import model_validator
 
-from legsim.core.config_base import Bool, Int, Num, Section, field
+from legsim.core.config_base import MAX_SEED, Bool, Int, Num, Section, field
 
 CONTACT_KEYS = (
     "stiffness", "damping", "mu_static", "mu_dynamic", "tangential_stiffness", "tangential_damping",
@@ -64,6 +64,9 @@ class StairsConfig(Section):
     start_x: Num = field(0.8, "m", "x of the first riser (the robot starts at x = 0)", ge=0.4, le=100)
 
 
+MAX_GRID_CELLS = 4_000_000  # height-field samples: 2000 x 2000, 32 MB of float64 (the default grid has 79 000)
+
+
 class RoughConfig(Section):
     amplitude: Num = field(0.02, "m", "peak |height| of the fractal ground", ge=0, le=0.2)
     wavelength: Num = field(0.5, "m", "lattice spacing of the coarsest octave", gt=0.05, le=10)
@@ -72,7 +75,7 @@ class RoughConfig(Section):
     resolution: Num = field(0.02, "m", "grid spacing of the height field (ours and MuJoCo's)", gt=0.002, le=0.5)
     extent_x: tuple[Num, Num] = field((-1.5, 9.0), "m", "x range of the grid (edge heights hold beyond)")
     extent_y: tuple[Num, Num] = field((-1.5, 1.5), "m", "y range of the grid (edge heights hold beyond)")
-    seed: Int = field(0, "-", "seed of the terrain's own numpy Generator (same seed, same ground)", ge=0)
+    seed: Int = field(0, "-", "seed of the terrain's own numpy Generator (same seed, same ground)", ge=0, le=MAX_SEED)
 
     @model_validator(mode="after")
     def _extents(self):
@@ -80,6 +83,11 @@ class RoughConfig(Section):
             low, high = getattr(self, name)
             if not high - low >= 2 * self.resolution:
                 raise ValueError(f"terrain.rough.{name} = {[low, high]} must span at least two grid cells")
+        cells = ((self.extent_x[1] - self.extent_x[0]) / self.resolution) * (
+            (self.extent_y[1] - self.extent_y[0]) / self.resolution)
+        if cells > MAX_GRID_CELLS:
+            raise ValueError(f"terrain.rough.extent_x, extent_y and resolution give {cells:.3g} grid cells, more than "
+                             f"{MAX_GRID_CELLS:.0e}: shrink the extents or raise the resolution")  # fmt: skip
         if self.wavelength < 2 * self.resolution * 2 ** (self.octaves - 1):
             raise ValueError(
                 "terrain.rough.wavelength must be at least 2·resolution·2^(octaves−1) so the finest octave is sampled"

@@ -1,4 +1,10 @@
-"""Error types that the CLI turns into one clear line and exit code 2."""
+"""Error types that the CLI turns into one clear line and exit code 2, and the shortening of the
+values those lines echo."""
+
+import re
+
+CLIP_CHARS = 80  # a value echoed in an error line keeps its first this many characters
+MAX_LINE_CHARS = 1000  # an error line longer than this loses its middle
 
 
 class LegsimInputError(ValueError):
@@ -18,3 +24,23 @@ class SimulationDiverged(RuntimeError):
         self.time_s = time_s
         self.quantity = quantity
         super().__init__(f"simulation diverged at t = {time_s:.4f} s: {quantity}; {hint}")
+
+
+def clip(text: str, keep: int = CLIP_CHARS) -> str:
+    """``text`` itself, or its first ``keep`` characters inside the quotes, brackets and closing
+    punctuation it had, and how long it was: ``'1111…' (5000 characters):``."""
+    lead, core, closing, separator = re.fullmatch(r"([\"'(\[{]*)(.*?)([\"')\]}]*)([:;,.]*)", text, re.S).groups()
+    if len(core) <= keep + 20:
+        return text
+    return f"{lead}{core[:keep]}…{closing} ({len(core)} characters){separator}"
+
+
+def one_line(message: str) -> str:
+    """An error message as one readable line: whitespace runs become one space, a long word
+    (an echoed value) is clipped, and a line still longer than MAX_LINE_CHARS keeps its start
+    (what was wrong) and its end (what is allowed)."""
+    line = " ".join(clip(word) for word in message.split())
+    if len(line) <= MAX_LINE_CHARS:
+        return line
+    half = MAX_LINE_CHARS // 2
+    return f"{line[:half]} … ({len(line) - 2 * half} characters left out) … {line[-half:]}"

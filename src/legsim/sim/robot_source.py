@@ -21,6 +21,7 @@ from typing import Any, Callable
 from pydantic import ValidationError
 
 from legsim.core.config import Config
+from legsim.core.config_base import check_path
 from legsim.core.config_robot_file import RobotFileConfig
 from legsim.core.errors import LegsimInputError
 
@@ -68,6 +69,10 @@ def robot_defaults(raw: dict) -> dict:
     source = robot.get("source", DEFAULT_SOURCE) if isinstance(robot, dict) else DEFAULT_SOURCE
     if not isinstance(source, str):
         return {}  # build_config reports the bad type
+    try:
+        check_path("robot.source", source)
+    except ValueError:
+        return {}  # build_config reports the unusable path
     return robot_kind(source).defaults(raw)
 
 
