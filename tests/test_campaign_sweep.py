@@ -77,7 +77,7 @@ def test_a_quoted_colon_is_a_string_value_not_a_range():
 
 @pytest.mark.parametrize("option, bad", [
     ("control.pid.kp=140:60:20", "empty range"), ("control.pid.kp=60:140:0", "empty range"),
-    ("control.pid.kp=60:140", "three numbers"), ("control.pid.kp=", "dotted.key=VALUES"),
+    ("control.pid.kp=60:140", "three finite numbers"), ("control.pid.kp=", "dotted.key=VALUES"),
     ("control.pid.kp=1,1", "repeated"),
 ])
 def test_bad_grid_axes(option, bad):
@@ -100,7 +100,7 @@ def test_bad_distributions(option, bad):
     (["--random", "4", "--dist", "contact.mu_static=uniform(2,1)"], ["uniform", "low < high"]),
     (["--dist", "contact.mu_static=uniform(1,2)"], ["--random"]),
     (["--grid", "contact.mu_static=-1,1"], ["run 0", "contact.mu_static", ">= 0"]),
-    (["--workers", "0"], ["--workers", ">= 1"]),
+    (["--workers", "0"], ["--workers", "whole number in 1 .."]),
     (["--resume", "nowhere"], ["--resume 'nowhere'", "not a campaign folder: no spec.json"]),
     (["--resume", "nowhere", "--grid", "control.pid.kp=1,2"], ["--resume DIR", "no other spec options"]),
     (["--robot", "hexapod", "--grid", "control.pid.kp=60,80"], ["robot.source 'hexapod'"]),

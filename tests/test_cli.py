@@ -52,7 +52,7 @@ BAD_INPUTS = [
     ("unknown-key", ["run", "--set", "contact.mu_statc=1.0"], ["contact.mu_statc", "did you mean contact.mu_static?"]),
     ("unknown-section", ["run", "--set", "contakt.stiffness=1e5"], ["contakt", "contact"]),
     ("string-for-number", ["run", "--set", "contact.stiffness=stiff"], ["contact.stiffness", '"stiff"', "number"]),
-    ("negative-mass", ["run", "--set", "robot.body_mass=-2"], ["robot.body_mass", "-2", "> 0"]),
+    ("negative-mass", ["run", "--set", "robot.body_mass=-2"], ["robot.body_mass", "-2", ">= 0.001 [kg]"]),
     ("negative-stiffness", ["run", "--set", "contact.stiffness=-1e5"], ["contact.stiffness", "> 0"]),
     ("mu-dynamic-above-static", ["run", "--set", "contact.mu_dynamic=1.5"], ["contact.mu_dynamic", "mu_static"]),
     ("rate-not-multiple", ["run", "--set", "sim.control_dt=0.0015"], ["sim.control_dt", "multiple", "physics_dt"]),

@@ -15,19 +15,20 @@ campaign skips what it already holds. All configs are validated before any run s
 import copy
 import hashlib
 import itertools
+import math
 import re
-import tomllib
 from typing import Any
 
 import numpy as np
 
 from legsim.app.scenarios import build_robot_config
 from legsim.core.config import Config
-from legsim.core.config_io import apply_override, parse_override
+from legsim.core.config_io import apply_override, parse_override, toml_value
 from legsim.core.errors import LegsimInputError
 
 DISTRIBUTIONS = ("uniform", "loguniform", "normal", "randint", "choice")
 MAX_GRID_VALUES = 100_000  # a range with more values than this is a typo, not a sweep
+MAX_RUNS = 100_000  # runs of one campaign (each is validated before any starts: ~0.5 ms apiece)
 
 
 def base_table(raw: dict, sets: list[str], duration_s: float | None) -> dict:
@@ -63,7 +64,7 @@ def parse_grid(option: str) -> tuple[str, list]:
     if ":" in text and not any(quote in text for quote in "\"'"):
         values = _range_values(option, text)
     else:
-        values = [toml_value(v) for v in text.split(",")]
+        values = [toml_value(v, f"--grid {key}") for v in text.split(",")]
     if not values or any(v == "" for v in values):
         raise LegsimInputError(f"--grid {option!r}: no values; expected start:stop:step or a,b,c")
     if len(set(map(repr, values))) != len(values):
@@ -80,7 +81,7 @@ def parse_dist(option: str) -> tuple[str, str, list]:
             f"--dist {option!r}: expected key=NAME(ARGS) with NAME one of {', '.join(DISTRIBUTIONS)}, "
             "e.g. contact.mu_static=uniform(0.6,1.4)"
         )
-    name, args = match.group(1), [toml_value(a) for a in match.group(2).split(",") if a.strip()]
+    name, args = match.group(1), [toml_value(a, f"--dist {key}") for a in match.group(2).split(",") if a.strip()]
     _check_dist(option, name, args)
     return key, name, args
 
@@ -109,6 +110,7 @@ def sweep_overrides(grid: list[str], dists: list[str], n_random: int | None, sam
     keys = [key for key, _ in grid_axes] + [key for key, _, _ in dist_axes]
     if len(set(keys)) != len(keys):
         raise LegsimInputError(f"a key is given twice in --grid/--dist: {', '.join(keys)}")
+    check_run_count(math.prod(len(values) for _, values in grid_axes) * (n_random or 1), "parameter points")
     rng = np.random.default_rng(sample_seed)
     samples = [{key: sample(name, args, rng) for key, name, args in dist_axes} for _ in range(n_random or 1)]
     points = itertools.product(*[[(key, v) for v in values] for key, values in grid_axes])
@@ -118,6 +120,7 @@ def sweep_overrides(grid: list[str], dists: list[str], n_random: int | None, sam
 def make_tasks(base: dict, overrides: list[dict], seeds: list[int], faults: list | None = None) -> list[dict]:
     """Tasks for every (overrides, seed) pair (``faults[i]``: run i's fault list, if given),
     each validated; the first bad config raises LegsimInputError naming its overrides."""
+    check_run_count(len(overrides) * len(seeds), "runs")
     tasks = []
     for i, (point, seed) in enumerate(itertools.product(overrides, seeds)):
         task = {"index": i, "overrides": point, "seed": seed}
@@ -132,6 +135,46 @@ def make_tasks(base: dict, overrides: list[dict], seeds: list[int], faults: list
     return tasks
 
 
+SPEC_FIELDS = {"kind": str, "scenario": str, "base": dict, "options": dict, "tasks": list, "time_limit_s": (int, float)}
+TASK_FIELDS = {"index": int, "overrides": dict, "seed": int, "config_hash": str}
+
+
+def check_spec(spec: Any, source: str) -> None:
+    """A spec read back from a campaign folder (``--resume``) has the fields a campaign needs and
+    every task still resolves to a valid config; else LegsimInputError naming ``source``."""
+    if not isinstance(spec, dict):
+        raise LegsimInputError(f"{source}: expected a JSON object with {', '.join(SPEC_FIELDS)}")
+    _check_fields(spec, SPEC_FIELDS, f"{source}: ")
+    for i, task in enumerate(spec["tasks"]):
+        _check_fields(task, TASK_FIELDS, f"{source}: tasks[{i}].")
+    limit = spec["time_limit_s"]
+    if not 0 < limit < float("inf"):
+        raise LegsimInputError(f"{source}: time_limit_s = {limit}: expected a finite number of seconds > 0")
+    check_run_count(len(spec["tasks"]), "runs")
+    for task in spec["tasks"]:
+        try:
+            resolve(spec["base"], task)
+        except LegsimInputError as err:
+            raise LegsimInputError(f"{source}: run {task['index']}: {err}") from None
+
+
+def _check_fields(item: Any, fields: dict, where: str) -> None:
+    """LegsimInputError naming the first of ``fields`` (name -> type) that ``item`` lacks or holds
+    with another type (a bool is not a number)."""
+    for name, kind in fields.items():
+        value = item.get(name) if isinstance(item, dict) else None
+        if not isinstance(value, kind) or isinstance(value, bool):
+            raise LegsimInputError(f"{where}{name} is missing or of the wrong type; "
+                                   "the file was not written by legsim sweep or was edited")  # fmt: skip
+
+
+def check_run_count(count: int, what: str) -> None:
+    """LegsimInputError when a campaign would hold more than MAX_RUNS runs."""
+    if count > MAX_RUNS:
+        raise LegsimInputError(f"the campaign has {count} {what}, more than {MAX_RUNS} runs: "
+                               "use fewer values, samples or seeds")  # fmt: skip
+
+
 def split_option(option: str, flag: str) -> tuple[str, str]:
     key, sep, text = option.partition("=")
     key, text = key.strip(), text.strip()
@@ -140,32 +183,34 @@ def split_option(option: str, flag: str) -> tuple[str, str]:
     return key, text
 
 
-def toml_value(text: str) -> Any:
-    """A TOML value (number, "string", true/false), else the bare text."""
-    text = text.strip()
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        return text
-
-
 def _range_values(option: str, text: str) -> list:
-    parts = [toml_value(p) for p in text.split(":")]
-    if len(parts) != 3 or not all(isinstance(p, (int, float)) and not isinstance(p, bool) for p in parts):
-        raise LegsimInputError(f"--grid {option!r}: a range is start:stop:step with three numbers")
+    parts = [toml_value(p, "--grid") for p in text.split(":")]
+    if len(parts) != 3 or not all(finite_number(p) for p in parts):
+        raise LegsimInputError(f"--grid {option!r}: a range is start:stop:step with three finite numbers")
     start, stop, step = parts
     if step <= 0 or stop < start:
         raise LegsimInputError(f"--grid {option!r}: empty range; needs step > 0 and stop >= start")
-    count = int(np.floor((stop - start) / step + 1e-9)) + 1
+    count = np.floor((stop - start) / step + 1e-9) + 1  # a float: the ratio of two finite numbers may be inf
     if count > MAX_GRID_VALUES:
-        raise LegsimInputError(f"--grid {option!r}: {count} values, more than {MAX_GRID_VALUES}")
+        raise LegsimInputError(f"--grid {option!r}: more than {MAX_GRID_VALUES} values ({count:.3g})")
+    count = int(count)
     if all(isinstance(p, int) for p in parts):
         return [start + i * step for i in range(count)]
     return [round(start + i * step, 12) for i in range(count)]
 
 
+def finite_number(value: Any) -> bool:
+    """Whether ``value`` is a finite int or float (not a bool, not an int beyond a float's range)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
+
+
 def _check_dist(option: str, name: str, args: list) -> None:
-    numbers = all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in args)
+    numbers = all(finite_number(a) for a in args)
     if name == "choice":
         ok, need = len(args) >= 1, "at least one value"
     elif name == "randint":

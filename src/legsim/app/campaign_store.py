@@ -40,7 +40,7 @@ def read_spec(folder: Path) -> dict:
     """The spec of an existing campaign folder (``--resume DIR``); LegsimInputError if it is none."""
     try:
         return json.loads((folder / SPEC).read_text(encoding="utf-8"))
-    except (OSError, ValueError) as err:
+    except (OSError, ValueError, RecursionError) as err:  # RecursionError: JSON nested too deep
         reason = "no spec.json" if isinstance(err, FileNotFoundError) else f"unreadable spec.json ({err})"
         raise LegsimInputError(f"--resume {str(folder)!r}: not a campaign folder: {reason}") from None
 

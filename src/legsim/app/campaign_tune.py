@@ -15,7 +15,8 @@ scenario ``legsim run`` takes as it is.
 
 import optuna
 
-from legsim.app.campaign_spec import config_hash, resolve, split_option, toml_value
+from legsim.app.campaign_spec import config_hash, finite_number, resolve, split_option
+from legsim.core.config_io import toml_value
 from legsim.core.errors import LegsimInputError
 
 MINIMIZE = ("cost_of_transport", "energy_J", "joint_rmse_rad", "roll_rms_deg", "pitch_rms_deg", "roll_max_deg",
@@ -41,16 +42,17 @@ def parse_param(option: str) -> tuple[str, str, list]:
     """``key=lo:hi`` (float), ``key=lo:hi:log`` or ``key=a,b,...`` -> (key, kind, args)."""
     key, text = split_option(option, "--param")
     if ":" not in text:
-        choices = [toml_value(v) for v in text.split(",")]
+        choices = [toml_value(v, f"--param {key}") for v in text.split(",")]
         if len(choices) < 2:
             raise LegsimInputError(f"--param {option!r}: a categorical parameter needs at least two values")
         return key, "categorical", choices
     parts = text.split(":")
     log = len(parts) == 3 and parts[2].strip() == "log"
-    bounds = [toml_value(p) for p in parts[:2]]
-    numbers = all(isinstance(b, (int, float)) and not isinstance(b, bool) for b in bounds)
+    bounds = [toml_value(p, f"--param {key}") for p in parts[:2]]
+    numbers = all(finite_number(b) for b in bounds)
     if len(parts) not in (2, 3) or (len(parts) == 3 and not log) or not numbers or not bounds[0] < bounds[1]:
-        raise LegsimInputError(f"--param {option!r}: expected key=LOW:HIGH (LOW < HIGH), key=LOW:HIGH:log or key=A,B")
+        raise LegsimInputError(
+            f"--param {option!r}: expected key=LOW:HIGH (finite, LOW < HIGH), key=LOW:HIGH:log or key=A,B")
     if log and bounds[0] <= 0:
         raise LegsimInputError(f"--param {option!r}: a log range needs LOW > 0")
     return key, "log" if log else "float", [float(b) for b in bounds]
@@ -68,9 +70,10 @@ def suggest(trial: optuna.Trial, params: list[tuple[str, str, list]]) -> dict:
 
 
 def make_study(direction: str, seed: int) -> optuna.Study:
-    """An in-memory study with TPE seeded by ``seed`` (it reads each trial's constraint)."""
+    """An in-memory study with TPE seeded by ``seed`` (it reads each trial's constraint); TPE
+    takes 32-bit seeds, so a larger sim.seed is taken modulo 2^32."""
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    return optuna.create_study(direction=direction, sampler=optuna.samplers.TPESampler(seed=seed))
+    return optuna.create_study(direction=direction, sampler=optuna.samplers.TPESampler(seed=seed % 2**32))
 
 
 def scenario_values(base: dict, params: list[tuple[str, str, list]], seed: int) -> dict:

@@ -6,6 +6,7 @@ fell and 1 for diverged or error; its run folder path is the last line on stdout
 
 import os
 import sys
+import tempfile
 import traceback
 from contextlib import contextmanager
 from pathlib import Path
@@ -30,8 +31,8 @@ from legsim.app.cli_views import has_display, replay_command, video_command
 from legsim.app.report import summary_table
 from legsim.app.scenarios import builtin_scenarios, load_config
 from legsim.core.config import Config
-from legsim.core.config_io import to_toml
-from legsim.core.errors import LegsimInputError
+from legsim.core.config_io import MAX_DIGITS, to_toml
+from legsim.core.errors import LegsimInputError, one_line
 
 # click's UsageError (unknown option, bad value type ...), whether typer vendors click or depends on it
 UsageError = typer.BadParameter.__base__
@@ -214,11 +215,16 @@ def _rich_table(title: str, header: list[str], rows: list[list[str]]):
 
 def _check_out_dir(out: Path) -> None:
     """The run folder's parent must be (or become) a writable folder: say so before simulating."""
-    existing = next((p for p in (out, *out.parents) if p.exists()), Path("."))
+    try:
+        existing = next((p for p in (out, *out.parents) if p.exists()), Path("."))
+    except OSError as err:  # a name too long for the file system
+        raise LegsimInputError(f"--out {str(out)!r}: {err.strerror}") from None
     if existing.exists() and not existing.is_dir():
         raise LegsimInputError(f"--out {str(out)!r}: {str(existing)!r} is a file, not a folder")
-    if not os.access(existing, os.W_OK):
-        raise LegsimInputError(f"--out {str(out)!r}: {str(existing)!r} is not writable")
+    try:  # os.access says yes to root on read-only and virtual file systems (/proc): try it
+        os.rmdir(tempfile.mkdtemp(prefix=".legsim-write-check-", dir=existing))
+    except OSError as err:
+        raise LegsimInputError(f"--out {str(out)!r}: cannot create a folder in {str(existing)!r} ({err.strerror})") from None
 
 
 def _stop_reason(message: str, folder: Path, traceback_text: str | None) -> str:
@@ -236,6 +242,8 @@ def _number(option: str, text: str | None, kind: type[int] | type[float]) -> int
         return kind(text)
     except ValueError:
         expected = "a whole number" if kind is int else "a number"
+        if text.strip().lstrip("+-").isdigit():  # int() reads at most MAX_DIGITS digits
+            expected += f" of at most {MAX_DIGITS} digits"
         raise LegsimInputError(f"{option} {text!r}: expected {expected}") from None
 
 
@@ -284,13 +292,30 @@ app.add_typer(campaign_app, name="campaign")
 app.command("tune")(tune_command)
 
 
+# MUJOCO_GL values mujoco accepts (mujoco/rendering/classic/gl_context.py); any other fails its import
+MUJOCO_GL_VALUES = {"linux": ("egl", "osmesa", "glx"), "win32": ("wgl",), "darwin": ("cgl",)}
+MUJOCO_GL_COMMON = ("glfw", "enable", "enabled", "on", "true", "1", "disable", "disabled", "off", "false", "0", "")
+
+
+def check_environment() -> None:
+    """The environment variables that decide whether legsim can start: MUJOCO_GL must name a GL
+    backend mujoco knows (else its import fails, whatever the command)."""
+    gl = os.environ.get("MUJOCO_GL")
+    allowed = MUJOCO_GL_VALUES.get(sys.platform, ()) + MUJOCO_GL_COMMON
+    if gl is not None and gl.lower().strip() not in allowed:
+        backends = ", ".join(MUJOCO_GL_VALUES.get(sys.platform, ()) + ("glfw", "disable"))
+        raise LegsimInputError(f"environment variable MUJOCO_GL={gl!r} is not a GL backend MuJoCo knows; "
+                               f"allowed: {backends} (or unset it)")  # fmt: skip
+
+
 def main(argv: list[str] | None = None) -> None:
     """Console entry point: runs the app and exits with its code (2 and one line on bad input)."""
     command = typer.main.get_command(app)
     try:
+        check_environment()
         code = command.main(argv, prog_name="legsim", standalone_mode=False)
     except (LegsimInputError, UsageError) as err:
         message = err.format_message() if isinstance(err, UsageError) else str(err)
-        typer.echo(f"legsim: error: {' '.join(message.split())}", err=True)
+        typer.echo(f"legsim: error: {one_line(message)}", err=True)
         code = INPUT_ERROR_EXIT
     sys.exit(code if isinstance(code, int) else 0)

@@ -8,6 +8,7 @@ import typer
 
 from legsim.core.errors import LegsimInputError
 
+MAX_STUDY_SEEDS = 1000  # walks per controller pair; each is a --duration run
 study_app = typer.Typer(add_completion=False, help="Studies that measure a seed's claims.")
 
 
@@ -22,8 +23,8 @@ def fopid_vs_pid_command(
     from legsim.app.cli import _check_out_dir, _number, _rich_table
 
     n, duration_s = _number("--seeds", seeds, int), _number("--duration", duration, float)
-    if n < 1 or not 1.0 <= duration_s <= 600.0:
-        raise LegsimInputError("--seeds must be >= 1 and --duration in [1, 600] s")
+    if not 1 <= n <= MAX_STUDY_SEEDS or not 1.0 <= duration_s <= 600.0:
+        raise LegsimInputError(f"--seeds must be in 1 .. {MAX_STUDY_SEEDS} and --duration in [1, 600] s")
     _check_out_dir(out)
     from rich.console import Console
 

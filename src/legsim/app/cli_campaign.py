@@ -11,11 +11,14 @@ from typing import Annotated, NamedTuple, Optional
 import typer
 
 from legsim.app.cli import DurationOpt, ScenarioArg, SeedOpt, SetOpt, _check_out_dir, _number
+from legsim.app.campaign_spec import MAX_RUNS
 from legsim.app.cli_robots import PackagePathOpt, RobotOpt, robot_sets
 from legsim.app.scenarios import build_robot_config, read_scenario
+from legsim.core.config_base import seed_range
 from legsim.core.errors import LegsimInputError
 
 DEFAULT_TIME_LIMIT_S = 600.0
+MAX_WORKERS_PER_CORE = 4  # more worker processes than this per core only share the cores (and the memory)
 WorkersOpt = Annotated[Optional[str], typer.Option(metavar="N", help="Local worker processes (default: all cores).")]
 RayOpt = Annotated[Optional[str], typer.Option(
     "--ray", metavar="ADDRESS", help="Run on a Ray cluster: host:port, auto (a running one) or local.")]
@@ -56,7 +59,7 @@ def sweep_command(
     n_seeds, n_random = _count("--seeds", seeds), None if random is None else _count("--random", random)
     name, sets, base, _, base_seed = _base(scenario, sets, seed, duration, robot, package_path)
     overrides = sweep_overrides(grid or [], dist or [], n_random, base_seed)
-    tasks = make_tasks(base, overrides, [base_seed + i for i in range(n_seeds)])
+    tasks = make_tasks(base, overrides, seed_range(base_seed, n_seeds))
     keys = list(overrides[0])
     options = {"grid": grid or [], "random": n_random, "dist": dist or [], "seeds": n_seeds, "set": sets,
                "duration": duration}
@@ -77,8 +80,10 @@ def start_campaign(out: Path, name: str, spec: dict, backend) -> int:
 def resume_campaign(folder: Path, backend) -> int:
     """Run the tasks of ``folder``'s spec that are not stored yet, then rewrite its results."""
     from legsim.app import campaign_store as store
+    from legsim.app.campaign_spec import check_spec
 
     spec = store.read_spec(folder)
+    check_spec(spec, f"--resume {str(folder)!r}: {store.SPEC}")
     if spec.get("kind") == "tune":
         raise LegsimInputError(f"--resume {str(folder)!r}: a tune campaign cannot be resumed; start it again")
     return _run(folder, spec, backend)
@@ -115,13 +120,14 @@ def _base(scenario: str, sets: list[str] | None, seed: str | None, duration: str
     name, raw = read_scenario(scenario)
     table = base_table(raw, sets, duration_s)
     cfg = build_robot_config(table)
-    return CampaignBase(name, sets, table, cfg.sim.duration_s, cfg.sim.seed if seed_n is None else seed_n)
+    first_seed = cfg.sim.seed if seed_n is None else seed_range(seed_n, 1)[0]
+    return CampaignBase(name, sets, table, cfg.sim.duration_s, first_seed)
 
 
 def _spec(kind: str, name: str, base: dict, tasks: list[dict], time_limit: str | None, options: dict, **extra) -> dict:
     limit = _number("--time-limit", time_limit, float)
-    if limit is not None and limit <= 0:
-        raise LegsimInputError(f"--time-limit {time_limit!r}: expected seconds > 0")
+    if limit is not None and not 0 < limit < float("inf"):
+        raise LegsimInputError(f"--time-limit {time_limit!r}: expected a finite number of seconds > 0")
     return {"kind": kind, "scenario": name, "base": base, "time_limit_s": limit or DEFAULT_TIME_LIMIT_S,
             "options": options, "tasks": tasks, **extra}
 
@@ -129,16 +135,18 @@ def _spec(kind: str, name: str, base: dict, tasks: list[dict], time_limit: str |
 def _backend(workers: str | None, ray: str | None):
     from legsim.app.campaign_backend import Backend, default_workers
 
-    n = default_workers() if workers is None else _count("--workers", workers)
+    most = MAX_WORKERS_PER_CORE * default_workers() if ray is None else MAX_RUNS  # a cluster has other cores
+    n = default_workers() if workers is None else _count("--workers", workers, most)
     if ray is not None and not ray.strip():
         raise LegsimInputError("--ray '': expected host:port, auto or local")
     return Backend(n, ray)
 
 
-def _count(option: str, text: str) -> int:
+def _count(option: str, text: str, most: int = MAX_RUNS) -> int:
+    """``text`` as a whole number in 1 .. ``most`` (default: a campaign's most runs)."""
     n = _number(option, text, int)
-    if n < 1:
-        raise LegsimInputError(f"{option} {text!r}: expected a whole number >= 1")
+    if not 1 <= n <= most:
+        raise LegsimInputError(f"{option} {text!r}: expected a whole number in 1 .. {most}")
     return n
 
 
@@ -168,7 +176,7 @@ def faults_command(
     backend = _backend(workers, ray)
     n_seeds, fault_kinds = _count("--seeds", seeds), parse_kinds(kinds)
     name, sets, base, duration_s, base_seed = _base(scenario, sets, seed, duration, robot, package_path)
-    seed_list = [base_seed + i for i in range(n_seeds)]
+    seed_list = seed_range(base_seed, n_seeds)
     faults = fault_lists(fault_kinds, seed_list, duration_s, base_seed)
     tasks = make_tasks(base, [{} for _ in fault_kinds], seed_list, faults)
     options = {"seeds": n_seeds, "kinds": fault_kinds, "set": sets, "duration": duration}

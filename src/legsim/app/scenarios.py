@@ -14,7 +14,7 @@ from legsim.core.config_io import (
     parse_override,
     parse_toml,
 )
-from legsim.core.errors import LegsimInputError
+from legsim.core.errors import LegsimInputError, clip
 from legsim.sim.robot_source import robot_defaults
 
 BUILTIN_DIR = files("legsim") / "scenarios"
@@ -64,7 +64,15 @@ def read_scenario(scenario: str) -> tuple[str, dict]:
     if scenario in builtins:
         return scenario, _read_toml(builtins[scenario], f"{scenario}.toml")
     path = Path(scenario)
-    if path.exists():
+    try:
+        kind = "folder" if path.is_dir() else "file" if path.exists() else None
+    except OSError as err:  # a name too long for the file system
+        raise LegsimInputError(f"scenario {clip(repr(scenario))}: {err.strerror}") from None
+    if kind == "folder":
+        raise LegsimInputError(f"scenario {scenario!r} is a folder; expected a built-in name or a .toml file")
+    if kind == "file" and path.suffix.lower() != ".toml":
+        raise LegsimInputError(f"scenario file {scenario!r}: expected a .toml file (TOML text)")
+    if kind == "file":
         return path.stem, _read_toml(path, scenario)
     choices = f"built-in scenarios are {', '.join(builtins)}"
     if path.suffix == ".toml" or os.sep in scenario or "/" in scenario:
