@@ -18,7 +18,8 @@ from rich.table import Table
 from legsim.app import campaign_plots as plots
 from legsim.app import campaign_store as store
 from legsim.app.campaign_faults import CONFIDENCE, fault_lists, survival_lines, survival_table, worst_line
-from legsim.app.campaign_spec import make_tasks
+from legsim.app.campaign_spec import check_run_count, make_tasks
+from legsim.core.config_base import seed_range
 from legsim.core.errors import LegsimInputError
 
 CELL_KEYS = ("control.joint", "scenario", "fault.kind")
@@ -40,9 +41,10 @@ def parse_names(option: str, text: str) -> list[str]:
 def matrix_tasks(bases: list, controllers: list[str], kinds: list[str], n_seeds: int) -> list[dict]:
     """Every run of the matrix, scenario-major, then controller, fault kind and seed; ``bases``:
     one cli_campaign.CampaignBase per scenario. Each task holds ``scenario`` and its ``base``."""
+    check_run_count(len(bases) * len(controllers) * len(kinds) * n_seeds, "runs")
     tasks = []
     for base in bases:
-        seeds = [base.seed + i for i in range(n_seeds)]
+        seeds = list(seed_range(base.seed, n_seeds))
         faults = fault_lists(kinds, seeds, base.duration_s, base.seed)
         overrides = [{"control.joint": c} for c in controllers for _ in kinds]
         for task in make_tasks(base.table, overrides, seeds, faults * len(controllers)):
