@@ -246,8 +246,8 @@ def test_a_damaged_run_folder_is_one_line_and_exit_2(command, damage, expected, 
                          ids=["garbage", "two-rows"])  # fmt: skip
 def test_a_damaged_campaign_result_is_one_line_on_resume(damage, capsys, tmp_path):
     task = {"index": 0, "config_hash": "0123abcd", "seed": 0, "overrides": {}}
-    folder = campaign_store.create(tmp_path, "sweep-default", {"kind": "sweep", "base": {}, "tasks": [task],
-                                                               "time_limit_s": None})  # fmt: skip
+    spec = {"kind": "sweep", "scenario": "default", "base": {}, "options": {}, "tasks": [task], "time_limit_s": 600.0}
+    folder = campaign_store.create(tmp_path, "sweep-default", spec)
     damage(folder / "parts" / "0123abcd.parquet")  # stored, so nothing is left to run
     code, out, err = legsim_inline(["sweep", "--resume", str(folder), "--workers", "1"], capsys)
     last = err.strip().splitlines()[-1]

@@ -3,7 +3,8 @@ values those lines echo."""
 
 import re
 
-CLIP_CHARS = 80  # a value echoed in an error line keeps its first this many characters
+CLIP_CHARS = 80  # a value echoed in an error line keeps its first this many characters ...
+CLIP_ABOVE = 300  # ... when it is longer than this (file paths stay whole)
 MAX_LINE_CHARS = 1000  # an error line longer than this loses its middle
 
 
@@ -27,10 +28,10 @@ class SimulationDiverged(RuntimeError):
 
 
 def clip(text: str, keep: int = CLIP_CHARS) -> str:
-    """``text`` itself, or its first ``keep`` characters inside the quotes, brackets and closing
+    """``text`` itself when at most CLIP_ABOVE long, else its first ``keep`` characters inside the quotes, brackets and closing
     punctuation it had, and how long it was: ``'1111…' (5000 characters):``."""
     lead, core, closing, separator = re.fullmatch(r"([\"'(\[{]*)(.*?)([\"')\]}]*)([:;,.]*)", text, re.S).groups()
-    if len(core) <= keep + 20:
+    if len(core) <= max(keep + 20, CLIP_ABOVE):
         return text
     return f"{lead}{core[:keep]}…{closing} ({len(core)} characters){separator}"
 
