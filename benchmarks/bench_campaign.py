@@ -21,13 +21,13 @@ from pathlib import Path
 
 import numpy as np
 
-from legsim.app import campaign_store as store
-from legsim.app.campaign_backend import Backend
-from legsim.app.campaign_run import execute
-from legsim.app.campaign_spec import base_table, make_tasks, sweep_overrides
+from legsim.app.campaign import store
+from legsim.app.campaign.backend import Backend
+from legsim.app.campaign.run import execute
+from legsim.app.campaign.spec import base_table, make_tasks, sweep_overrides
 from legsim.app.scenarios import load_config, read_scenario
-from legsim.physics.model_cache import ModelCache
-from legsim.sim.assemble import assemble
+from legsim.physics.model.cache import ModelCache
+from legsim.sim.rig import assemble
 from legsim.sim.loop import run
 
 

@@ -15,9 +15,9 @@ import time
 import numpy as np
 
 from legsim.control.base import JointFeedback, JointReference
-from legsim.core.config import JOINT_CONTROLLERS
-from legsim.core.config_io import build_config
-from legsim.sim.assemble import assemble
+from legsim.core.config.control import JOINT_CONTROLLERS
+from legsim.core.config.io import build_config
+from legsim.sim.rig import assemble
 from legsim.sim.controllers import make_controller
 from legsim.sim.loop import run
 

@@ -14,8 +14,8 @@ import time
 import mujoco
 import numpy as np
 
-from legsim.core.config_io import build_config
-from legsim.sim.assemble import assemble, standing_pose
+from legsim.core.config.io import build_config
+from legsim.sim.rig import assemble, standing_pose
 from legsim.sim.loop import run
 
 

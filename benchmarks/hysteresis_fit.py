@@ -16,7 +16,7 @@ import numpy as np
 
 from legsim.analysis.hysteresis_fit import fit_hysteresis
 from legsim.core.config import Config
-from legsim.physics.hysteresis import HysteresisParams, torque_current_response
+from legsim.physics.actuation.hysteresis import HysteresisParams, torque_current_response
 
 AMPLITUDES_A = (3.0, 3.0, 2.5, 2.5, 2.0, 2.0, 1.5, 1.5, 1.0, 1.0, 0.6, 0.6)
 SAMPLES_PER_PERIOD = 2000

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from legsim.app import cli
+from legsim.app.cli import main as cli
 
 
 def legsim_process(*args: str, cwd: Path, timeout_s: float = 300.0) -> subprocess.CompletedProcess:

@@ -9,7 +9,7 @@ the torque factor, and the `actuator` config table mapped onto the physics param
                 weights w_k (Σ w = 1) the two branches of the τ-i loop are 2 Σ w_k r_k apart in current
                 at every torque beyond the largest radius; one play of radius h/2 (width h) freezes the
                 torque for the first h of a reversal; pinched to zero torque at zero current
-                (physics/hysteresis.py; the operator's own properties: test_hysteresis.py)
+                (physics/actuation/hysteresis.py; the operator's own properties: test_hysteresis.py)
 """
 
 import math
@@ -18,10 +18,10 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from legsim.core.config_actuator import ActuatorConfig, JointFrictionConfig
-from legsim.physics.actuator import ActuatorExtras, MotorBank, MotorParams
-from legsim.physics.actuator_params import actuator_extras, friction_params
-from legsim.physics.hysteresis import HysteresisParams
+from legsim.core.config.actuator import ActuatorConfig, JointFrictionConfig
+from legsim.physics.actuation.motor import ActuatorExtras, MotorBank, MotorParams
+from legsim.physics.actuation.params import actuator_extras, friction_params
+from legsim.physics.actuation.hysteresis import HysteresisParams
 
 DT = 1e-3  # [s]
 MOTOR = MotorParams(

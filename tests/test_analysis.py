@@ -155,7 +155,7 @@ def tuned(default_cfg):
 def test_tuned_fopid_reaches_the_phase_margin_with_a_flat_phase(tuned, default_cfg):
     """Rebuilt from the printed --set overrides, the FOPID loop has PM = 65° at the target ω_c and
     d∠L/d ln ω ≈ 0 there (central difference over ±1 % in ω, independent of the tuner's 1e-4)."""
-    from legsim.sim.assemble import assemble
+    from legsim.sim.rig import assemble
     from legsim.sim.controllers import make_controller
 
     cfg = load_config("default", tuned["tuning"]["set"], None, None)[1]

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from cli_runner import legsim_inline
 
-from legsim.app import cli
+from legsim.app.cli import main as cli
 from legsim.app.scenarios import load_config
 from legsim.core.layout import per_joint_kind
 

@@ -1,4 +1,4 @@
-"""The biped walker's ankle strategy (task/biped_walker.py, hold_heading_and_ankles), one planner
+"""The biped walker's ankle strategy (task/biped/walker.py, hold_heading_and_ankles), one planner
 tick against its law: in single support the stance ankle's (pitch, roll) offsets follow
 
     θ⁺ = (1 − dt/T_leak)·θ + dt·k_a·(e_x, −e_y),   e = clamp(p_cmd, sole ± (half size − margin)) − p_meas
@@ -9,7 +9,7 @@ tick against its law: in single support the stance ankle's (pitch, roll) offsets
 import numpy as np
 import pytest
 
-from legsim.task.biped_walker import SOLE_MARGIN_M, hold_heading_and_ankles
+from legsim.task.biped.walker import SOLE_MARGIN_M, hold_heading_and_ankles
 
 DT, GAIN, LEAK = 0.01, 2.0, 0.05  # [s], [rad/(m·s)], [s]
 FEET = np.array([[0.10, 0.05, 0.0], [0.0, -0.05, 0.0]])  # left ahead (stance), right behind [m]

@@ -17,8 +17,8 @@ import pytest
 from hinge import LINK_INERTIA, hinge_spec
 
 from legsim.control.backlash import backlash_offset
-from legsim.physics.actuator import ActuatorExtras, MotorBank, MotorParams
-from legsim.physics.backlash import BacklashParams
+from legsim.physics.actuation.motor import ActuatorExtras, MotorBank, MotorParams
+from legsim.physics.actuation.backlash import BacklashParams
 
 DT = 1e-3  # [s]
 WIDTH = math.radians(0.08)  # [rad] seed 003 §6.4

@@ -20,10 +20,20 @@ import pytest
 import viser
 from cli_runner import legsim_inline, legsim_process
 
-from legsim.app import campaign_run, campaign_store, campaign_tune_run, campaign_worker, rundir, study_fopid
-from legsim.app.campaign_tune import make_study
-from legsim.core.config_base import MAX_SEED, seed_range
-from legsim.core.config_io import build_config, to_toml
+from legsim.app.campaign import run as campaign_run
+
+from legsim.app.campaign import store as campaign_store
+
+from legsim.app.campaign import tune_run as campaign_tune_run
+
+from legsim.app.campaign import worker as campaign_worker
+
+from legsim.app.output import rundir
+
+from legsim.app.studies import fopid as study_fopid
+from legsim.app.campaign.tune import make_study
+from legsim.core.config.base import MAX_SEED, seed_range
+from legsim.core.config.io import build_config, to_toml
 from legsim.core.errors import LegsimInputError
 from legsim.sim import loop
 

@@ -8,12 +8,12 @@ import pytest
 
 from legsim.app.scenarios import load_config, read_scenario
 from legsim.core.config import Config
-from legsim.core.config_io import build_config
+from legsim.core.config.io import build_config
 from legsim.core.biped_layout import BIPED_JOINT_NAMES
 from legsim.core.constants import GRAVITY
 from legsim.sim.biped_assemble import assemble_biped
 from legsim.sim.loop import run
-from legsim.task.biped_ik import leg_fk
+from legsim.task.biped.ik import leg_fk
 
 
 def _run(scenario: str, duration_s: float, sets=(), seed: int = 0):

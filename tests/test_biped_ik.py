@@ -3,7 +3,7 @@
 import numpy as np
 
 from legsim.core.biped_geometry import BipedLegGeometry
-from legsim.task.biped_ik import leg_fk, leg_ik, rot_y
+from legsim.task.biped.ik import leg_fk, leg_ik, rot_y
 
 GEO = BipedLegGeometry(
     hip_pos_b=np.array([[0.0, 0.05, -0.085], [0.0, -0.05, -0.085]]), thigh_length=0.10, shank_length=0.1029,

@@ -1,4 +1,4 @@
-"""The biped's swing-foot trajectory (task/biped_swing.py) against its closed form
+"""The biped's swing-foot trajectory (task/biped/swing.py) against its closed form
 
     p(s) = p0 + (p1 − p0)·c(s) + ẑ·h·(1 − cos 2πs)/2,   c(s) = 10s³ − 15s⁴ + 6s⁵
 
@@ -8,7 +8,7 @@ both ends (c'(0) = c'(1) = 0, sin 0 = sin 2π = 0): the central difference of p 
 
 import numpy as np
 
-from legsim.task.biped_swing import swing_position
+from legsim.task.biped.swing import swing_position
 
 P0, P1, HEIGHT = np.array([0.0, 0.05, 0.0]), np.array([0.08, 0.05, 0.01]), 0.02  # [m]
 

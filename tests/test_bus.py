@@ -1,4 +1,4 @@
-"""Bus channels (realism/bus.py, realism/payload.py) and their config (core/config_bus.py)
+"""Bus channels (realism/buses/channel.py, realism/buses/payload.py) and their config (core/config/buses.py)
 against closed forms.
 
 Timing: a message sent at t_k = k·dt with delay d is seen at the first step j with j·dt ≥ t_k + d,
@@ -19,11 +19,12 @@ from pydantic import ValidationError
 from scipy import stats
 
 from legsim.app.scenarios import load_config
-from legsim.core.config import MotorConfig, RobotConfig
-from legsim.core.config_bus import BusesConfig
+from legsim.core.config.motor import MotorConfig
+from legsim.core.config.robot import RobotConfig
+from legsim.core.config.buses import BusesConfig
 from legsim.core.errors import LegsimInputError
-from legsim.realism.bus import BLOCK, BusChannel, gilbert_elliott_transitions, mean_age_s
-from legsim.realism.payload import INT16_MAX, encode_into, encoding_code
+from legsim.realism.buses.channel import BLOCK, BusChannel, gilbert_elliott_transitions, mean_age_s
+from legsim.realism.buses.payload import INT16_MAX, encode_into, encoding_code
 
 DT = 1e-3  # [s] physics step
 

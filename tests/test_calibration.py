@@ -1,4 +1,4 @@
-"""Start-up calibration (realism/calibration.py, seed 003 §6.7) against closed forms and scipy.
+"""Start-up calibration (realism/sensors/calibration.py, seed 003 §6.7) against closed forms and scipy.
 
 At rest the gyro mean estimates its bias with standard error σ_g/√n per axis (σ_g = N·√rate);
 the accelerometer mean is f = s·Rᵀ(0, 0, g) + b, and for R = Rz(ψ)Ry(θ)Rx(φ)
@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from legsim.core.config_sensors import ImuConfig, SensorsConfig
+from legsim.core.config.sensors import ImuConfig, SensorsConfig
 from legsim.core.constants import GRAVITY
-from legsim.realism.calibration import Calibration
-from legsim.realism.imu import SensorSuite
+from legsim.realism.sensors.calibration import Calibration
+from legsim.realism.sensors.imu import SensorSuite
 
 DT = 1e-3  # [s]
 

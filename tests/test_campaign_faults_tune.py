@@ -11,11 +11,11 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from legsim.app.campaign_faults import FAULT_WINDOW, fault_lists, survival_table, wilson_interval
-from legsim.core.random_faults import SIZES
-from legsim.app.campaign_tune import pareto_front, parse_objective, parse_param, scenario_values, trial_overrides
+from legsim.app.campaign.faults import FAULT_WINDOW, fault_lists, survival_table, wilson_interval
+from legsim.core.config.fault_draws import SIZES
+from legsim.app.campaign.tune import pareto_front, parse_objective, parse_param, scenario_values, trial_overrides
 from legsim.app.scenarios import load_config
-from legsim.core.config_faults import FAULT_KINDS
+from legsim.core.config.faults import FAULT_KINDS
 from legsim.core.errors import LegsimInputError
 from legsim.sim.loop import run
 from legsim.sim.metrics import WALL_CLOCK_FIELDS
@@ -96,7 +96,7 @@ def test_fault_campaign_reports_survival_with_wilson_intervals(fault_campaign):
 
 def test_bad_fault_kind_and_objective_and_param():
     with pytest.raises(LegsimInputError, match="--kinds"):
-        from legsim.app.campaign_faults import parse_kinds
+        from legsim.app.campaign.faults import parse_kinds
 
         parse_kinds("push,meteor")
     with pytest.raises(LegsimInputError, match="unknown; choose one of"):

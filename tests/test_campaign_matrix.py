@@ -12,10 +12,10 @@ import pyarrow.parquet as pq
 import pytest
 
 from cli_runner import legsim_inline, legsim_process
-from legsim.app.campaign_faults import FAULT_WINDOW
+from legsim.app.campaign.faults import FAULT_WINDOW
 from legsim.app.scenarios import load_config
 from legsim.core.errors import LegsimInputError
-from legsim.core.random_faults import SIZES
+from legsim.core.config.fault_draws import SIZES
 from legsim.sim.loop import run
 
 Z95 = 1.959963984540054  # standard normal quantile at 0.975
@@ -129,7 +129,7 @@ def test_stress_faults_are_deterministic_per_seed_and_differ_across_seeds():
 def test_random_faults_leave_the_run_generator_and_fault_campaigns_alone():
     """faults_random draws from its own stream: the run's Generator is untouched (same noise);
     a fault campaign's injected fault replaces the random ones as it replaces the scenario's."""
-    from legsim.app.campaign_spec import resolve
+    from legsim.app.campaign.spec import resolve
     from legsim.app.scenarios import read_scenario
 
     _, raw = read_scenario("stress")

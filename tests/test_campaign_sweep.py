@@ -12,9 +12,9 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from legsim.app import campaign_store as store
-from legsim.app import cli
-from legsim.app.campaign_spec import (
+from legsim.app.campaign import store
+from legsim.app.cli import main as cli
+from legsim.app.campaign.spec import (
     base_table,
     config_hash,
     make_tasks,
@@ -24,7 +24,7 @@ from legsim.app.campaign_spec import (
     sample,
     sweep_overrides,
 )
-from legsim.app.campaign_worker import run_task
+from legsim.app.campaign.worker import run_task
 from legsim.app.scenarios import load_config, read_scenario
 from legsim.core.errors import LegsimInputError
 from legsim.sim.loop import run

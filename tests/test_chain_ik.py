@@ -9,11 +9,11 @@ import pytest
 
 from legsim.app.scenarios import load_config
 from legsim.core.layout import N_LEGS
-from legsim.physics.model_import import zero_pose
-from legsim.sim.assemble import assemble, make_planner
-from legsim.sim.robot_source import import_robot
+from legsim.physics.model.import_file import zero_pose
+from legsim.sim.rig import assemble, make_planner
+from legsim.sim.robots.registry import import_robot
 from legsim.task.chain_ik import LegChain, chain_fk, chain_ik
-from legsim.task.kinematics import leg_fk, leg_ik
+from legsim.task.quadruped.kinematics import leg_fk, leg_ik
 
 A1 = Path(pybullet_data.getDataPath()) / "a1" / "a1.urdf"
 

@@ -12,8 +12,8 @@ import pyarrow.parquet as pq
 import pytest
 from cli_runner import legsim_process
 
-from legsim.app import cli
-from legsim.app.rundir import publish, summary_json
+from legsim.app.cli import main as cli
+from legsim.app.output.rundir import publish, summary_json
 from legsim.app.scenarios import load_config
 from legsim.core.errors import SimulationDiverged
 from legsim.sim import loop

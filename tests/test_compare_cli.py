@@ -6,8 +6,8 @@ import re
 
 import pytest
 
-from legsim.app import cli
-from legsim.app.compare import COLUMNS, parse_controllers
+from legsim.app.cli import main as cli
+from legsim.app.studies.compare import COLUMNS, parse_controllers
 from legsim.core.errors import LegsimInputError
 
 SHORT = "1.5"  # [s]: long enough (calibration 0.5 s, ramp 1 s) to cover the 0.05 m the cost of transport needs

@@ -12,7 +12,9 @@ import pytest
 from cli_runner import legsim_inline
 from numba import njit
 
-from legsim.app import campaign_backend, rundir
+from legsim.app.campaign import backend as campaign_backend
+
+from legsim.app.output import rundir
 from legsim.app.scenarios import load_config
 from legsim.sim import loop
 from legsim.sim.compile_watch import COMPILE_NOTICE, watch_compiles

@@ -1,5 +1,5 @@
-"""The runtime cond(M) monitor (task/cond_monitor.py) and its response, the damped numeric IK
-(task/damped_ik.py), seed 003 §2.3.
+"""The runtime cond(M) monitor (task/quadruped/cond_monitor.py) and its response, the damped numeric IK
+(task/quadruped/damped_ik.py), seed 003 §2.3.
 
 cond(M_leg) = λ_max/λ_min of the symmetric 3 × 3 joint block of each leg (numpy's 2-norm
 condition number of an SPD matrix). A leg goes above once cond > threshold and comes back once
@@ -12,12 +12,12 @@ import pytest
 
 from legsim.app.scenarios import load_config
 from legsim.core.layout import LEGS
-from legsim.sim.assemble import assemble, standing_pose
+from legsim.sim.rig import assemble, standing_pose
 from legsim.sim.loop import run
 from legsim.task.chain_ik import chain_fk
-from legsim.task.cond_monitor import CondMonitor
-from legsim.task.damped_ik import DampedLegIk, leg_chain
-from legsim.task.kinematics import leg_fk, leg_ik, reach_limits
+from legsim.task.quadruped.cond_monitor import CondMonitor
+from legsim.task.quadruped.damped_ik import DampedLegIk, leg_chain
+from legsim.task.quadruped.kinematics import leg_fk, leg_ik, reach_limits
 
 LEG_DOFS = np.arange(6, 18).reshape(4, 3)  # a floating base's 6 dofs, then the legs' joints
 

@@ -1,4 +1,4 @@
-"""The run configuration (core/config.py), its TOML I/O (core/config_io.py) and the per-joint-kind
+"""The run configuration (core/config/), its TOML I/O (core/config/io.py) and the per-joint-kind
 expansion of gains (core/layout.py)."""
 
 import tomllib
@@ -8,7 +8,7 @@ import pytest
 from pydantic import BaseModel
 
 from legsim.core.config import Config
-from legsim.core.config_io import apply_override, build_config, parse_override, to_toml
+from legsim.core.config.io import apply_override, build_config, parse_override, to_toml
 from legsim.core.errors import LegsimInputError
 from legsim.core.layout import JOINT_KINDS, JOINT_NAMES, per_joint_kind
 

@@ -21,11 +21,11 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from legsim.core.config import ContactConfig
-from legsim.physics.build import add_inertial, new_spec
-from legsim.physics.contact import SLIP, STICK, ContactParams
+from legsim.core.config.contact import ContactConfig
+from legsim.physics.model.build import add_inertial, new_spec
+from legsim.physics.contact.layer import SLIP, STICK, ContactParams
 from legsim.physics.plant import Plant
-from legsim.physics.terrain import PlaneTerrain
+from legsim.physics.terrain.surfaces import PlaneTerrain
 from legsim.robots.inertia import box_inertia
 from legsim.robots.quadruped import LinkMass
 

@@ -17,7 +17,7 @@ import pytest
 
 from legsim.app.scenarios import load_config
 from legsim.control.pid import JointPid
-from legsim.core.config import JOINT_CONTROLLERS
+from legsim.core.config.control import JOINT_CONTROLLERS
 from legsim.core.layout import JOINT_NAMES, per_joint_kind
 from legsim.sim.loop import run
 

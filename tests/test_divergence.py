@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from legsim.core.config import Config
-from legsim.core.config_io import build_config
+from legsim.core.config.io import build_config
 from legsim.core.errors import SimulationDiverged
-from legsim.sim.assemble import assemble, standing_pose
+from legsim.sim.rig import assemble, standing_pose
 from legsim.sim.loop import run
 
 # Explicit joint damping is stable only while kd·dt/I_eff < 2: kd = 50 N·m·s/rad at dt = 5 ms on

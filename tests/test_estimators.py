@@ -11,8 +11,10 @@ import pytest
 from scipy.linalg import solve_discrete_are
 from scipy.spatial.transform import Rotation
 
-from legsim.core.config import Config, SimConfig
-from legsim.core.config_estimator import (
+from legsim.core.config import Config
+
+from legsim.core.config.sim import SimConfig
+from legsim.core.config.estimation import (
     AttitudeEkfConfig,
     EstimationConfig,
     check_estimator_rate,
@@ -21,12 +23,12 @@ from legsim.core.constants import GRAVITY
 from legsim.core.layout import JOINT_NAMES, LEGS
 from legsim.core.measurements import BaseEstimate, SensorReadings
 from legsim.core.state import RobotState
-from legsim.realism.attitude import AttitudeEKF, ComplementaryFilter
-from legsim.realism.estimator import StateEstimator, estimate_from_truth
-from legsim.realism.velocity_kf import VelocityKF
-from legsim.sim.assemble import assemble
+from legsim.realism.estimation.attitude import AttitudeEKF, ComplementaryFilter
+from legsim.realism.estimation.estimator import StateEstimator, estimate_from_truth
+from legsim.realism.estimation.velocity_kf import VelocityKF
+from legsim.sim.rig import assemble
 from legsim.sim.loop import run
-from legsim.task.kinematics import leg_fk, leg_jacobian
+from legsim.task.quadruped.kinematics import leg_fk, leg_jacobian
 
 DT = 0.005  # estimator period [s]
 G_W = np.array([0.0, 0.0, -GRAVITY])

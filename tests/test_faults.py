@@ -3,7 +3,7 @@
 import pytest
 
 from legsim.core.config import Config
-from legsim.core.config_io import build_config
+from legsim.core.config.io import build_config
 from legsim.core.errors import LegsimInputError
 from legsim.realism.faults import RECOVERY_WINDOW_S, FaultSchedule
 

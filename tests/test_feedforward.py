@@ -14,7 +14,7 @@ import pytest
 
 from legsim.control.feedforward import GRAVITY, gravity_feedforward
 from legsim.core.config import Config
-from legsim.sim.assemble import assemble, standing_pose
+from legsim.sim.rig import assemble, standing_pose
 
 STANCE_SETS = [
     (True, True, True, True),

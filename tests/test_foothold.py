@@ -1,4 +1,4 @@
-"""Foothold adjustment off terrain edges (task/foothold.py) on closed-form grounds.
+"""Foothold adjustment off terrain edges (task/quadruped/foothold.py) on closed-form grounds.
 
 Probes p_j = p_raw + j·a·x̂_H with a = (r + margin)/2; a candidate k·a is flat when no probe
 interval within ±2a of it rises more than EDGE_SLOPE·a. So on a step edge at x_e the chosen
@@ -8,7 +8,7 @@ foothold keeps every probe interval within ±d = ±2a of it off the edge: |x_td 
 import numpy as np
 import pytest
 
-from legsim.task.foothold import EDGE_MARGIN_M, EDGE_SLOPE, FootholdSelector
+from legsim.task.quadruped.foothold import EDGE_MARGIN_M, EDGE_SLOPE, FootholdSelector
 
 RADIUS = 0.02
 

@@ -2,9 +2,9 @@
 
 import numpy as np
 
-from legsim.task.gait import GaitParams, is_stance, leg_phase, swing_progress_of
-from legsim.task.placement import raibert_touchdown
-from legsim.task.swing import swing_point, swing_velocity
+from legsim.task.quadruped.gait import GaitParams, is_stance, leg_phase, swing_progress_of
+from legsim.task.quadruped.placement import raibert_touchdown
+from legsim.task.quadruped.swing import swing_point, swing_velocity
 
 P0 = np.array([[0.10, 0.13, -0.25], [-0.05, -0.13, -0.25]])
 P1 = np.array([[0.20, 0.13, -0.22], [0.05, -0.13, -0.25]])

@@ -1,4 +1,4 @@
-"""Motor hysteresis (issue 14): the Prandtl–Ishlinskii operator of physics/hysteresis.py against its
+"""Motor hysteresis (issue 14): the Prandtl–Ishlinskii operator of physics/actuation/hysteresis.py against its
 closed forms and the Preisach properties, its identification from a noisy loop (and `legsim
 analyze hysteresis`), and the default trot with it.
 
@@ -27,8 +27,8 @@ from pydantic import ValidationError
 
 from legsim.analysis.hysteresis_fit import fit_hysteresis
 from legsim.app.scenarios import load_config
-from legsim.core.config_actuator import HysteresisConfig
-from legsim.physics.hysteresis import HysteresisParams, play_states, torque_current_response
+from legsim.core.config.actuator import HysteresisConfig
+from legsim.physics.actuation.hysteresis import HysteresisParams, play_states, torque_current_response
 from legsim.sim.loop import run
 
 # a lopsided table (not the default's equal weights), pinch d = Σ w r = 0.375 A

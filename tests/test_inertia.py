@@ -30,9 +30,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from legsim.core.config import RobotConfig
-from legsim.physics.build import build_quadruped_spec
-from legsim.physics.terrain import PlaneTerrain
+from legsim.core.config.robot import RobotConfig
+from legsim.physics.model.build import build_quadruped_spec
+from legsim.physics.terrain.surfaces import PlaneTerrain
 from legsim.robots.inertia import box_inertia, cylinder_inertia
 from legsim.robots.quadruped import describe_quadruped
 

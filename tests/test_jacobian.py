@@ -4,10 +4,10 @@ import mujoco
 import numpy as np
 
 from legsim.core.config import Config
-from legsim.physics.build import new_spec
-from legsim.physics.jacobian import point_jacobians
-from legsim.physics.terrain import PlaneTerrain
-from legsim.sim.assemble import assemble
+from legsim.physics.model.build import new_spec
+from legsim.physics.contact.jacobian import point_jacobians
+from legsim.physics.terrain.surfaces import PlaneTerrain
+from legsim.sim.rig import assemble
 
 
 def kernel_jacobians(model, data, points, bodies):

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from hinge import hinge_spec
 
-from legsim.physics.joint_friction import FrictionParams, JointFriction
+from legsim.physics.actuation.joint_friction import FrictionParams, JointFriction
 
 DT = 1e-3  # [s]
 FRICTION = FrictionParams(static_torque=0.35, coulomb_torque=0.12, viscous=0.008, stick_speed=1e-5)

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from legsim.app.processes import host_hash, start_ticks
-from legsim.app.rundir import TEMPORARY, publish
+from legsim.app.output.processes import host_hash, start_ticks
+from legsim.app.output.rundir import TEMPORARY, publish
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 WORKERS_GONE_S = 5.0  # [s] the pool workers must be gone this soon after their driver is killed
@@ -158,7 +158,7 @@ def test_sweep_workers_die_with_their_killed_driver(tmp_path):
 WATCHDOG_DRIVER = """
 import multiprocessing, os, time
 from concurrent.futures import ProcessPoolExecutor
-from legsim.app.campaign_worker import die_with_parent
+from legsim.app.campaign.worker import die_with_parent
 pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork"), initializer=die_with_parent,
                            initargs=(os.getpid(), False))
 pool.submit(time.sleep, 60)

@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from legsim.core.config import RobotConfig
+from legsim.core.config.robot import RobotConfig
 from legsim.core.layout import JOINT_NAMES, LEGS
-from legsim.physics.build import build_quadruped_spec
-from legsim.physics.terrain import PlaneTerrain
+from legsim.physics.model.build import build_quadruped_spec
+from legsim.physics.terrain.surfaces import PlaneTerrain
 from legsim.robots.quadruped import describe_quadruped
-from legsim.task.kinematics import leg_fk, leg_ik, reach_limits
+from legsim.task.quadruped.kinematics import leg_fk, leg_ik, reach_limits
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""leg_jacobian (task/kinematics.py) against central finite differences of leg_fk.
+"""leg_jacobian (task/quadruped/kinematics.py) against central finite differences of leg_fk.
 
     J[i, r, c] = ∂p_r/∂q_c of leg i's foot centre p (relative to its abad origin, trunk frame)
               ≈ (fk(q + h·e_c) − fk(q − h·e_c))_r / (2h),   error O(h²·|p'''|) + O(ε·|p|/h)
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from legsim.core.leg_geometry import LegGeometry
-from legsim.task.kinematics import leg_fk, leg_jacobian
+from legsim.task.quadruped.kinematics import leg_fk, leg_jacobian
 
 STEP_RAD = 1e-6
 

@@ -3,7 +3,7 @@
 import numpy as np
 
 from legsim.core.constants import GRAVITY
-from legsim.task.lipm import cart_table, lipm_step, lipm_transition, orbital_energy, time_constant
+from legsim.task.biped.lipm import cart_table, lipm_step, lipm_transition, orbital_energy, time_constant
 
 Z_C = 0.26  # [m] COM height of the default biped
 

@@ -88,11 +88,11 @@ def test_gait_switch_acts_on_the_running_loop():
     viser = pytest.importorskip("viser")
     import numpy as np
 
-    from legsim.app.live import Change, LiveSession
+    from legsim.app.views.live import Change, LiveSession
     from legsim.app.scenarios import load_config
     from legsim.core.layout import LEGS
-    from legsim.physics.replay_kinematics import PoseProbe
-    from legsim.app.run_geometry import robot_model
+    from legsim.physics.render.poses import PoseProbe
+    from legsim.app.output.geometry import robot_model
     from legsim.sim.loop import run
 
     _, cfg = load_config("default", [], None, 2.0)

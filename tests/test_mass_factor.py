@@ -1,4 +1,4 @@
-"""The contact layer's metric M̃ = M + h·D (physics/mass_factor.py) on MuJoCo's sparse M, against
+"""The contact layer's metric M̃ = M + h·D (physics/contact/mass_factor.py) on MuJoCo's sparse M, against
 dense numpy linear algebra on the biped (a free joint and two 6-dof legs: a branching tree) and the
 default quadruped, at random postures with random joint damping:
 
@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 from legsim.app.scenarios import load_config
-from legsim.physics.contact import solve_contacts
-from legsim.physics.mass_factor import factor_damped, solve_lt
-from legsim.sim.assemble import assemble
+from legsim.physics.contact.layer import solve_contacts
+from legsim.physics.contact.mass_factor import factor_damped, solve_lt
+from legsim.sim.rig import assemble
 from legsim.sim.biped_assemble import assemble_biped
 from legsim.sim.biped_loop import BipedLoop
 
@@ -99,7 +99,7 @@ def test_factor_reproduces_the_damped_mass_matrix(build):
 
 def test_contact_step_delassus_is_the_damped_one():
     """The biped standing on its 8 sole corners (0.3 s into biped_stand): the contact step's forces
-    equal those of the same solve (physics/contact.py's solve_contacts) fed the dense W = J M̃⁻¹ Jᵀ
+    equal those of the same solve (physics/contact/layer.py's solve_contacts) fed the dense W = J M̃⁻¹ Jᵀ
     and v_free = v + h J M̃⁻¹ f, and they carry the weight m g (Σ F_n within 5 %)."""
     _, cfg = load_config("biped_stand", [], None, 1.0)
     loop = BipedLoop(assemble_biped(cfg), np.random.default_rng(0))

@@ -3,8 +3,8 @@
 import numpy as np
 
 from legsim.app.scenarios import load_config
-from legsim.physics.model_cache import ModelCache
-from legsim.sim.assemble import assemble, model_key
+from legsim.physics.model.cache import ModelCache
+from legsim.sim.rig import assemble, model_key
 from legsim.sim.loop import run
 
 

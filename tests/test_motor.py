@@ -17,10 +17,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from legsim.physics.actuator import MotorBank, MotorParams
-from legsim.physics.build import new_spec
+from legsim.physics.actuation.motor import MotorBank, MotorParams
+from legsim.physics.model.build import new_spec
 from legsim.physics.plant import Plant
-from legsim.physics.terrain import PlaneTerrain
+from legsim.physics.terrain.surfaces import PlaneTerrain
 
 DT = 1e-3  # [s], the default physics step
 ROTOR_INERTIA = 6.0e-5  # [kg·m²], reflected as I_rotor·N² (armature)

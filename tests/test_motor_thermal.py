@@ -14,8 +14,8 @@ import math
 import numpy as np
 import pytest
 
-from legsim.physics.actuator import ActuatorExtras, MotorBank, MotorParams
-from legsim.physics.motor_thermal import ThermalParams, thermal_step
+from legsim.physics.actuation.motor import ActuatorExtras, MotorBank, MotorParams
+from legsim.physics.actuation.thermal import ThermalParams, thermal_step
 
 R0 = 0.6  # [Ω]
 THERMAL = ThermalParams(

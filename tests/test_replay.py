@@ -22,8 +22,8 @@ from scipy.spatial import ConvexHull
 
 from legsim.app.scenarios import load_config
 from legsim.core.layout import JOINT_NAMES, LEGS
-from legsim.physics.build import build_quadruped_spec
-from legsim.physics.terrain import make_terrain
+from legsim.physics.model.build import build_quadruped_spec
+from legsim.physics.terrain.surfaces import make_terrain
 from legsim.robots.quadruped import describe_quadruped
 
 CHROMIUM = "/usr/bin/chromium"  # Debian's chromium (.ci/run installs it); Playwright drives it

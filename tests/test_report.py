@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from legsim.app.run_geometry import run_geometry
+from legsim.app.output.geometry import run_geometry
 from legsim.app.scenarios import load_config
-from legsim.app.views import read_run
+from legsim.app.output.views import read_run
 from legsim.core.layout import LEGS
 
 # the list: 3D foot trajectories, COM and ZMP against the support polygon, joint tracking

@@ -14,16 +14,16 @@ import pybullet_data
 import pytest
 from robot_files import box_obj, quadruped_urdf, write
 
-from legsim.app import cli
-from legsim.app.run_geometry import robot_model
+from legsim.app.cli import main as cli
+from legsim.app.output.geometry import robot_model
 from legsim.app.scenarios import load_config
-from legsim.core.config_robot_file import RobotFileConfig
-from legsim.physics.model_file import read_robot_file
-from legsim.physics.model_import import balanced_moments
-from legsim.physics.replay_kinematics import PoseProbe
-from legsim.robots.leg_mapping import leg_of
-from legsim.sim.assemble import assemble, standing_pose
-from legsim.sim.robot_source import import_robot
+from legsim.core.config.robot_file import RobotFileConfig
+from legsim.physics.model.file_check import read_robot_file
+from legsim.physics.model.import_file import balanced_moments
+from legsim.physics.render.poses import PoseProbe
+from legsim.robots.imported.leg_mapping import leg_of
+from legsim.sim.rig import assemble, standing_pose
+from legsim.sim.robots.registry import import_robot
 
 A1 = Path(pybullet_data.getDataPath()) / "a1" / "a1.urdf"
 CUBE_OBJ = "\n".join(

@@ -1,5 +1,5 @@
-"""Leg mapping by geometry (robots/leg_mapping.py, robots/trunk_frame.py) and legsim's joint
-convention on imported legs (robots/leg_convention.py): joints named by numbers in any order
+"""Leg mapping by geometry (robots/imported/leg_mapping.py, robots/imported/trunk_frame.py) and legsim's joint
+convention on imported legs (robots/imported/leg_convention.py): joints named by numbers in any order
 map by where their legs leave the trunk, names only confirm, robot_file.joint_map overrides,
 and legs drawn with flipped axes or a slanted thigh become analytic legs whose FK is MuJoCo's."""
 
@@ -8,14 +8,14 @@ import numpy as np
 import pytest
 from robot_files import quadruped_urdf, write
 
-from legsim.core.config_robot_file import RobotFileConfig
+from legsim.core.config.robot_file import RobotFileConfig
 from legsim.core.layout import JOINT_KINDS, JOINT_NAMES, LEG_FRONT, LEG_SIDE, LEGS
-from legsim.physics.model_import import build_imported_spec
-from legsim.physics.terrain import PlaneTerrain
-from legsim.robots.leg_mapping import leg_of
-from legsim.robots.trunk_frame import trunk_rotation
-from legsim.sim.robot_source import import_robot
-from legsim.task.kinematics import leg_fk
+from legsim.physics.model.import_file import build_imported_spec
+from legsim.physics.terrain.surfaces import PlaneTerrain
+from legsim.robots.imported.leg_mapping import leg_of
+from legsim.robots.imported.trunk_frame import trunk_rotation
+from legsim.sim.robots.registry import import_robot
+from legsim.task.quadruped.kinematics import leg_fk
 
 FILE_ORDER = ("RL", "FR", "RR", "FL")  # legs written in this order
 KIND_OF = dict(zip(("hip", "thigh", "calf"), JOINT_KINDS))  # the generator's names for abad, hip, knee

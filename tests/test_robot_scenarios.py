@@ -11,7 +11,7 @@ import pytest
 
 from legsim.app.scenarios import load_config
 from legsim.sim.loop import run
-from legsim.sim.robot_source import import_robot
+from legsim.sim.robots.registry import import_robot
 from legsim.task import chain_ik
 from robot_files import quadruped_urdf, write
 

@@ -20,9 +20,25 @@ import pyarrow.parquet as pq
 import pytest
 from cli_runner import legsim_inline
 
-from legsim.app import biped_plots, campaign_store, cli, compare, plots_geometry, report, report_md, rundir, views
+from legsim.app.plots import biped as biped_plots
+
+from legsim.app.campaign import store as campaign_store
+
+from legsim.app.cli import main as cli
+
+from legsim.app.studies import compare
+
+from legsim.app.plots import geometry as plots_geometry
+
+from legsim.app.output import summary_table as report
+
+from legsim.app.output import report as report_md
+
+from legsim.app.output import rundir
+
+from legsim.app.output import views
 from legsim.app.scenarios import load_config
-from legsim.core.config_io import to_toml
+from legsim.core.config.io import to_toml
 from legsim.sim.loop import RunOutcome, run
 
 SHORT_S = 0.3  # [s] simulated time of the runs whose folders are written

@@ -1,4 +1,4 @@
-"""Sensor models (realism/encoders.py, realism/imu.py) against closed forms and scipy.
+"""Sensor models (realism/sensors/encoders.py, realism/sensors/imu.py) against closed forms and scipy.
 
 Encoders: q_meas = LSB·round((q + σn)/LSB), LSB = 2π/2^bits. For angles spread over many LSB the
 quantisation error e = q_meas − q is uniform on [−LSB/2, LSB/2]: mean 0, variance LSB²/12; with
@@ -22,7 +22,7 @@ import pytest
 from scipy import signal, stats
 
 from legsim.control.filters import notch
-from legsim.core.config_sensors import (
+from legsim.core.config.sensors import (
     EncoderConfig,
     ImuConfig,
     SensorsConfig,
@@ -30,9 +30,9 @@ from legsim.core.config_sensors import (
 )
 from legsim.core.constants import GRAVITY
 from legsim.core.rotations import quat_from_axis_angle
-from legsim.realism.encoders import Encoders, lsb_rad
-from legsim.realism.imu import Imu, SensorSuite, mounting_matrix
-from legsim.realism.noise import NormalBlock
+from legsim.realism.sensors.encoders import Encoders, lsb_rad
+from legsim.realism.sensors.imu import Imu, SensorSuite, mounting_matrix
+from legsim.realism.sensors.noise import NormalBlock
 
 DT = 1e-3  # [s] physics step
 LEVEL = np.array([1.0, 0.0, 0.0, 0.0])  # identity quaternion (w, x, y, z)

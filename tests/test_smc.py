@@ -15,7 +15,7 @@ import pytest
 from legsim.control.base import JointFeedback, JointReference
 from legsim.control.smc import JointSmc, SmcGains, TaskSmc, TaskSmcGains, reaching_time
 from legsim.core.leg_geometry import LegGeometry
-from legsim.task.kinematics import leg_fk, leg_jacobian
+from legsim.task.quadruped.kinematics import leg_fk, leg_jacobian
 
 DT = 1e-3  # [s]
 BIG = 1e6  # torque limit that never binds [N·m]

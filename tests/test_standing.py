@@ -22,7 +22,7 @@ from legsim.control.base import JointFeedback, JointReference
 from legsim.control.feedforward import GRAVITY, gravity_feedforward
 from legsim.core.config import Config
 from legsim.core.layout import LEGS
-from legsim.sim.assemble import assemble, standing_pose
+from legsim.sim.rig import assemble, standing_pose
 
 DURATION_S = 1.0
 WINDOW_S = 0.2  # the last 0.2 s count as settled

@@ -12,16 +12,16 @@ import mujoco
 import numpy as np
 import pytest
 
-from legsim.core.config_terrain import (
+from legsim.core.config.terrain import (
     MATERIALS,
     RoughConfig,
     TerrainConfig,
     load_material,
 )
-from legsim.physics.build import add_inertial, new_spec
-from legsim.physics.contact import STICK, ContactParams, _normal_law
+from legsim.physics.model.build import add_inertial, new_spec
+from legsim.physics.contact.layer import STICK, ContactParams, _normal_law
 from legsim.physics.plant import Plant
-from legsim.physics.terrain import (
+from legsim.physics.terrain.surfaces import (
     GridTerrain,
     PlaneTerrain,
     StairsTerrain,
@@ -52,7 +52,7 @@ def test_plane_with_azimuth_matches_closed_form():
     on_ground = np.column_stack([xy, expected_h])
     np.testing.assert_allclose(terrain.signed_distance(on_ground + 0.05 * n), 0.05, atol=1e-12)
     # the kernel path (what the contact layer uses) agrees with the plane's fast path
-    from legsim.physics.ground_query import ground_distance
+    from legsim.physics.terrain.ground_query import ground_distance
 
     d, *normal = ground_distance(*terrain.kernel_args, *(on_ground[0] + 0.05 * n))
     assert d == pytest.approx(0.05, abs=1e-12) and np.allclose(normal, n)
@@ -194,7 +194,7 @@ def test_material_packs():
         pack = load_material(name)
         assert pack["stiffness"] > 0 and pack["damping"] >= 0
         assert 0 <= pack["mu_dynamic"] <= pack["mu_static"]
-    from legsim.core.config import ContactConfig
+    from legsim.core.config.contact import ContactConfig
 
     defaults = ContactConfig().model_dump()
     assert all(defaults[key] == value for key, value in load_material("concrete").items() if key in defaults)

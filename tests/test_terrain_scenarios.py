@@ -20,7 +20,7 @@ import pytest
 from legsim.app.scenarios import load_config
 from legsim.control.base import JointFeedback, JointReference
 from legsim.control.feedforward import GRAVITY, gravity_feedforward
-from legsim.sim.assemble import assemble, standing_pose
+from legsim.sim.rig import assemble, standing_pose
 from legsim.sim.loop import run
 
 MIN_TRAVEL_M = 1.8  # of ≈ 2.7 m commanded (0.5 s calibration at rest, 1 s ramp)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from cli_runner import legsim_process
 
-from legsim.app.video import RenderingUnavailable, frame_count, render_video
+from legsim.app.views.video import RenderingUnavailable, frame_count, render_video
 
 DURATION_S, FPS, WIDTH, HEIGHT = 0.5, 20, 320, 240
 

@@ -3,8 +3,8 @@
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
-from legsim.task.footsteps import plan_footsteps, zmp_reference
-from legsim.task.zmp_preview import preview_gains, preview_step, zmp_of
+from legsim.task.biped.footsteps import plan_footsteps, zmp_reference
+from legsim.task.biped.zmp_preview import preview_gains, preview_step, zmp_of
 
 DT, Z_C = 0.01, 0.26
 

@@ -1,4 +1,4 @@
-"""Identification of the motor hysteresis (physics/hysteresis.py) from a measured torque-current
+"""Identification of the motor hysteresis (physics/actuation/hysteresis.py) from a measured torque-current
 loop: the Prandtl–Ishlinskii weights by non-negative least squares (scipy.optimize.nnls).
 
 Beyond the pinch (|i| ≥ d, and d = Σ w_k r_k never exceeds the largest radius) the model is linear
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import nnls
 
-from legsim.physics.hysteresis import HysteresisParams, play_states, torque_current_response
+from legsim.physics.actuation.hysteresis import HysteresisParams, play_states, torque_current_response
 
 
 @dataclass(frozen=True)

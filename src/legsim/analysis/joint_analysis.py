@@ -16,7 +16,6 @@ margin, NaN frequency; not settled within the horizon) are written as null in JS
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -24,12 +23,11 @@ from legsim.analysis.biped_joint import biped_joint_index, biped_joint_setup
 from legsim.analysis.fopid_tuning import integer_order_pid, tune_fopid
 from legsim.analysis.joint_loop import JointLoop, build_joint_loop, joint_index
 from legsim.analysis.margins import Margins, frequency_grid, loop_margins
-from legsim.analysis.plots import write_bode, write_step
 from legsim.analysis.step_response import DEFAULT_HORIZON_S, StepResponse, simulate_step
 from legsim.core.config import Config
 from legsim.core.errors import LegsimInputError
 from legsim.core.layout import JOINT_NAMES
-from legsim.sim.assemble import assemble
+from legsim.sim.rig import assemble
 from legsim.sim.controllers import (
     BUILDERS,
     JointModel,
@@ -43,17 +41,6 @@ MAX_DELAY_STEPS = 100
 SAME_BANDWIDTH = ("the same controller with integer orders (lambda = mu = 1), kp and kd from the same conditions "
                   "|L| = 1 and the target phase margin at the FOPID's crossover (fopid_tuning.py)")
 INERTIA_SCALES = (0.5, 1.0, 2.0, 3.0)  # joint inertia factors of the robustness scan (seed 001 §1: > 300 %)
-GAIN_ROWS = (("kp", "N·m/rad"), ("ki", "N·m/(rad·s^λ)"), ("kd", "N·m·s^μ/rad"), ("lam", "-"), ("mu", "-"))
-METRIC_ROWS = (
-    ("gain_margin_db", "gain margin", "dB"), ("phase_margin_deg", "phase margin", "deg"),
-    ("crossover_hz", "gain crossover", "Hz"), ("phase_crossover_hz", "phase crossover", "Hz"),
-    ("rise_time_s", "rise time 10-90 %", "s"), ("settling_time_s", "settling time 2 %", "s"),
-    ("overshoot_pct", "overshoot", "%"), ("final_error_pct", "error at the horizon", "%"),
-    ("peak_torque_nm", "peak torque", "N·m"),
-    ("saturated_s", "time at torque limit", "s"),
-)  # fmt: skip
-
-
 @dataclass(frozen=True)
 class LoopCase:
     """One analysed loop: its label, the loop, its margins and its closed-loop step."""
@@ -158,40 +145,6 @@ def _target_crossover(pid_loop: JointLoop, omega: np.ndarray, crossover_hz: floa
     return target_rad_s
 
 
-def table(analysis: JointAnalysis) -> tuple[list[str], list[list[str]]]:
-    """(header, rows) of the summary table: quantity, unit, one column per analysed loop."""
-    joint = analysis.cases[0].loop.joint
-    summaries = [c.summary() for c in analysis.cases]
-    rows = [[name, unit, *(_format(s[key]) for s in summaries)] for key, name, unit in METRIC_ROWS]
-    gains = [s["parameters"] if "kp" in s["parameters"] else {} for s in summaries]  # the PID family
-    for key, unit in GAIN_ROWS:
-        values = [g.get(key) for g in gains]
-        if any(v is not None for v in values):
-            rows.append([key, unit, *(_format(v[joint] if isinstance(v, list) else v) for v in values)])
-    rows += _scan_rows(analysis.report.get("inertia_scan"))
-    return ["quantity", "unit", *(c.label for c in analysis.cases)], rows
-
-
-def _scan_rows(scan: dict | None) -> list[list[str]]:
-    """Phase margin and overshoot of the tuned FOPID and the PID with the inertia scaled."""
-    if scan is None:
-        return []
-    rows = []
-    for key, name, unit in (("phase_margin_deg", "phase margin", "deg"), ("overshoot_pct", "overshoot", "%")):
-        for i, scale in enumerate(scan["inertia_scale"]):
-            values = (scan[label][i][key] for label in ("fopid", "pid_same_bandwidth"))
-            rows.append([f"{name}, J x {scale:g}", unit, *(_format(v) for v in values)])
-    return rows
-
-
-def fill_analysis_folder(folder: Path, analysis: JointAnalysis, report_json: str) -> None:
-    """Write analysis.json (report_json), bode.png and step.png into the existing folder."""
-    (folder / "analysis.json").write_text(report_json, encoding="utf-8")
-    omega = analysis.omega_rad_s
-    write_bode(folder / "bode.png", omega, [(c.label, c.loop.response(omega), c.margins) for c in analysis.cases])
-    write_step(folder / "step.png", [(c.label, c.step) for c in analysis.cases])
-
-
 def linear_controllers(cfg: Config, model: JointModel) -> list[str]:
     """The controller kinds with a linear model (frequency_response) that run on joint feedback."""
     return [kind for kind in BUILDERS if not _no_linear_model(make_controller(cfg, model, kind))]
@@ -236,13 +189,3 @@ def _check_inputs(cfg, controller_kind, tune_pm, step_rad, delay_steps, crossove
     nyquist_hz = 0.5 / cfg.sim.control_dt
     if crossover_hz is not None and not 0.0 < crossover_hz < nyquist_hz:
         raise LegsimInputError(f"--crossover-hz {crossover_hz:g}: must be in (0, {nyquist_hz:g}) Hz (Nyquist)")
-
-
-def _format(value) -> str:
-    if value is None:
-        return "-"
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, (int, float)) and not math.isfinite(value):
-        return "none" if math.isnan(value) else "inf"
-    return f"{value:.4g}" if isinstance(value, (int, float)) else str(value)

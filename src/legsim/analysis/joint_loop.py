@@ -7,7 +7,7 @@ Plant of a joint, torque command u [N·m] -> joint angle q [rad]:
 J [kg·m²] the joint's nominal inertia (JointModel.inertia: the diagonal of M at the standing pose,
 link inertia plus the rotor inertia reflected through the gearing), b [N·m·s/rad] viscous friction
 (0 by default), τ_e = L/R [s] the motor's electrical lag: the driver commands the current with
-back-EMF compensation (physics/actuator.py), so the delivered torque follows the command through
+back-EMF compensation (physics/actuation/motor.py), so the delivered torque follows the command through
 1/(τ_e s + 1); τ_d the driver's current-loop lag (actuator.driver.current_lag_s, 0 when the
 driver model is off). A zero time constant leaves its lag out. Left out as nonlinear: the torque limit Kt·N·I_max
 (step_response.py reports when it is hit), the supply-voltage limit, contact and gravity.

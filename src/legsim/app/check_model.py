@@ -26,9 +26,9 @@ import numpy as np
 from legsim.control.feedforward import gravity_feedforward
 from legsim.core.config import Config
 from legsim.core.layout import JOINT_NAMES, LEGS
-from legsim.physics.model_import import zero_pose
-from legsim.sim.assemble import assemble, motor_params, standing_pose
-from legsim.task.posture import ALL_STANCE
+from legsim.physics.model.import_file import zero_pose
+from legsim.sim.rig import assemble, motor_params, standing_pose
+from legsim.task.quadruped.posture import ALL_STANCE
 
 GRID_POINTS = 3  # per joint kind: 27 postures
 COND_SWITCH = 100.0  # seed 003 §2.3

@@ -1,5 +1,5 @@
 """Scenarios: the built-in TOML overlays shipped in ``legsim/scenarios/`` or a user's TOML file, and
-the resolved run config: defaults <- robot (``robot.source``: sim/robot_source.py) <- scenario <-
+the resolved run config: defaults <- robot (``robot.source``: sim/robots/registry.py) <- scenario <-
 ``--set`` overrides <- ``--seed`` <- ``--duration``."""
 
 import os
@@ -8,14 +8,14 @@ from importlib.resources.abc import Traversable
 from pathlib import Path
 
 from legsim.core.config import Config
-from legsim.core.config_io import (
+from legsim.core.config.io import (
     apply_override,
     build_config,
     parse_override,
     parse_toml,
 )
 from legsim.core.errors import LegsimInputError, clip
-from legsim.sim.robot_source import robot_defaults
+from legsim.sim.robots.registry import robot_defaults
 
 BUILTIN_DIR = files("legsim") / "scenarios"
 
@@ -46,7 +46,7 @@ def load_config(
 
 def build_robot_config(raw: dict) -> Config:
     """The validated Config of a raw table with the defaults its robot brings laid under it
-    (defaults <- robot <- table; sim/robot_source.py). Raises LegsimInputError."""
+    (defaults <- robot <- table; sim/robots/registry.py). Raises LegsimInputError."""
     return build_config(merge_tables(robot_defaults(raw), raw))
 
 

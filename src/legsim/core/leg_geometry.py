@@ -40,5 +40,5 @@ class LegGeometry:
 
     @property
     def analytic(self) -> bool:
-        """True for abad-hip-knee legs (the closed forms of task/kinematics.py apply)."""
+        """True for abad-hip-knee legs (the closed forms of task/quadruped/kinematics.py apply)."""
         return self.chain_anchor_b is None

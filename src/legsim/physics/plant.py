@@ -21,13 +21,13 @@ import numpy as np
 
 from legsim.core.errors import SimulationDiverged
 from legsim.core.state import RobotState
-from legsim.physics.actuator import ActuatorExtras, MotorBank, MotorOutput, MotorParams
-from legsim.physics.contact import ContactLayer
-from legsim.physics.contact_dynamics import contact_step
-from legsim.physics.joint_friction import FrictionParams, JointFriction
-from legsim.physics.mujoco_log import route_mujoco_warnings
+from legsim.physics.actuation.motor import ActuatorExtras, MotorBank, MotorOutput, MotorParams
+from legsim.physics.contact.layer import ContactLayer
+from legsim.physics.contact.solve import contact_step
+from legsim.physics.actuation.joint_friction import FrictionParams, JointFriction
+from legsim.physics.model.mujoco_log import route_mujoco_warnings
 from legsim.physics.sensing import sense
-from legsim.physics.terrain import Terrain
+from legsim.physics.terrain.surfaces import Terrain
 
 DIVERGENCE_HINT = "reduce sim.physics_dt, the gains or the contact stiffness"
 

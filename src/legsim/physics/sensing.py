@@ -2,13 +2,13 @@
 point: the terrain's height and normal under it, penetration, local frame, Jacobian) and a
 copy of the state into the RobotState arrays, with a check that the state is still sane.
 
-MuJoCo's automatic reset on bad states is switched off (see physics/build.py), so a blow-up shows
+MuJoCo's automatic reset on bad states is switched off (see physics/model/build.py), so a blow-up shows
 here as a non-finite or huge (> MAX_STATE) position or velocity."""
 
 from numba import njit
 
 from legsim.core.rotations import quat_to_rpy
-from legsim.physics.contact_dynamics import contact_geometry
+from legsim.physics.contact.solve import contact_geometry
 
 MAX_STATE = 1e8  # |qpos| [m, rad] or |qvel| [m/s, rad/s] beyond this is a divergence
 

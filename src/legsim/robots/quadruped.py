@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from legsim.core.config import RobotConfig
+from legsim.core.config.robot import RobotConfig
 from legsim.core.layout import LEG_FRONT, LEG_SIDE, N_LEGS
 from legsim.core.leg_geometry import LegGeometry
 from legsim.robots.inertia import box_inertia, cylinder_inertia

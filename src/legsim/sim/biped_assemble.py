@@ -9,16 +9,16 @@ from legsim.control.base import JointController
 from legsim.core.biped_layout import BIPED_JOINT_NAMES, BIPED_LEGS, CORNERS
 from legsim.core.config import Config
 from legsim.core.constants import GRAVITY
-from legsim.physics.actuator import MotorParams
-from legsim.physics.actuator_params import actuator_extras, friction_params
-from legsim.physics.build_biped import build_biped_spec
-from legsim.physics.contact import ContactParams
+from legsim.physics.actuation.motor import MotorParams
+from legsim.physics.actuation.params import actuator_extras, friction_params
+from legsim.physics.model.build_biped import build_biped_spec
+from legsim.physics.contact.layer import ContactParams
 from legsim.physics.plant import Plant
-from legsim.physics.terrain import make_terrain
+from legsim.physics.terrain.surfaces import make_terrain
 from legsim.robots.biped import BipedDescription, describe_biped
 from legsim.sim.controllers import JointModel, make_controller
-from legsim.task.biped_ik import leg_ik
-from legsim.task.biped_walker import BipedWalker, WalkParams
+from legsim.task.biped.ik import leg_ik
+from legsim.task.biped.walker import BipedWalker, WalkParams
 
 CONTACT_SITES = [f"{leg}_foot_{corner}" for leg in BIPED_LEGS for corner in CORNERS]
 
@@ -75,7 +75,7 @@ def walk_params(cfg: Config) -> WalkParams:
 def _standing_qpos(cfg: Config, desc: BipedDescription, plant: Plant, ground, slope: float):
     """(qpos (nq,), COM minus torso origin (3,) [m]): feet flat at ±width/2, sunk by the static
     penetration m g / (8 k), COM ``com_height`` above the ground; the COM offset from the model."""
-    from legsim.task.biped_ik import rot_y
+    from legsim.task.biped.ik import rot_y
 
     b = cfg.biped
     sink = desc.total_mass * GRAVITY / (len(CONTACT_SITES) * cfg.contact.stiffness)

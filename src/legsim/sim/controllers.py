@@ -20,7 +20,7 @@ from legsim.control.smc import JointSmc, SmcGains, TaskSmc, TaskSmcGains
 from legsim.control.supervisor import HybridController, SafetyMonitor
 from legsim.core.config import Config
 from legsim.core.layout import per_joint_kind
-from legsim.realism.bus import mean_age_s
+from legsim.realism.buses.channel import mean_age_s
 
 
 @dataclass(frozen=True)
@@ -94,7 +94,7 @@ def compensated_delay_s(cfg: Config) -> float:
 
 def bus_mean_delay_s(cfg: Config) -> float:
     """The mean age of the data on the joint-state bus plus that on the command bus [s]
-    (realism/bus.py mean_age_s: 1 + 2 ms on the default buses, 1 + 6.0 ms on `slow_bus`); 0 with
+    (realism/buses/channel.py mean_age_s: 1 + 2 ms on the default buses, 1 + 6.0 ms on `slow_bus`); 0 with
     the buses off."""
     b = cfg.buses
     if not b.enabled:

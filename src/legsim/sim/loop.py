@@ -35,9 +35,9 @@ from legsim.core.config import Config
 from legsim.core.layout import JOINT_NAMES, LEGS
 from legsim.core.rotations import body_z_axis, rot_z, world_yaw_rate
 from legsim.core.state import RobotState
-from legsim.physics.model_cache import ModelCache
+from legsim.physics.model.cache import ModelCache
 from legsim.realism.faults import FaultSchedule
-from legsim.sim.assemble import Rig, assemble, standing_pose
+from legsim.sim.rig import Rig, assemble, standing_pose
 from legsim.sim.control_io import (
     accumulate_torque,
     interpolate_reference,
@@ -49,13 +49,13 @@ from legsim.sim.fault_effects import apply_fault
 from legsim.sim.metrics import Accumulators, summarize
 from legsim.sim.recorder import Recorder
 from legsim.sim.robot_side import RobotSide
-from legsim.sim.robot_source import own_loop
+from legsim.sim.robots.registry import own_loop
 from legsim.sim.stepping import step_to_end
-from legsim.task.cond_monitor import CondMonitor
-from legsim.task.damped_ik import DampedLegIk
-from legsim.task.kinematics import leg_fk, leg_jacobian
-from legsim.task.planner import Plan
-from legsim.task.posture import ALL_STANCE, PosturePlanner
+from legsim.task.quadruped.cond_monitor import CondMonitor
+from legsim.task.quadruped.damped_ik import DampedLegIk
+from legsim.task.quadruped.kinematics import leg_fk, leg_jacobian
+from legsim.task.quadruped.planner import Plan
+from legsim.task.quadruped.posture import ALL_STANCE, PosturePlanner
 
 ProgressCallback = Callable[[float], None]
 
@@ -174,8 +174,8 @@ class Loop:
         self.torque_scale = np.ones(n)  # 0 for failed motors, < 1 for weakened ones
         self.motor_cmd = np.zeros(n)
         self.events: list[dict] = []
-        self.on_control_tick: Callable[["Loop", float], None] | None = None  # outside changes (app/live.py)
-        self.stop_requested = False  # set from outside (app/live.py) to end the run after this step
+        self.on_control_tick: Callable[["Loop", float], None] | None = None  # outside changes (app/views/live.py)
+        self.stop_requested = False  # set from outside (app/views/live.py) to end the run after this step
         self._onsets_seen = rig.plant.motors.overheat_onsets.copy()
         self.controller.reset()
         self.q_prev[:] = q0

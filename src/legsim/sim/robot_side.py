@@ -18,12 +18,12 @@ from legsim.core.config import Config
 from legsim.core.constants import GRAVITY
 from legsim.core.measurements import BaseEstimate, SensorReadings
 from legsim.core.state import RobotState
-from legsim.realism.bus import BusChannel
-from legsim.realism.calibration import Calibration
-from legsim.realism.estimator import StateEstimator, estimate_from_truth
-from legsim.realism.exchange import exchange, refresh_view
-from legsim.realism.imu import SensorSuite
-from legsim.task.kinematics import leg_fk, leg_jacobian
+from legsim.realism.buses.channel import BusChannel
+from legsim.realism.sensors.calibration import Calibration
+from legsim.realism.estimation.estimator import StateEstimator, estimate_from_truth
+from legsim.realism.buses.exchange import exchange, refresh_view
+from legsim.realism.sensors.imu import SensorSuite
+from legsim.task.quadruped.kinematics import leg_fk, leg_jacobian
 
 IMU_FAILURE_NOISE_RAD_S = 0.5  # [rad/s] std of the noise a failed gyro outputs (seed 002 §5.3)
 SENSING_FAULTS = ("imu_failure", "sensor_freeze", "encoder_dropout", "can_loss", "bus_delay_spike")

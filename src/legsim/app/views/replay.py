@@ -1,0 +1,165 @@
+"""``replay.html``: one self-contained page that replays a run in 3D (plotly.js inlined, the run's
+data inlined as JSON; no network request, no server).
+
+The page (app/replay_page.html, app/replay_page.js) draws the robot's geoms moved by the logged
+poses, the terrain, foot forces as arrows, the support polygon, the COM ground projection, the
+ZMP, per-joint power coloured by sign, and time-series plots with a cursor; it exposes
+``window.legsimReplay`` = {ready, duration_s, time_s, setTime(t)} and the stability indicator
+``#stability[data-stable]``."""
+
+import json
+from importlib.resources import files
+from pathlib import Path
+
+import numpy as np
+
+from legsim.app.views.meshes import geom_mesh
+from legsim.app.output.geometry import RunGeometry
+from legsim.core.config import Config
+from legsim.core.constants import GRAVITY
+from legsim.core.layout import JOINT_NAMES, LEGS
+from legsim.physics.terrain.surfaces import PlaneTerrain, StairsTerrain
+
+FRAME_RATE_HZ = 50.0  # replay frames per simulated second
+SERIES_RATE_HZ = 100.0  # samples per second of the time-series plots
+MAX_FRAMES = 3000  # longer runs get a lower frame rate
+ARROW_M_PER_WEIGHT = 0.3  # [m] arrow length of a force equal to the robot's weight
+TERRAIN_MARGIN_M = 1.0  # [m] ground drawn this far around the trunk's track
+TERRAIN_MAX_SAMPLES = 160  # per axis, height fields
+RISER_EPS_M = 1e-3  # [m] stairs: samples this far either side of each riser
+POLYGON_LIFT_M = 0.004  # [m] support polygon drawn this far above the ground (no z-fighting)
+DECIMALS = 4
+PAGE = files("legsim.app.views")
+
+
+def write_replay(path: Path, geo: RunGeometry, columns: dict[str, np.ndarray], cfg: Config, title: str) -> Path:
+    """Write the replay page of a run to ``path``; returns it."""
+    data = replay_data(geo, columns, cfg)
+    page = (PAGE / "replay_page.html").read_text(encoding="utf-8")
+    script = (PAGE / "replay_page.js").read_text(encoding="utf-8")
+    from plotly.offline import get_plotlyjs
+
+    html = (
+        page.replace("{{TITLE}}", _escape_html(title))
+        .replace("{{PLOTLY_JS}}", _script_safe(get_plotlyjs()))
+        .replace("{{REPLAY_DATA}}", json.dumps(data, separators=(",", ":"), allow_nan=False).replace("<", "\\u003c"))
+        .replace("{{REPLAY_JS}}", _script_safe(script))
+    )
+    path.write_text(html, encoding="utf-8")
+    return path
+
+
+def replay_data(geo: RunGeometry, columns: dict[str, np.ndarray], cfg: Config) -> dict:
+    """The JSON the page reads: geoms, per-frame poses and overlays, terrain grid, plot series."""
+    t = geo.t
+    log_dt = cfg.sim.log_dt
+    duration = float(t[-1] - t[0]) if len(t) else 0.0
+    stride = max(1, round(1.0 / (FRAME_RATE_HZ * log_dt)), int(np.ceil(len(t) / MAX_FRAMES)))
+    frames = np.arange(0, len(t), stride)
+    weight = geo.desc.total_mass * GRAVITY
+    return {
+        "duration_s": duration,
+        "t0_s": float(t[0]) if len(t) else 0.0,
+        "frame_dt_s": stride * log_dt,
+        "frame_t": _r(t[frames]),
+        "geoms": [_geom(s.kind, s.size, s.rgba) for s in geo.poses.shapes],
+        "frames": [_frame(geo, i, weight) for i in frames],
+        "terrain": _terrain_grid(geo),
+        "series": _series(geo, columns, cfg),
+        "joint_names": list(JOINT_NAMES),
+        "legs": list(LEGS),
+        "power_scale_W": float(max(np.percentile(np.abs(geo.joint_power_W), 99), 1.0)),
+        "arrow_m_per_N": ARROW_M_PER_WEIGHT / weight,
+        "weight_N": weight,
+    }
+
+
+def _geom(kind: str, size: np.ndarray, rgba: np.ndarray) -> dict:
+    vertices, faces = geom_mesh(kind, size)
+    r, g, b = (int(255 * c) for c in rgba[:3])
+    return {"v": _r(vertices.reshape(-1)), "f": faces.reshape(-1).tolist(), "color": f"rgb({r},{g},{b})"}
+
+
+def _frame(geo: RunGeometry, i: int, weight: float) -> dict:
+    """Row i: pose (g·12: position, then the row-major rotation of each geom), feet (4·3), force
+    (4·3), contact (4), polygon (h·3), com (3, z on the ground), zmp (3 or null), joints (12·3),
+    power (12), stable, margin."""
+    poses = geo.poses
+    pose = np.concatenate([poses.geom_pos_w[i], poses.geom_rot_w[i].reshape(-1, 9)], axis=1)
+    hull = geo.hulls[i]
+    hull_z = geo.terrain.height(hull) + POLYGON_LIFT_M if len(hull) else np.zeros(0)
+    com = poses.com_w[i]
+    zmp = geo.zmp_xy[i]
+    margin = geo.margin_m[i]
+    return {
+        "pose": _r(pose.reshape(-1)),
+        "feet": _r(geo.foot_pos_w[i].reshape(-1)),
+        "force": _r(geo.foot_force_w[i].reshape(-1), 2),
+        "contact": geo.in_contact[i].astype(int).tolist(),
+        "polygon": _r(np.column_stack([hull, hull_z]).reshape(-1)),
+        "com": _r([com[0], com[1], geo.terrain.height_at(com[0], com[1]) + POLYGON_LIFT_M]),
+        "zmp": None if not np.all(np.isfinite(zmp)) else _r([*zmp, geo.terrain.height_at(*zmp) + POLYGON_LIFT_M]),
+        "joints": _r(poses.joint_pos_w[i].reshape(-1)),
+        "power": _r(geo.joint_power_W[i], 2),
+        "stable": bool(geo.stable[i]),
+        "margin_m": float(np.round(margin, DECIMALS)) if np.isfinite(margin) else None,
+    }
+
+
+def _terrain_grid(geo: RunGeometry) -> dict:
+    """Ground heights on a grid around the trunk's track: {x (nx,), y (ny,), z (ny, nx)} [m]."""
+    base = geo.poses.trunk_pos_w[:, :2] if len(geo.t) else np.zeros((1, 2))
+    x, y, z = terrain_grid(geo.terrain, base.min(axis=0) - TERRAIN_MARGIN_M, base.max(axis=0) + TERRAIN_MARGIN_M)
+    return {"x": _r(x), "y": _r(y), "z": _r(z)}
+
+
+def terrain_grid(terrain, low: np.ndarray, high: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Samples x (nx,), y (ny,) and heights z (ny, nx) [m] of the ground over the box low–high (2,)
+    [m]: a plane needs only its corners, stairs a sample either side of each riser, height fields
+    up to TERRAIN_MAX_SAMPLES per axis."""
+    if isinstance(terrain, PlaneTerrain):
+        x, y = np.array([low[0], high[0]]), np.array([low[1], high[1]])
+    elif isinstance(terrain, StairsTerrain):
+        risers = terrain.start_x + terrain.run * np.arange(terrain.count)
+        edges = np.concatenate([risers - RISER_EPS_M, risers + RISER_EPS_M])
+        x = np.unique(np.concatenate([[low[0], high[0]], edges[(edges > low[0]) & (edges < high[0])]]))
+        y = np.array([low[1], high[1]])
+    else:
+        step = max(float(np.max(high - low)) / TERRAIN_MAX_SAMPLES, 0.02)
+        x, y = np.arange(low[0], high[0] + step, step), np.arange(low[1], high[1] + step, step)
+    return x, y, terrain.height(np.stack(np.meshgrid(x, y), axis=-1))
+
+
+def _series(geo: RunGeometry, columns: dict[str, np.ndarray], cfg: Config) -> dict:
+    """Time-series plots' data: joint q and q_ref [rad], roll and pitch [deg], foot normal forces
+    [N], total joint power consumed and regenerated [W], stability margin [cm]."""
+    stride = max(1, round(1.0 / (SERIES_RATE_HZ * cfg.sim.log_dt)))
+    keep = np.flatnonzero(np.isin(np.asarray(columns["time_s"]), geo.t))[::stride]
+    rows = np.arange(len(geo.t))[::stride]
+    pick = lambda name: _r(np.nan_to_num(np.asarray(columns[name])[keep]))  # noqa: E731
+    power = geo.joint_power_W[rows]
+    return {
+        "t": _r(geo.t[rows]),
+        "q": {j: pick(f"{j}_q_rad") for j in JOINT_NAMES},
+        "qref": {j: pick(f"{j}_qref_rad") for j in JOINT_NAMES},
+        "roll_deg": _r(np.rad2deg(np.nan_to_num(np.asarray(columns["base_roll_rad"])[keep]))),
+        "pitch_deg": _r(np.rad2deg(np.nan_to_num(np.asarray(columns["base_pitch_rad"])[keep]))),
+        "force_n": {leg: pick(f"{leg}_foot_force_n_N") for leg in LEGS},
+        "power_in_W": _r(np.maximum(power, 0).sum(axis=1), 1),
+        "power_out_W": _r(np.minimum(power, 0).sum(axis=1), 1),
+        "margin_cm": _r(np.clip(np.nan_to_num(100 * geo.margin_m[rows], neginf=-100.0), -100, 100), 2),
+    }
+
+
+def _r(values, decimals: int = DECIMALS) -> list:
+    """A JSON-ready list rounded to ``decimals`` (non-finite values become 0)."""
+    return np.round(np.nan_to_num(np.asarray(values, dtype=float)), decimals).tolist()
+
+
+def _script_safe(text: str) -> str:
+    """Text that cannot close the <script> element it is inlined in."""
+    return text.replace("</script", "<\\/script")
+
+
+def _escape_html(text: str) -> str:
+    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")

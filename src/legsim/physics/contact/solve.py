@@ -1,0 +1,134 @@
+"""Kernels that connect the contact layer to the multibody dynamics at one physics step.
+
+Geometry (start of step): for a sphere of radius r centred at c, the terrain's compiled ground
+query (:mod:`legsim.physics.terrain.ground_query`) gives the signed distance d of c from the ground and
+the outward normal n under it; penetration δ = r - d, contact point p = c - r n, the local
+frame R (rows t1, t2, n) from n, the translational Jacobian J (world) of the body's material
+point at p, and J_l = R J in the contact frame.
+
+Dynamics (after the smooth forces f = passive - bias + actuation are known): in the metric of
+MuJoCo's implicit-damping Euler step M̃ = M + h·D (:mod:`legsim.physics.contact.mass_factor`),
+W = J_l M̃⁻¹ J_lᵀ, v_now = J_l q̇ and v_free = v_now + h J_l M̃⁻¹ f; the contact layer then gives
+F and the generalized force J_lᵀ F.
+"""
+
+import numpy as np
+from numba import njit
+
+from legsim.physics.contact.layer import solve_contacts
+from legsim.physics.terrain.ground_query import ground_distance
+from legsim.physics.contact.jacobian import point_jacobians
+from legsim.physics.contact.mass_factor import factor_damped, solve_lt
+
+
+@njit(cache=True)
+def contact_geometry(
+    site_xpos, site_ids, radius, ground_kind, ground_geom, ground_grid, frames, bodies, kinematics, point, depth,
+    jac_w, jac_l,
+):
+    """site_xpos: (nsite, 3) MuJoCo site positions; site_ids: (n,) sites at the sphere centres;
+    radius: (n,) [m]; ground_kind, ground_geom, ground_grid: the terrain's ``kernel_args``;
+    bodies: (n,) body ids;
+    kinematics: (subtree_com, body_rootid, body_parentid, body_dofadr, body_dofnum, dof_parentid, cdof).
+    Writes frames (n, 3, 3) (rows t1, t2, n), point (n, 3), depth (n,), jac_w (n, 3, nv),
+    jac_l (3n, nv); returns whether any point penetrates."""
+    n = site_ids.shape[0]
+    touching = False
+    for i in range(n):
+        center = site_xpos[site_ids[i]]
+        distance, nx, ny, nz = ground_distance(ground_kind, ground_geom, ground_grid, center[0], center[1], center[2])
+        depth[i] = radius[i] - distance
+        point[i, 0], point[i, 1], point[i, 2] = center[0] - radius[i] * nx, center[1] - radius[i] * ny, center[2] - radius[i] * nz
+        contact_frame(nx, ny, nz, frames[i])
+        touching |= depth[i] > 0.0
+    point_jacobians(point, bodies, *kinematics, jac_w)
+    nv = jac_w.shape[2]
+    for i in range(n):  # jac_l block i = frames[i] @ jac_w[i], as loops (no BLAS call overhead)
+        for a in range(3):
+            for c in range(nv):
+                jac_l[3 * i + a, c] = (
+                    frames[i, a, 0] * jac_w[i, 0, c] + frames[i, a, 1] * jac_w[i, 1, c] + frames[i, a, 2] * jac_w[i, 2, c]
+                )
+    return touching
+
+
+@njit(cache=True)
+def contact_step(
+    metric, jac_l, smooth, qvel, depth, frames, mode, offset, slip_dir, params, dt, force_l, force_w, qfrc,
+    slide_speed,
+):
+    """metric: (data.M, M_rowadr, M_rownnz, M_colind, dof_damping, ld scratch (nM,), d⁻¹ scratch
+    (nv,)) of :mod:`legsim.physics.contact.mass_factor`; jac_l: (3n, nv) contact Jacobians in the contact
+    frames; smooth: (nv,) f = passive − bias + actuation; mode, offset, slip_dir: the contact
+    layer's state. Writes force_l, force_w (n, 3) [N], qfrc (nv,) = J_lᵀ F [N, N·m] and
+    slide_speed (n,) tangential speed of points in contact [m/s]; returns the distance slid
+    during the step, Σ slide_speed·h [m].
+
+    Only penetrating points take part in the solve (a point above the ground cannot push this
+    step), so a trot solves two contacts, not four. With M̃ = M + h·D = Lᵀ d L and Y = L⁻ᵀ[J_lᵀ | f]:
+    W = Yᵀ d⁻¹ Y over the active rows and J_l M̃⁻¹ f = Yᵀ d⁻¹ y_f."""
+    mass, rowadr, rownnz, colind, damping, ld, diag_inv = metric
+    factor_damped(mass, rowadr, rownnz, colind, damping, dt, ld, diag_inv)
+    n, nv = depth.shape[0], jac_l.shape[1]
+    active = np.flatnonzero(depth > 0.0)
+    m = active.shape[0]
+    rows = np.empty(3 * m, dtype=np.int64)
+    for k in range(m):
+        rows[3 * k : 3 * k + 3] = 3 * active[k] + np.arange(3)
+    reduced, scaled = np.empty((3 * m + 1, nv)), np.empty((3 * m + 1, nv))  # Y rows, Y rows · d⁻¹
+    for r in range(3 * m + 1):
+        reduced[r] = jac_l[rows[r]] if r < 3 * m else smooth
+        solve_lt(ld, rowadr, rownnz, colind, reduced[r])
+        for q in range(nv):
+            scaled[r, q] = reduced[r, q] * diag_inv[q]
+    delassus = np.empty((3 * m, 3 * m))
+    v_now, v_free = np.empty((m, 3)), np.empty((m, 3))
+    for r in range(3 * m):
+        for c in range(r, 3 * m):
+            delassus[r, c] = delassus[c, r] = _dot(reduced[r], scaled[c], nv)
+        v_now[r // 3, r % 3] = _dot(jac_l[rows[r]], qvel, nv)
+        v_free[r // 3, r % 3] = v_now[r // 3, r % 3] + dt * _dot(scaled[r], reduced[3 * m], nv)
+    sub_mode, sub_offset, sub_slip = mode[active], offset[active], slip_dir[active]
+    sub_force = np.zeros((m, 3))
+    solve_contacts(depth[active], v_now, v_free, delassus, sub_mode, sub_offset, sub_slip, params, dt, sub_force)
+    mode[:], force_l[:] = 0, 0.0
+    mode[active], offset[active], slip_dir[active], force_l[active] = sub_mode, sub_offset, sub_slip, sub_force
+    for c in range(nv):
+        total = 0.0
+        for r in range(3 * m):
+            total += jac_l[rows[r], c] * sub_force[r // 3, r % 3]
+        qfrc[c] = total
+    slid = 0.0
+    slide_speed[:] = 0.0
+    for k in range(m):
+        i = active[k]
+        for a in range(3):
+            force_w[i, a] = frames[i, 0, a] * force_l[i, 0] + frames[i, 1, a] * force_l[i, 1] + frames[i, 2, a] * force_l[i, 2]
+        slide_speed[i] = np.hypot(v_now[k, 0], v_now[k, 1]) if mode[i] != 0 else 0.0
+        slid += slide_speed[i] * dt
+    for i in range(n):
+        if depth[i] <= 0.0:
+            force_w[i] = 0.0
+    return slid
+
+
+@njit(cache=True, fastmath={"reassoc", "contract"})
+def _dot(a, b, n):
+    """Σ a_k b_k over the first n entries (reassociated: the sum vectorises)."""
+    total = 0.0
+    for k in range(n):
+        total += a[k] * b[k]
+    return total
+
+
+@njit(cache=True)
+def contact_frame(nx, ny, nz, frame):
+    """Local frame of the unit normal n into ``frame`` (3, 3), rows t1, t2, n: t1 = h × n / ‖·‖ with
+    h = ŷ (x̂ where |n_y| ≥ 0.9), so t1 lies in the x-z plane on a slope along x; t2 = n × t1."""
+    hx, hy = (0.0, 1.0) if abs(ny) < 0.9 else (1.0, 0.0)
+    t1x, t1y, t1z = hy * nz, -hx * nz, hx * ny - hy * nx  # h × n with h_z = 0
+    norm = np.sqrt(t1x * t1x + t1y * t1y + t1z * t1z)
+    t1x, t1y, t1z = t1x / norm, t1y / norm, t1z / norm
+    frame[0, 0], frame[0, 1], frame[0, 2] = t1x, t1y, t1z
+    frame[1, 0], frame[1, 1], frame[1, 2] = ny * t1z - nz * t1y, nz * t1x - nx * t1z, nx * t1y - ny * t1x
+    frame[2, 0], frame[2, 1], frame[2, 2] = nx, ny, nz

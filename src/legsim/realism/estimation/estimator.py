@@ -1,0 +1,97 @@
+"""The trunk state estimator the planner and controllers see (``estimation.estimator``).
+
+"complementary" and "ekf" run, every ``estimation.estimator_dt`` (200 Hz), in this order:
+
+1. attitude predict: integrate gyro − bias;
+2. velocity KF (velocity_kf.py) with the predicted attitude: IMU acceleration as input, leg
+   kinematics of the stance feet as measurements; it also yields the trunk acceleration estimate
+   a_w = Δv/dt;
+3. attitude correct: the gravity direction from f − R̂ᵀ a_w (``accel_compensation``; else f).
+   With the compensation f − R̂ᵀ a_w = −R̂ᵀ(g + c), c the KF's correction acceleration (what the
+   legs say the IMU-propagated velocity got wrong; a tilt error δ leaks g·δ into it), so the
+   accelerations of the trot and of a speed change do not tilt the estimate. The tilt
+   information is then the time average of c, which stays unbiased only if every sample counts
+   alike: rejection and adaptive noise default to off (each gate tried biased the pitch by
+   0.5-1.2° in the default trot). A velocity error the legs correct, Δv, tilts the estimate
+   transiently by about Δv/(g τ).
+
+Frames: the world frame of the estimate has yaw 0 at ``reset`` and turns with the yaw drift (no
+magnetometer: yaw is the gyro integral); its origin is under the trunk at reset, feet on z = 0.
+Velocity and position are expressed in it. The planner uses heading-frame velocities
+(Rz(yaw)ᵀ v, with the estimate's own yaw), in which the yaw drift cancels.
+
+"ground_truth" has no estimator object: ``estimate_from_truth`` copies the simulator's state.
+"""
+
+import numpy as np
+
+from legsim.core.config.estimation import EstimationConfig
+from legsim.core.measurements import BaseEstimate, SensorReadings
+from legsim.core.state import RobotState
+from legsim.realism.estimation.attitude import (
+    AttitudeEKF,
+    ComplementaryFilter,
+    attitude_correct,
+    attitude_predict,
+)
+from legsim.realism.estimation.velocity_kf import VelocityKF, kf_step
+
+
+class StateEstimator:
+    """Attitude filter + velocity KF: three compiled calls per update (~8-11 µs).
+
+    cfg: the `estimation` table (estimator "complementary" or "ekf"); foot_radius_m: radius of
+    the spherical feet [m] (the leg kinematics give foot centres).
+    estimate: BaseEstimate whose arrays are views of the filters' state, refreshed by every
+    ``update`` (read-only for the caller; copy what you keep).
+    """
+
+    def __init__(self, cfg: EstimationConfig, foot_radius_m: float):
+        if cfg.estimator not in ("complementary", "ekf"):
+            raise ValueError(f"StateEstimator runs 'complementary' or 'ekf', not {cfg.estimator!r}")
+        self.attitude = make_attitude_filter(cfg)
+        v = cfg.velocity
+        self.velocity = VelocityKF(
+            v.pos_density, v.accel_density, v.foot_stance_density, v.foot_swing_density, v.foot_pos_std_m,
+            v.swing_pos_factor, v.foot_vel_std_mps, v.contact_height_std_m if v.contact_height else None,
+            foot_radius_m, v.rolling_foot, (v.initial_pos_std_m, v.initial_vel_std_mps, v.initial_pos_std_m),
+            cfg.estimator_dt,
+        )
+        # the trunk acceleration the tilt correction removes: the KF's estimate, or zeros
+        self._accel_w = self.velocity.accel_w if cfg.accel_compensation else np.zeros(3)
+        att, x = self.attitude, self.velocity.x
+        self.estimate = BaseEstimate(att.quat, att.rpy, att.angvel_b, x[3:6], x[0:3])
+
+    def reset(self, gyro_bias_b: np.ndarray, roll_rad: float, pitch_rad: float, readings: SensorReadings,
+              foot_pos_b: np.ndarray) -> None:
+        """Start at rest from the calibration (gyro bias (3,) [rad/s], roll, pitch [rad]), with the
+        readings and foot positions (4, 3) [m] of that moment (all four feet on the ground)."""
+        self.attitude.reset(gyro_bias_b, roll_rad, pitch_rad)
+        self.velocity.reset(self.attitude.quat, foot_pos_b, readings.q_rad)
+
+    def update(self, readings: SensorReadings, foot_pos_b: np.ndarray, foot_vel_b: np.ndarray,
+               stance: np.ndarray) -> None:
+        """One estimator period: readings (gyro_b, accel_b, q_rad); foot_pos_b, foot_vel_b (4, 3)
+        foot centres relative to the trunk centre and their rates, trunk frame [m], [m/s] (leg FK
+        and Jacobian·q̇ of the encoder angles); stance (4,) bool planned support legs."""
+        att, vel = self.attitude, self.velocity
+        attitude_predict(att.kind, att.state, att.params, readings.gyro_b)
+        kf_step(vel.state, vel.params, att.quat, att.angvel_b, readings.accel_b, foot_pos_b, foot_vel_b, stance,
+                readings.q_rad)
+        attitude_correct(att.kind, att.state, att.params, readings.accel_b, self._accel_w)
+
+
+def make_attitude_filter(cfg: EstimationConfig) -> ComplementaryFilter | AttitudeEKF:
+    """The attitude filter of ``cfg.estimator`` ("complementary" or "ekf") at cfg.estimator_dt."""
+    if cfg.estimator == "complementary":
+        c = cfg.complementary
+        return ComplementaryFilter(c.time_constant_s, c.reject_m_s2, cfg.estimator_dt)
+    e = cfg.ekf
+    return AttitudeEKF(e.gyro_noise_density, e.bias_random_walk, e.direction_std_rad, e.adaptive_gain,
+                       e.initial_tilt_std_rad, e.initial_bias_std_rad_s, e.estimate_bias, cfg.estimator_dt)
+
+
+def estimate_from_truth(state: RobotState, out: BaseEstimate) -> None:
+    """``estimator = "ground_truth"``: copy the simulator's trunk state into ``out``."""
+    out.quat[:], out.rpy[:], out.angvel_b[:] = state.base_quat, state.base_rpy, state.base_angvel_b
+    out.linvel_w[:], out.pos_w[:] = state.base_linvel_w, state.base_pos_w

@@ -1,0 +1,254 @@
+"""Trot planner: gait clock, stance and swing foot targets, foot placement and leg IK.
+
+Targets are planned in the heading frame H (origin at the trunk centre, z up, x along the trunk's
+heading) with the ground assumed ``body_height`` below the trunk centre, and handed to the IK as
+trunk-frame targets, so the stance legs hold the trunk parallel to that ground. Stance feet move backwards at the commanded velocity; swing
+feet follow the cycloid of :mod:`legsim.task.quadruped.swing` from their lift-off point to the Raibert
+touch-down point with zero velocity relative to the ground at both ends.
+
+Perception (optional, ``ground_height``: a perfect terrain map, world xy -> ground height): the
+ground is then not a plane ``body_height`` below the trunk but the terrain itself. The planner
+keeps a reference ground height h_ref under the trunk (the mean ground height under the four
+hips, low-passed with ``GROUND_FILTER_S``) and the trunk ``body_height`` above it; each touch-down
+point is moved along the heading off any terrain edge (:mod:`legsim.task.quadruped.foothold`) and lands
+at the terrain height under it (h(td) − h_ref relative to that plane), and when h_ref changes the
+stance and lift-off points move with the trunk's new reference. Flat ground at h = 0 gives
+exactly the blind planner.
+
+Each update returns the joint references at this tick and at the next one, so the controller
+can interpolate between planner ticks (q_ref(t) = q_ref + qd_ref·(t - t_plan)).
+"""
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+from numba import njit
+
+from legsim.core.leg_geometry import LegGeometry
+from legsim.task.quadruped.foothold import FootholdSelector
+from legsim.task.quadruped.gait import GaitParams, is_stance, leg_phase, swing_progress_of
+from legsim.task.quadruped.damped_ik import DampedLegIk
+from legsim.task.quadruped.kinematics import leg_ik, leg_ik_rows, reach_limits
+from legsim.task.quadruped.placement import raibert_touchdown, yaw_velocity
+from legsim.task.quadruped.swing import swing_point
+
+GROUND_FILTER_S = 0.15  # [s] time constant of the reference ground height under the trunk
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    """gait: phase schedule; body_height: trunk centre above ground [m]; step_height: swing apex
+    [m]; stance_width: extra lateral foot offset [m]; raibert_gain [s]; max_step_length [m]."""
+
+    gait: GaitParams
+    body_height: float
+    step_height: float
+    stance_width: float
+    raibert_gain: float
+    max_step_length: float
+
+
+@dataclass
+class Plan:
+    """Planner output at ``time_s``: q_ref, qd_ref (12,) [rad], [rad/s]; stance (4,) bool
+    (planned support legs); foot_h (4, 3) foot-centre targets in the heading frame [m]."""
+
+    time_s: float
+    q_ref: np.ndarray
+    qd_ref: np.ndarray
+    stance: np.ndarray
+    foot_h: np.ndarray
+
+
+class TrotPlanner:
+    """Holds the gait phase and the per-leg stance/swing anchors; ``update`` once per tick."""
+
+    def __init__(
+        self, params: PlannerParams, geo: LegGeometry, dt: float,
+        ground_height: Callable[[np.ndarray], np.ndarray] | None = None,
+    ):
+        """ground_height: perception, world xy (k, 2) [m] -> ground heights (k,) [m]; None: blind."""
+        self.params, self.geo, self.dt = params, geo, dt
+        self.ground_height = ground_height
+        self._probe_xy = np.zeros((8, 2))  # world xy of the hips (rows 0-3) and raw touch-downs [m]
+        self._footholds = FootholdSelector(geo.foot_radius)
+        self.nominal_h = nominal_footholds(params, geo)
+        d_min, d_max = reach_limits(geo)
+        twice = lambda a: np.concatenate([a, a])  # noqa: E731 - rows for 'now' and 'next tick'
+        self._ik8 = (twice(geo.side * geo.abad_offset), geo.thigh_length, geo.shank_length, twice(d_min), twice(d_max))
+        self._hip8, self._q_lower8, self._q_upper8 = twice(geo.hip_pos_b), twice(geo.q_lower), twice(geo.q_upper)
+        self.damped_ik: DampedLegIk | None = None  # legs it has switched plan with it (analytic legs only)
+        self.reset()
+
+    def reset(self, foot_h: np.ndarray | None = None) -> None:
+        """Restart the gait with all feet in stance at ``foot_h`` (4, 3) [m] (default: nominal)."""
+        start = self.nominal_h if foot_h is None else np.asarray(foot_h, dtype=float)
+        self.tick = 0  # planner ticks since the start
+        self.stance = np.ones(4, dtype=bool)
+        self.stance_pos_h = start.copy()
+        self.liftoff_h = start.copy()
+        self.touchdown_h = start.copy()
+        self.ground_ref = None  # h_ref [m], set by the first perceiving update
+        self.touchdown_dz = np.zeros(4)  # touch-down ground height relative to h_ref [m]
+        self.touchdown_shift = np.zeros(4)  # foothold shift along the heading off terrain edges [m]
+
+    def update(
+        self, time_s: float, v_heading: np.ndarray, yaw_rate: float, command: np.ndarray,
+        base_pos_w: np.ndarray | None = None, yaw: float = 0.0,
+    ) -> Plan:
+        """v_heading: (3,) measured trunk velocity in the heading frame [m/s]; yaw_rate: measured
+        [rad/s]; command: (3,) vx, vy [m/s], yaw rate [rad/s]; base_pos_w (3,) [m] and yaw [rad]:
+        the trunk's pose, used with ``ground_height`` (ignored without it)."""
+        p, gait = self.params, self.params.gait
+        # the phase from an integer tick count: accumulating f·dt drifts and makes uneven steps
+        phase = round(self.tick * gait.step_frequency_hz * self.dt, 9)
+        if self.ground_height is not None and base_pos_w is not None:
+            travel_h = np.outer(self._time_to_touchdown(phase), [command[0], command[1]])
+            self._perceive(np.asarray(base_pos_w, dtype=float), float(yaw), travel_h)
+        feet, stance = np.empty((8, 3)), np.empty(4, dtype=np.bool_)
+        _plan_tick(
+            phase, gait.phase_offset, gait.step_frequency_hz, gait.duty_factor, gait.stance_duration_s,
+            gait.swing_duration_s, self.dt,
+            np.array([command[0], command[1], 0.0]), float(command[2]), np.asarray(v_heading, dtype=float),
+            float(yaw_rate),
+            self.nominal_h, p.raibert_gain, p.max_step_length, p.step_height, self.touchdown_dz, self.touchdown_shift,
+            self.stance, self.stance_pos_h, self.liftoff_h, self.touchdown_h, feet, stance,
+        )
+        self.stance, self.tick = stance, self.tick + 1
+        q = self.joint_targets(feet)
+        if _roll_compensation(feet, q, stance, self.geo.foot_radius):  # the stance feet roll
+            self.stance_pos_h[stance] = feet[4:][stance]
+            q = self.joint_targets(feet)
+        return Plan(time_s, q[:4].reshape(-1), ((q[4:] - q[:4]) / self.dt).reshape(-1), stance, feet[:4])
+
+    def _time_to_touchdown(self, phase: float) -> np.ndarray:
+        """(4,) time left until each swing leg touches down (0 in stance) [s]."""
+        gait = self.params.gait
+        left = np.empty(4)
+        _swing_time_left(phase, np.asarray(gait.phase_offset, dtype=float), gait.duty_factor, gait.swing_duration_s,
+                         left)
+        return left
+
+    def _perceive(self, base_pos_w: np.ndarray, yaw: float, travel_h: np.ndarray) -> None:
+        """Update h_ref from the ground under the hips, shift the stance and lift-off points by
+        its change, move the (last tick's) raw touch-down points off terrain edges and look up
+        the ground under the chosen footholds. travel_h (4, 2): how far the trunk will have moved
+        (heading frame, at the commanded velocity) when each leg touches down [m], so the probes
+        are where the foot will land in the world, not where its target is now."""
+        raw_touchdown_h = self.touchdown_h.copy()
+        raw_touchdown_h[:, 0] -= self.touchdown_shift
+        raw_touchdown_h[:, :2] += travel_h
+        _perception_points(base_pos_w, yaw, self.nominal_h, raw_touchdown_h, self._probe_xy)
+        lines_xy = self._footholds.probe_points(self._probe_xy[4:], yaw)
+        probed = self.ground_height(np.concatenate([self._probe_xy[:4], lines_xy]))
+        self.touchdown_shift, foothold_heights = self._footholds.choose(probed[4:])
+        heights = np.concatenate([probed[:4], foothold_heights])
+        if self.ground_ref is None:
+            self.ground_ref = float(np.mean(heights[:4]))
+        self.ground_ref = _apply_ground(
+            heights, self.ground_ref, min(1.0, self.dt / GROUND_FILTER_S), self.stance_pos_h, self.liftoff_h,
+            self.touchdown_dz,
+        )
+
+    def joint_targets(self, foot_h: np.ndarray) -> np.ndarray:
+        """(8, 3) foot targets (the four legs now and one tick later), used as trunk-frame targets
+        -> (8, 3) joint angles within the joint limits [rad]."""
+        if self.geo.analytic:
+            q, _ = leg_ik_rows(foot_h - self._hip8, *self._ik8)
+            if self.damped_ik is not None:  # the legs the cond(M) monitor switched
+                self.damped_ik.overwrite(foot_h - self._hip8, q)
+        else:  # legs of another layout: the numeric IK
+            q, _ = leg_ik(foot_h - self._hip8, self.geo)
+        return np.minimum(np.maximum(q, self._q_lower8), self._q_upper8)
+
+
+@njit(cache=True)
+def _plan_tick(
+    phase, phase_offset, frequency, duty, stance_s, swing_s, dt, v_cmd, yaw_rate, v_measured, yaw_measured,
+    nominal, raibert_gain, max_step, step_height, touchdown_dz, touchdown_shift, stance_prev, stance_pos, liftoff,
+    touchdown, feet, stance,
+):
+    """One planner tick on the per-leg state (stance_pos, liftoff, touchdown (4, 3), updated in
+    place): writes stance (4,) and feet (8, 3), the targets now (rows 0-3) and one tick later.
+    touchdown_dz (4,): ground height at each touch-down point relative to the planning plane [m];
+    touchdown_shift (4,): foothold shift along the heading frame's x [m]."""
+    for i in range(4):
+        stance[i] = is_stance(leg_phase(phase, phase_offset[i]), duty)
+        if stance_prev[i] and not stance[i]:
+            liftoff[i] = stance_pos[i]
+        elif stance[i] and not stance_prev[i]:
+            stance_pos[i] = touchdown[i]
+    touchdown[:] = raibert_touchdown(
+        nominal, v_cmd, yaw_rate, v_measured, yaw_measured, stance_s, raibert_gain, max_step
+    )
+    touchdown[:, 0] += touchdown_shift
+    touchdown[:, 2] += touchdown_dz
+    for i in range(4):
+        if stance[i]:  # moving back under the trunk at the commanded velocity
+            feet[i] = stance_pos[i]
+            feet[i + 4] = stance_pos[i] - (v_cmd + yaw_velocity(stance_pos[i], yaw_rate)) * dt
+            stance_pos[i] = feet[i + 4]
+            continue
+        land_vel = -(v_cmd + yaw_velocity(touchdown[i], yaw_rate))  # at rest on the ground on landing
+        for row, ahead in ((i, 0.0), (i + 4, frequency * dt)):
+            progress = swing_progress_of(leg_phase(phase, phase_offset[i]) + ahead, duty)
+            feet[row] = swing_point(liftoff[i], touchdown[i], progress, step_height, land_vel, swing_s)
+
+
+@njit(cache=True)
+def _swing_time_left(phase, phase_offset, duty, swing_s, out):
+    """out (4,): (1 − swing progress)·swing_s for legs in swing, 0 in stance [s]."""
+    for i in range(4):
+        leg = leg_phase(phase, phase_offset[i])
+        out[i] = 0.0 if is_stance(leg, duty) else (1.0 - swing_progress_of(leg, duty)) * swing_s
+
+
+@njit(cache=True)
+def _perception_points(base_pos_w, yaw, nominal, touchdown, out):
+    """World xy (8, 2) [m] of the nominal hips (rows 0-3) and the touch-down points (rows 4-7),
+    both (4, 3) in the heading frame, for a trunk at base_pos_w (3,) [m] with heading yaw [rad]."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    for i in range(4):
+        for row, p in ((i, nominal[i]), (i + 4, touchdown[i])):
+            out[row, 0] = base_pos_w[0] + c * p[0] - s * p[1]
+            out[row, 1] = base_pos_w[1] + s * p[0] + c * p[1]
+
+
+@njit(cache=True)
+def _apply_ground(heights, ground_ref, blend, stance_pos, liftoff, touchdown_dz):
+    """heights (8,): ground under the hips and touch-downs [m]. Moves h_ref by ``blend`` of the
+    way to the hips' mean, shifts stance_pos and liftoff (4, 3) down by that change and writes
+    touchdown_dz (4,) = h(td) − h_ref; returns the new h_ref [m]."""
+    change = blend * (0.25 * (heights[0] + heights[1] + heights[2] + heights[3]) - ground_ref)
+    ground_ref += change
+    for i in range(4):
+        stance_pos[i, 2] -= change
+        liftoff[i, 2] -= change
+        touchdown_dz[i] = heights[i + 4] - ground_ref
+    return ground_ref
+
+
+@njit(cache=True)
+def _roll_compensation(feet, q, stance, radius):
+    """A spherical foot of radius r that rolls without slipping carries its centre along the
+    ground by r·(rotation of the shank): v_x = r·(θ̇_hip + θ̇_knee) for rotation about y and
+    v_y = -r·θ̇_abad about x (trunk level). Shift the stance feet's next-tick targets (rows 4-7)
+    by that much so the trunk moves at the commanded velocity, not faster. q: (8, 3) joint
+    angles of the uncorrected targets. Returns whether any foot was shifted."""
+    shifted = False
+    for i in range(4):
+        if stance[i]:
+            feet[i + 4, 0] += radius * ((q[i + 4, 1] + q[i + 4, 2]) - (q[i, 1] + q[i, 2]))
+            feet[i + 4, 1] -= radius * (q[i + 4, 0] - q[i, 0])
+            shifted = True
+    return shifted
+
+
+def nominal_footholds(params: PlannerParams, geo: LegGeometry) -> np.ndarray:
+    """(4, 3) nominal foot centres in the heading frame: under the hips, ``abad_offset +
+    stance_width`` outwards, foot centre a foot radius above the ground [m]."""
+    lateral = geo.side * (geo.abad_offset + params.stance_width)
+    feet = geo.hip_pos_b + np.stack([np.zeros(4), lateral, np.zeros(4)], axis=1)
+    feet[:, 2] = -(params.body_height - geo.foot_radius)
+    return feet
