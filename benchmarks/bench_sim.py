@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 
 from legsim.core.config.io import build_config
-from legsim.sim.rig import assemble, standing_pose
+from legsim.sim.rig import assemble
 from legsim.sim.loop import run
 
 
@@ -30,7 +30,7 @@ def bare_mujoco_rtf(duration_s: float) -> float:
     """Real-time factor of mj_step on the same compiled model, same timestep, zero control."""
     rig = assemble(build_config({}))
     model, data = rig.plant.model, mujoco.MjData(rig.plant.model)
-    data.qpos[:] = standing_pose(rig)[0]
+    data.qpos[:] = rig.qpos0
     steps = round(duration_s / model.opt.timestep)
     start = time.perf_counter()
     for _ in range(steps):

@@ -160,14 +160,14 @@ def test_tuned_fopid_reaches_the_phase_margin_with_a_flat_phase(tuned, default_c
 
     cfg = load_config("default", tuned["tuning"]["set"], None, None)[1]
     model = assemble(cfg).joint_model
-    loop = build_joint_loop(cfg, model.inertia, make_controller(cfg, model, "fopid"), joint_index("hip"))
+    loop = build_joint_loop(cfg, model, make_controller(cfg, model, "fopid"), joint_index("hip"))
     margins = loop_margins(loop.response, frequency_grid(cfg.sim.control_dt))
     w_c = 2 * np.pi * tuned["tuning"]["target_crossover_hz"]
     assert margins.phase_margin_deg == pytest.approx(65.0, abs=1e-6)
     assert margins.crossover_rad_s == pytest.approx(w_c, rel=1e-6)
     ends = loop.response(w_c * np.array([0.99, 1.01]))
     slope_rad = np.angle(ends[1] / ends[0]) / (math.log(1.01) - math.log(0.99))
-    untuned = build_joint_loop(default_cfg, model.inertia, make_controller(default_cfg, model, "fopid"), loop.joint)
+    untuned = build_joint_loop(default_cfg, model, make_controller(default_cfg, model, "fopid"), loop.joint)
     ends = untuned.response(w_c * np.array([0.99, 1.01]))
     untuned_slope_rad = np.angle(ends[1] / ends[0]) / (math.log(1.01) - math.log(0.99))
     print(f"phase slope at w_c: tuned {slope_rad:.2e} rad, configured FOPID {untuned_slope_rad:.2e} rad")

@@ -26,8 +26,12 @@ def test_support_margin_distances():
     assert np.isclose(support_margin(SQUARE, 0.9, 0.5), 0.1)
     assert np.isclose(support_margin(SQUARE, 2.0, 0.5), -1.0)
     assert np.isclose(support_margin(SQUARE, 2.0, 2.0), -np.sqrt(2.0))
-    assert support_margin(SQUARE[:2], 0.5, 0.0) == -np.inf
-    assert support_margin(np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]), 0.5, 0.0) == -np.inf
+    # supports without area have no inside: minus the distance to the segment (a trot's diagonal)
+    assert support_margin(SQUARE[:2], 0.5, 0.0) == 0.0
+    assert np.isclose(support_margin(SQUARE[:2], 0.5, 0.3), -0.3)
+    assert np.isclose(support_margin(np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]), 3.0, 0.0), -1.0)
+    assert np.isclose(support_margin(SQUARE[:1], 3.0, 4.0), -5.0)
+    assert support_margin(SQUARE[:0], 0.5, 0.5) == -np.inf
     assert support_margin(SQUARE, np.nan, 0.5) == -np.inf
 
 

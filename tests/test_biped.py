@@ -33,11 +33,11 @@ def test_model_matches_the_task_kinematics_and_mass():
     d.qpos[plant.qpos_idx] = q
     mujoco.mj_forward(m, d)
     for leg in range(2):
-        sole, rot = leg_fk(q[6 * leg:6 * leg + 6], rig.desc.legs, leg)
-        ankle = sole + rot @ [0.0, 0.0, rig.desc.legs.ankle_height]
-        expected = ankle + rig.desc.sole_corners() @ rot.T + [0.0, 0.0, 1.0]
+        sole, rot = leg_fk(q[6 * leg:6 * leg + 6], rig.robot.description.legs, leg)
+        ankle = sole + rot @ [0.0, 0.0, rig.robot.description.legs.ankle_height]
+        expected = ankle + rig.robot.description.sole_corners() @ rot.T + [0.0, 0.0, 1.0]
         np.testing.assert_allclose(d.site_xpos[plant.site_ids[4 * leg:4 * leg + 4]], expected, atol=1e-12)
-    assert np.isclose(rig.desc.total_mass, 5.0)
+    assert np.isclose(rig.robot.description.total_mass, 5.0)
     assert np.isclose(m.body_subtreemass[m.body("trunk").id], 5.0)
 
 

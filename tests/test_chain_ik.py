@@ -10,7 +10,8 @@ import pytest
 from legsim.app.scenarios import load_config
 from legsim.core.layout import N_LEGS
 from legsim.physics.model.import_file import zero_pose
-from legsim.sim.rig import assemble, make_planner
+from legsim.sim.rig import assemble
+from legsim.sim.robots.quadruped import trot_planner
 from legsim.sim.robots.registry import import_robot
 from legsim.task.chain_ik import LegChain, chain_fk, chain_ik
 from legsim.task.quadruped.kinematics import leg_fk, leg_ik
@@ -30,7 +31,7 @@ def default_robot():
     _, cfg = load_config("default", [], None, None)
     rig = assemble(cfg)
     pose = zero_pose(rig.plant.model)
-    return rig.desc.legs, chains(pose.anchor_b, pose.axis_b, pose.foot_b, rig.desc.legs)
+    return rig.robot.description.legs, chains(pose.anchor_b, pose.axis_b, pose.foot_b, rig.robot.description.legs)
 
 
 def test_chain_fk_matches_analytic_fk(default_robot):
@@ -85,7 +86,7 @@ def test_numeric_ik_on_the_a1_converges_in_20_steps_during_a_trot():
     desc = import_robot(str(A1), cfg.robot_file).desc
     geo = desc.legs
     legs = chains(desc.anchor_b, desc.axis_b, desc.foot_b, geo)
-    planner = make_planner(cfg, desc)
+    planner = trot_planner(cfg, desc)
     dt = cfg.sim.planner_dt
     q_last, _ = leg_ik(planner.nominal_h - geo.hip_pos_b, geo)
     worst, ticks = 0, round(4.0 / dt)

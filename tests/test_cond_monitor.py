@@ -12,7 +12,7 @@ import pytest
 
 from legsim.app.scenarios import load_config
 from legsim.core.layout import LEGS
-from legsim.sim.rig import assemble, standing_pose
+from legsim.sim.rig import assemble
 from legsim.sim.loop import run
 from legsim.task.chain_ik import chain_fk
 from legsim.task.quadruped.cond_monitor import CondMonitor
@@ -65,7 +65,7 @@ def test_the_leg_block_grows_ill_conditioned_as_the_knee_straightens(sets, low, 
     (6e-5 kg·m² × 9² = 0.0049 kg·m²) bounds λ_min, so seed 003's 100 is out of reach: without it,
     9.7 -> 33. (The seed's rise from 18 to 218 came with hip flexion; here the hip changes little.)"""
     rig = assemble(load_config("default", sets, None, None)[1])
-    qpos, _ = standing_pose(rig)
+    qpos = rig.qpos0
     conds = [leg_block_cond(rig, qpos, knee) for knee in (-2.4, -1.8, -1.2, -0.6, -0.2, -0.02)]
     print(f"cond(M_leg) along the knee, {sets}: {np.round(conds, 2)}")
     assert np.all(np.diff(conds) > 0.0)

@@ -8,7 +8,7 @@ import pytest
 from legsim.core.config import Config
 from legsim.core.config.io import build_config
 from legsim.core.errors import SimulationDiverged
-from legsim.sim.rig import assemble, standing_pose
+from legsim.sim.rig import assemble
 from legsim.sim.loop import run
 
 # Explicit joint damping is stable only while kd·dt/I_eff < 2: kd = 50 N·m·s/rad at dt = 5 ms on
@@ -58,7 +58,7 @@ def test_a_bad_state_is_not_silently_reset(bad):
     """MuJoCo's auto-reset is off: a NaN or huge joint velocity stops the plant at its next step,
     naming the joint, instead of restarting from the initial pose."""
     rig = assemble(Config())
-    qpos, _ = standing_pose(rig)
+    qpos = rig.qpos0
     rig.plant.set_state(qpos)
     for _ in range(5):
         rig.plant.step(np.zeros(12))

@@ -14,7 +14,7 @@ import pytest
 
 from legsim.control.feedforward import GRAVITY, gravity_feedforward
 from legsim.core.config import Config
-from legsim.sim.rig import assemble, standing_pose
+from legsim.sim.rig import assemble
 
 STANCE_SETS = [
     (True, True, True, True),
@@ -70,7 +70,7 @@ def standing():
     """The default quadruped at its standing pose, at rest, after begin_step (bias = G)."""
     rig = assemble(Config())
     plant = rig.plant
-    qpos, _ = standing_pose(rig)
+    qpos = rig.qpos0
     plant.set_state(qpos)
     plant.begin_step()
     state = plant.observe()
@@ -80,7 +80,7 @@ def standing():
         "bias": state.bias.copy(),
         "jac": state.foot_jac_w.copy(),
         "points": plant.point_w.copy(),
-        "mass": rig.desc.total_mass,
+        "mass": rig.robot.description.total_mass,
     }
 
 

@@ -123,4 +123,4 @@ def test_contact_step_delassus_is_the_damped_one():
     solve_contacts(plant.depth.copy(), v_now, v_free, W, mode, offset, slip, layer.param_array, plant.dt, expected)
     plant._solve_contact()
     np.testing.assert_allclose(plant.contact_force_l, expected, rtol=1e-9, atol=1e-9)
-    assert expected[:, 2].sum() == pytest.approx(rig.desc.total_mass * 9.81, rel=0.05)
+    assert expected[:, 2].sum() == pytest.approx(rig.robot.description.total_mass * 9.81, rel=0.05)

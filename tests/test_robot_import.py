@@ -22,7 +22,7 @@ from legsim.physics.model.file_check import read_robot_file
 from legsim.physics.model.import_file import balanced_moments
 from legsim.physics.render.poses import PoseProbe
 from legsim.robots.imported.leg_mapping import leg_of
-from legsim.sim.rig import assemble, standing_pose
+from legsim.sim.rig import assemble
 from legsim.sim.robots.registry import import_robot
 
 A1 = Path(pybullet_data.getDataPath()) / "a1" / "a1.urdf"
@@ -84,7 +84,7 @@ def test_default_robot_check_model_reports_cond_and_margin(capsys):
     rig = assemble(cfg)
     plant = rig.plant
     # and so does the grid's first corner (abad -0.4, hip -0.6, knee -2.4 rad, inside the ranges)
-    qpos, _ = standing_pose(rig)
+    qpos = rig.qpos0
     for posture in ([0.0, 0.4, -1.5], [-0.4, -0.6, -2.4]):
         qpos[plant.qpos_idx] = np.tile(posture, 4)
         plant.set_state(qpos)
@@ -288,7 +288,7 @@ def test_replay_and_video_draw_the_imported_robot_itself():
     rig = assemble(cfg)
     _, _, model = robot_model(cfg)
     assert (model.nbody, model.ngeom, model.njnt) == (rig.plant.model.nbody, rig.plant.model.ngeom, rig.plant.model.njnt)
-    qpos, _ = standing_pose(rig)
+    qpos = rig.qpos0
     probe = PoseProbe(model)
     probe.at(np.concatenate([qpos[:7], qpos[rig.plant.qpos_idx]]))
     data = mujoco.MjData(rig.plant.model)

@@ -1,6 +1,6 @@
 """Acceptance 2 (issue 2): the default quadruped stands on its four feet.
 
-From ``standing_pose`` (level trunk, feet on the ground at the predicted static penetration), the
+From the standing pose ``rig.qpos0`` (level trunk, feet on the ground at the predicted static penetration), the
 joint PID holds the initial joint angles with the gravity feed-forward of all four feet in stance,
 for 1 s at the default 1 ms physics step. At rest the trunk does not accelerate, so Newton gives
 
@@ -22,7 +22,7 @@ from legsim.control.base import JointFeedback, JointReference
 from legsim.control.feedforward import GRAVITY, gravity_feedforward
 from legsim.core.config import Config
 from legsim.core.layout import LEGS
-from legsim.sim.rig import assemble, standing_pose
+from legsim.sim.rig import assemble
 
 DURATION_S = 1.0
 WINDOW_S = 0.2  # the last 0.2 s count as settled
@@ -33,7 +33,7 @@ def standing():
     cfg = Config()
     rig = assemble(cfg)
     plant = rig.plant
-    qpos, _ = standing_pose(rig)
+    qpos = rig.qpos0
     plant.set_state(qpos)
     controller = rig.controller
     controller.reset()
@@ -44,12 +44,12 @@ def standing():
     stance = np.ones(4, dtype=bool)
     n_steps = round(DURATION_S / cfg.sim.physics_dt)
     foot_sites = [plant.model.site(f"{leg}_foot").id for leg in LEGS]
-    radius = rig.desc.legs.foot_radius
+    radius = rig.robot.description.legs.foot_radius
     force_z, depth, geo_depth, trunk_z, ncon = [], [], [], [], []
     for _ in range(n_steps):
         plant.begin_step()
         state = plant.observe()
-        ff = gravity_feedforward(state.bias, state.foot_jac_w, stance, rig.desc.total_mass, plant.dof_idx)
+        ff = gravity_feedforward(state.bias, state.foot_jac_w, stance, rig.robot.description.total_mass, plant.dof_idx)
         fb.qd[:] = (state.q - fb.q) / cfg.sim.physics_dt  # the loop's backward difference
         fb.q[:] = state.q
         plant.finish_step(controller.step(ref, fb, ff))
@@ -62,7 +62,7 @@ def standing():
     window = round(WINDOW_S / cfg.sim.physics_dt)
     return {
         "cfg": cfg,
-        "mass": rig.desc.total_mass,
+        "mass": rig.robot.description.total_mass,
         "force_z": np.array(force_z)[-window:],
         "depth": np.array(depth)[-window:],
         "geo_depth": np.array(geo_depth)[-window:],

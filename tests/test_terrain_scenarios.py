@@ -20,7 +20,7 @@ import pytest
 from legsim.app.scenarios import load_config
 from legsim.control.base import JointFeedback, JointReference
 from legsim.control.feedforward import GRAVITY, gravity_feedforward
-from legsim.sim.rig import assemble, standing_pose
+from legsim.sim.rig import assemble
 from legsim.sim.loop import run
 
 MIN_TRAVEL_M = 1.8  # of ≈ 2.7 m commanded (0.5 s calibration at rest, 1 s ramp)
@@ -73,7 +73,7 @@ def test_stands_on_soft_ground_at_m_g_over_4k():
     _, cfg = load_config("soft", [], None, None)
     rig = assemble(cfg)
     plant, controller = rig.plant, rig.controller
-    qpos, _ = standing_pose(rig)
+    qpos = rig.qpos0
     plant.set_state(qpos)
     controller.reset()
     hold = qpos[plant.qpos_idx].copy()
@@ -84,10 +84,10 @@ def test_stands_on_soft_ground_at_m_g_over_4k():
     for _ in range(1000):
         plant.begin_step()
         state = plant.observe()
-        ff = gravity_feedforward(state.bias, state.foot_jac_w, stance, rig.desc.total_mass, plant.dof_idx)
+        ff = gravity_feedforward(state.bias, state.foot_jac_w, stance, rig.robot.description.total_mass, plant.dof_idx)
         fb.qd[:] = (state.q - fb.q) / cfg.sim.physics_dt
         fb.q[:] = state.q
         plant.finish_step(controller.step(ref, fb, ff))
         depth.append(plant.depth.copy())
-    expected = rig.desc.total_mass * GRAVITY / (4 * cfg.contact.stiffness)
+    expected = rig.robot.description.total_mass * GRAVITY / (4 * cfg.contact.stiffness)
     assert np.mean(depth[-200:]) == pytest.approx(expected, rel=0.10)

@@ -33,7 +33,7 @@ from scipy.optimize import brentq
 from legsim.analysis.joint_loop import JointLoop
 from legsim.core.config import Config
 from legsim.core.errors import LegsimInputError
-from legsim.core.layout import JOINT_KINDS, per_joint_kind
+from legsim.core.layout import QUADRUPED, RobotLayout
 from legsim.sim.controllers import JointModel, make_controller
 
 MU_GRID = np.linspace(0.02, 1.48, 74)  # derivative orders scanned for sign changes of the phase slope
@@ -87,7 +87,7 @@ def tune_fopid(cfg: Config, model: JointModel, loop: JointLoop, pm_deg: float, c
     mu = min(roots, key=lambda r: abs(r - cfg.control.fopid.mu)) if roots else feasible[int(np.argmin(np.abs(slopes)))]
     kp, kd = tuner.gains(mu)
     tuned = tuner.config(mu)
-    ki = float(per_joint_kind(tuned.control.fopid.ki)[loop.joint])
+    ki = float(model.per_kind(tuned.control.fopid.ki, "control.fopid.ki")[loop.joint])
     return FopidTuning(kp, kd, float(mu), tuned.control.fopid.lam, ki, crossover_rad_s, pm_deg, tuner.slope(mu),
                        bool(roots), tuned)
 
@@ -102,15 +102,15 @@ class _Tuner:
 
     def gains(self, mu: float) -> tuple[float, float]:
         """kp, kd with |L(ω_c)| = 1 and ∠L(ω_c) = PM − 180° for derivative order mu."""
-        base = self._c(with_fopid(self.cfg, self.loop.joint, 0.0, 0.0, mu), self.omega)[0]  # ki·I
-        d = self._c(with_fopid(self.cfg, self.loop.joint, 0.0, 1.0, mu), self.omega)[0] - base
+        base = self._c(with_fopid(self.cfg, self.loop.joint, 0.0, 0.0, mu, self.model.layout), self.omega)[0]  # ki·I
+        d = self._c(with_fopid(self.cfg, self.loop.joint, 0.0, 1.0, mu, self.model.layout), self.omega)[0] - base
         wanted = np.exp(1j * np.deg2rad(self.pm_deg - 180.0)) / self.plant - base
         kd = wanted.imag / d.imag
         return float(wanted.real - kd * d.real), float(kd)
 
     def config(self, mu: float) -> Config:
         """The config with the kp, kd of :meth:`gains` and mu."""
-        return with_fopid(self.cfg, self.loop.joint, *self.gains(mu), mu)
+        return with_fopid(self.cfg, self.loop.joint, *self.gains(mu), mu, self.model.layout)
 
     def slope(self, mu: float) -> float:
         """d∠L/d ln ω at ω_c [rad] of the loop tuned for mu (central difference of the phase)."""
@@ -133,16 +133,18 @@ def integer_order_pid(cfg: Config, model: JointModel, loop: JointLoop, pm_deg: f
     return tuner.config(1.0), kp, kd
 
 
-def with_fopid(cfg: Config, joint: int, kp: float, kd: float, mu: float) -> Config:
-    """cfg with control.fopid's kp, kd of joint's kind and its mu replaced."""
+def with_fopid(cfg: Config, joint: int, kp: float, kd: float, mu: float, layout: RobotLayout = QUADRUPED) -> Config:
+    """cfg with control.fopid's kp, kd of joint's kind (in the robot's layout) and its mu replaced."""
     f = cfg.control.fopid
-    return _with_section(cfg, "fopid", kp=_set_kind(f.kp, joint, kp), kd=_set_kind(f.kd, joint, kd), mu=float(mu))
+    return _with_section(cfg, "fopid", kp=_set_kind(f.kp, joint, kp, layout), kd=_set_kind(f.kd, joint, kd, layout),
+                         mu=float(mu))
 
 
-def _set_kind(value, joint: int, new: float) -> tuple[float, float, float]:
-    """A per-kind config value (scalar or (abad, hip, knee)) with joint's kind set to new."""
-    values = [float(v) for v in per_joint_kind(value)[: len(JOINT_KINDS)]]
-    values[joint % len(JOINT_KINDS)] = float(new)
+def _set_kind(value, joint: int, new: float, layout: RobotLayout) -> tuple[float, ...]:
+    """A per-kind config value (scalar or one per joint kind) with joint's kind set to new."""
+    n_kinds = len(layout.joint_kinds)
+    values = [float(v) for v in layout.per_kind(value)[:n_kinds]]
+    values[joint % n_kinds] = float(new)
     return tuple(values)
 
 

@@ -19,14 +19,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from legsim.analysis.biped_joint import biped_joint_index, biped_joint_setup
 from legsim.analysis.fopid_tuning import integer_order_pid, tune_fopid
 from legsim.analysis.joint_loop import JointLoop, build_joint_loop, joint_index
 from legsim.analysis.margins import Margins, frequency_grid, loop_margins
 from legsim.analysis.step_response import DEFAULT_HORIZON_S, StepResponse, simulate_step
 from legsim.core.config import Config
 from legsim.core.errors import LegsimInputError
-from legsim.core.layout import JOINT_NAMES
+from legsim.core.layout import layout_of
 from legsim.sim.rig import assemble
 from legsim.sim.controllers import (
     BUILDERS,
@@ -83,17 +82,14 @@ def joint_analysis(
     tune the FOPID for this phase margin at crossover_hz [Hz] (default: the configured PID's
     crossover on the same joint) and compare it with the PID of the same bandwidth. Bad input is
     a LegsimInputError, raised before anything is built."""
-    biped = cfg.robot.source == "builtin:biped"
-    joint = biped_joint_index(joint_kind) if biped else joint_index(joint_kind)
+    joint = joint_index(joint_kind, layout_of(cfg.robot.source))
     _check_inputs(cfg, controller_kind, tune_pm, step_rad, delay_steps, crossover_hz)
-    if biped:  # the biped's joints, held in the air (torso fixed: M's diagonal), and its motors
-        cfg, model, joint_names = biped_joint_setup(cfg)
-    else:
-        model, joint_names = assemble(cfg).joint_model, JOINT_NAMES
+    model = assemble(cfg).joint_model  # the joints held in the air (trunk fixed: M's diagonal), the robot's motors
+    joint_names = model.joint_names
     omega = frequency_grid(cfg.sim.control_dt)
 
     def loop_of(case_cfg: Config, kind: str) -> JointLoop:
-        return build_joint_loop(case_cfg, model.inertia, _linear_controller(case_cfg, model, kind), joint, delay_steps)
+        return build_joint_loop(case_cfg, model, _linear_controller(case_cfg, model, kind), joint, delay_steps)
 
     def case(label: str, case_cfg: Config, kind: str) -> LoopCase:
         loop = loop_of(case_cfg, kind)
@@ -101,7 +97,7 @@ def joint_analysis(
 
     header = {
         "controller": controller_kind, "joint": joint_names[joint], "inertia_kgm2": float(model.inertia[joint]),
-        "motor_tau_e_s": cfg.motor.inductance / cfg.motor.resistance, "driver_lag_s": driver_lag_s(cfg),
+        "motor_tau_e_s": model.electrical_lag_s, "driver_lag_s": driver_lag_s(cfg),
         "delay_steps": delay_steps, "delay_compensation": cfg.control.delay_compensation,
         "compensated_delay_s": compensated_delay_s(cfg) if cfg.control.delay_compensation != "none" else None,
         "control_dt_s": cfg.sim.control_dt, "step_rad": step_rad, "horizon_s": DEFAULT_HORIZON_S,
@@ -131,7 +127,7 @@ def _scaled_case(case_cfg: Config, model: JointModel, joint: int, delay_steps: i
                  omega: np.ndarray, step_rad: float) -> dict:
     """Margins and step metrics of the FOPID-class controller of case_cfg on the joint inertia × scale."""
     controller = _linear_controller(case_cfg, model, "fopid")
-    loop = build_joint_loop(case_cfg, model.inertia * scale, controller, joint, delay_steps)
+    loop = build_joint_loop(case_cfg, model, controller, joint, delay_steps, inertia_scale=scale)
     return loop_margins(loop.response, omega).as_dict() | simulate_step(loop, step_rad).metrics()
 
 

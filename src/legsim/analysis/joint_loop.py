@@ -30,8 +30,10 @@ import numpy as np
 from legsim.control.base import JointController
 from legsim.core.config import Config
 from legsim.core.errors import LegsimInputError
-from legsim.core.layout import JOINT_KINDS, JOINT_NAMES, LEGS
-from legsim.sim.controllers import driver_lag_s
+from legsim.core.layout import QUADRUPED, RobotLayout
+from legsim.sim.controllers import JointModel, driver_lag_s
+
+KIND_ALIASES = {"hip": "hip_pitch", "ankle": "ankle_pitch"}  # the biped's pitch joints by the quadruped's words
 
 
 def joint_plant(
@@ -50,15 +52,19 @@ def joint_plant(
     return discrete
 
 
-def joint_index(joint: str) -> int:
-    """Index (0..11) of a joint named like ``FL_hip``, or of the front-left joint of a kind
-    (``abad``, ``hip``, ``knee``). Anything else is a LegsimInputError listing the choices."""
-    name = f"{LEGS[0]}_{joint}" if joint in JOINT_KINDS else joint
-    if name not in JOINT_NAMES:
+def joint_index(joint: str, layout: RobotLayout = QUADRUPED) -> int:
+    """Index of a joint of the robot's layout named like ``FL_hip`` (``R_knee``), or of the first
+    leg's joint of a kind (``abad``, ``hip``, ``knee``; the biped's ``hip_roll``, ... and ``hip`` =
+    hip_pitch, ``ankle`` = ankle_pitch). Anything else is a LegsimInputError listing the choices."""
+    kinds = layout.joint_kinds
+    kind = joint if joint in kinds else KIND_ALIASES.get(joint, joint)
+    name = f"{layout.legs[0]}_{kind}" if kind in kinds else joint
+    if name not in layout.joint_names:
+        example = ", ".join(layout.joint_names[i] for i in (1, len(layout.joint_names) - 1))
         raise LegsimInputError(
-            f"unknown joint {joint!r}: give a kind ({', '.join(JOINT_KINDS)}) or a joint name such as FL_hip, RR_knee"
+            f"unknown joint {joint!r}: give a kind ({', '.join(kinds)}) or a joint name such as {example}"
         )
-    return JOINT_NAMES.index(name)
+    return layout.joint_names.index(name)
 
 
 @dataclass(frozen=True)
@@ -101,12 +107,12 @@ class JointLoop:
 
 
 def build_joint_loop(
-    cfg: Config, inertia_kgm2: np.ndarray, controller: JointController, joint: int,
-    delay_steps: int = 0, damping_nms_rad: float = 0.0,
+    cfg: Config, model: JointModel, controller: JointController, joint: int,
+    delay_steps: int = 0, damping_nms_rad: float = 0.0, inertia_scale: float = 1.0,
 ) -> JointLoop:
-    """The loop of ``controller`` around one plant per joint with inertias (n,) [kg·m²], the motor's
-    τ_e = motor.inductance / motor.resistance, the driver's lag and the control period sim.control_dt."""
-    tau_e_s, tau_d_s = cfg.motor.inductance / cfg.motor.resistance, driver_lag_s(cfg)
-    dt_s = cfg.sim.control_dt
-    plants = tuple(joint_plant(j, tau_e_s, dt_s, damping_nms_rad, delay_steps, tau_d_s) for j in inertia_kgm2)
-    return JointLoop(controller, np.asarray(inertia_kgm2, dtype=float), plants, joint, dt_s)
+    """The loop of ``controller`` around one plant per joint with the model's inertias (n,) [kg·m²]
+    (times inertia_scale), its motor's τ_e = L/R, the driver's lag and the control period
+    sim.control_dt."""
+    inertia, tau_d_s, dt_s = model.inertia * inertia_scale, driver_lag_s(cfg), cfg.sim.control_dt
+    plants = tuple(joint_plant(j, model.electrical_lag_s, dt_s, damping_nms_rad, delay_steps, tau_d_s) for j in inertia)
+    return JointLoop(controller, inertia, plants, joint, dt_s)

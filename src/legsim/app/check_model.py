@@ -27,7 +27,7 @@ from legsim.control.feedforward import gravity_feedforward
 from legsim.core.config import Config
 from legsim.core.layout import JOINT_NAMES, LEGS
 from legsim.physics.model.import_file import zero_pose
-from legsim.sim.rig import assemble, motor_params, standing_pose
+from legsim.sim.rig import assemble
 from legsim.task.quadruped.posture import ALL_STANCE
 
 GRID_POINTS = 3  # per joint kind: 27 postures
@@ -46,11 +46,11 @@ class CheckResult:
 def check_model(cfg: Config) -> CheckResult:
     """Build ``cfg``'s robot and check it (module docstring)."""
     rig = assemble(cfg)
-    plant, desc = rig.plant, rig.desc
+    plant, desc = rig.plant, rig.robot.description
     pose = zero_pose(plant.model)
-    motor = motor_params(cfg)
+    motor = rig.robot.motor(cfg)
     stall_nm = min(motor.peak_torque, motor.kt * motor.gear_ratio * motor.supply_voltage / motor.resistance)
-    qpos, feet_h = standing_pose(rig)
+    qpos = rig.qpos0
     standing = _standing_torque(plant, qpos, desc.total_mass)
     margin = stall_nm / max(float(np.abs(standing).max()), 1e-12)
     mass_matrix = _mass_matrix_grid(plant, qpos, desc.legs)

@@ -1,8 +1,17 @@
-"""Kinematic geometry of the biped's legs, shared by the builder (robots/) and the task layer."""
+"""Kinematic geometry of the biped's legs, shared by the builder (robots/) and the task layer.
+
+Per leg (core/layout.py's BIPED: L, R): hip yaw (z), hip roll (x), hip pitch (y), knee pitch (y),
+ankle pitch (y), ankle roll (x); per-leg arrays have shape (2, 6). Each sole carries four contact
+points at its corners (front-left, front-right, rear-left, rear-right).
+"""
 
 from dataclasses import dataclass
 
 import numpy as np
+
+BIPED_JOINT_AXES = {"hip_yaw": 2, "hip_roll": 0, "hip_pitch": 1, "knee": 1, "ankle_pitch": 1, "ankle_roll": 0}
+CORNERS = ("FL", "FR", "RL", "RR")
+BIPED_SIDE = np.array([1.0, -1.0])  # +1 left (+y), -1 right
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,16 @@ def quat_to_rpy(quat: np.ndarray) -> np.ndarray:
     return np.array([roll, pitch, yaw])
 
 
+def quat_to_rot(quat: np.ndarray) -> np.ndarray:
+    """(4,) unit quaternion (w, x, y, z) -> (3, 3) rotation matrix R (world <- body)."""
+    w, x, y, z = quat.tolist()
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])
+
+
 def body_z_axis(quat: np.ndarray) -> np.ndarray:
     """(4,) (w, x, y, z) -> (3,) the body's z axis in the world frame (third column of R)."""
     w, x, y, z = quat.tolist()

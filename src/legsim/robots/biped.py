@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from legsim.core.biped_geometry import BipedLegGeometry
-from legsim.core.biped_layout import BIPED_SIDE
+from legsim.core.biped_geometry import BIPED_SIDE
 from legsim.core.config.biped import BipedConfig
 from legsim.robots.inertia import box_inertia, cylinder_inertia
 from legsim.robots.quadruped import LinkMass

@@ -19,7 +19,7 @@ from legsim.control.schedule import GainSchedule
 from legsim.control.smc import JointSmc, SmcGains, TaskSmc, TaskSmcGains
 from legsim.control.supervisor import HybridController, SafetyMonitor
 from legsim.core.config import Config
-from legsim.core.layout import per_joint_kind
+from legsim.core.layout import RobotLayout
 from legsim.realism.buses.channel import mean_age_s
 
 
@@ -27,8 +27,9 @@ from legsim.realism.buses.channel import mean_age_s
 class JointModel:
     """What the controllers may know of the robot: nominal joint inertias (12,) [kg·m²] (diagonal
     of M at the standing pose, rotor inertia included), joint ranges (12,) [rad], torque limit
-    (12,) [N·m], no-load joint speed [rad/s], step frequency of the gait [Hz], and the joints'
-    names (12,) (the safety monitor's events name them)."""
+    (12,) [N·m], no-load joint speed [rad/s], step frequency of the gait [Hz], the joints' names
+    (12,) (the safety monitor's events name them), the robot's layout (per-kind values spread
+    with its joint kinds) and its motors' electrical lag τ_e = L/R [s]."""
 
     inertia: np.ndarray
     q_lower: np.ndarray
@@ -37,6 +38,12 @@ class JointModel:
     no_load_speed: float
     step_frequency_hz: float
     joint_names: tuple[str, ...]
+    layout: RobotLayout
+    electrical_lag_s: float
+
+    def per_kind(self, values, key: str) -> np.ndarray:
+        """A scalar or one value per joint kind of the robot -> (n_joints,) (core/layout.py)."""
+        return self.layout.per_kind(values, key)
 
 
 def make_controller(cfg: Config, model: JointModel, kind: str | None = None) -> JointController:
@@ -105,7 +112,7 @@ def bus_mean_delay_s(cfg: Config) -> float:
 def make_pid(cfg: Config, model: JointModel) -> JointPid:
     p = cfg.control.pid
     gains = PidGains(
-        kp=per_joint_kind(p.kp), ki=per_joint_kind(p.ki), kd=per_joint_kind(p.kd),
+        kp=model.per_kind(p.kp, "control.pid.kp"), ki=model.per_kind(p.ki, "control.pid.ki"), kd=model.per_kind(p.kd, "control.pid.kd"),
         integral_limit=p.integral_limit, anti_windup=p.anti_windup, back_calculation_gain=p.back_calculation_gain,
         integral_separation_rad=p.integral_separation_rad, derivative_on=p.derivative_on,
         derivative_filter_hz=_pid_filter_hz(p.derivative_filter_hz, cfg.sim.control_dt),
@@ -137,7 +144,7 @@ def make_schedule(cfg: Config) -> GainSchedule | None:
 def make_smc(cfg: Config, model: JointModel) -> JointSmc:
     s = cfg.control.smc
     gains = SmcGains(
-        lam=per_joint_kind(s.lam), k1=per_joint_kind(s.k1), k2=per_joint_kind(s.k2), boundary_layer=s.boundary_layer,
+        lam=model.per_kind(s.lam, "control.smc.lam"), k1=model.per_kind(s.k1, "control.smc.k1"), k2=model.per_kind(s.k2, "control.smc.k2"), boundary_layer=s.boundary_layer,
         switching_rate_limit=s.switching_rate_limit, adaptive=s.adaptive, gamma=s.gamma, k2_min=s.k2_min,
         k2_max=s.k2_max,
     )
@@ -155,8 +162,8 @@ def make_task_smc(cfg: Config, model: JointModel) -> TaskSmc:
 def make_adrc(cfg: Config, model: JointModel) -> Ladrc:
     a = cfg.control.adrc
     return Ladrc(
-        bandwidth_rad_s=2 * np.pi * per_joint_kind(a.bandwidth_hz),
-        observer_bandwidth_rad_s=2 * np.pi * per_joint_kind(a.observer_bandwidth_hz),
+        bandwidth_rad_s=2 * np.pi * model.per_kind(a.bandwidth_hz, "control.adrc.bandwidth_hz"),
+        observer_bandwidth_rad_s=2 * np.pi * model.per_kind(a.observer_bandwidth_hz, "control.adrc.observer_bandwidth_hz"),
         b0=a.b0_scale / model.inertia,
         torque_limit=model.torque_limit,
         dt=cfg.sim.control_dt,
@@ -181,7 +188,7 @@ def bus_delay_steps(cfg: Config) -> int:
 def make_fopid(cfg: Config, model: JointModel) -> FractionalPid:
     f = cfg.control.fopid
     gains = FopidGains(
-        kp=per_joint_kind(f.kp), ki=per_joint_kind(f.ki), kd=per_joint_kind(f.kd), lam=f.lam, mu=f.mu,
+        kp=model.per_kind(f.kp, "control.fopid.kp"), ki=model.per_kind(f.ki, "control.fopid.ki"), kd=model.per_kind(f.kd, "control.fopid.kd"), lam=f.lam, mu=f.mu,
         method=f.method, memory=f.memory, oustaloup_order=f.oustaloup_order,
         oustaloup_band_rad_s=tuple(f.oustaloup_band_rad_s), derivative_filter_hz=f.derivative_filter_hz or None,
         integral_limit=f.integral_limit, anti_windup=f.anti_windup, back_calculation_gain=f.back_calculation_gain,

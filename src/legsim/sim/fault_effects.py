@@ -15,39 +15,34 @@ schedule). Every effect is undone when a fault with a duration ends.
 
 import numpy as np
 
-from legsim.core.layout import JOINT_NAMES
+
+def fault_joints(spec, layout) -> np.ndarray:
+    """(n_joints,) bool: the joints a fault's leg or joint names, in the robot's layout."""
+    return layout.joints_of(spec.leg, spec.joint)
 
 
-def fault_joints(spec) -> np.ndarray:
-    """(12,) bool: the joints a fault's leg or joint names."""
-    if spec.joint is not None:
-        return np.array([name == spec.joint for name in JOINT_NAMES])
-    if spec.leg is not None:
-        return np.array([name.startswith(spec.leg + "_") for name in JOINT_NAMES])
-    return np.zeros(len(JOINT_NAMES), dtype=bool)
-
-
-def push_force_w(spec) -> np.ndarray:
+def push_force_w(force_N: float, direction_deg: float) -> np.ndarray:
     """(3,) world force [N] of a push: horizontal, towards direction_deg (0 = +x, 90 = +y)."""
-    angle = np.deg2rad(spec.direction_deg)
-    return spec.force_N * np.array([np.cos(angle), np.sin(angle), 0.0])
+    angle = np.deg2rad(direction_deg)
+    return force_N * np.array([np.cos(angle), np.sin(angle), 0.0])
 
 
 def apply_fault(loop, record, active: bool, t_s: float) -> None:
-    """Start (active) or end a fault's effect on the loop's robot side, motors and plant."""
-    spec, robot = record.spec, loop.robot
-    joints = fault_joints(spec)
+    """Start (active) or end a fault's effect, through the public methods of the loop, its robot
+    side and its plant."""
+    spec, robot, plant = record.spec, loop.robot, loop.plant
+    joints = fault_joints(spec, loop.layout)
     kind = spec.kind
     if kind == "leg_failure":
-        loop.torque_scale[joints] = 0.0 if active else 1.0
+        loop.scale_motors(joints, 0.0 if active else 1.0)
         if active:
-            loop.on_leg_failure(t_s, joints)
+            loop.leg_failed(t_s, joints)
     elif kind == "motor_weakening":
-        loop.torque_scale[joints] = spec.value if active else 1.0
+        loop.scale_motors(joints, spec.value if active else 1.0)
     elif kind == "imu_failure":
-        robot.imu_failed = active
+        robot.set_imu_failed(active)
     elif kind == "sensor_freeze":
-        robot.frozen = active
+        robot.set_frozen(active)
     elif kind == "encoder_dropout":
         if active:
             robot.start_dropout(joints)
@@ -60,8 +55,6 @@ def apply_fault(loop, record, active: bool, t_s: float) -> None:
         for bus in robot.buses():
             bus.set_extra_delay(spec.value if active else 0.0)
     elif kind == "overheating":
-        loop.rig.plant.heat_windings(joints, spec.value if active else -spec.value)
+        plant.heat_windings(joints, spec.value if active else -spec.value)
     elif kind == "push":
-        loop.rig.plant.set_trunk_force(push_force_w(spec) if active else np.zeros(3))
-
-
+        plant.set_trunk_force(push_force_w(spec.force_N, spec.direction_deg) if active else np.zeros(3))

@@ -1,23 +1,25 @@
-"""The one loop: it owns the order of operations and the rates.
+"""The one loop, for every robot: it owns the order of operations and the rates.
 
 Every physics step (``sim.physics_dt``, default 1 ms):
 
 1. plant.begin_step()            MuJoCo kinematics, M(q), bias, contact geometry: the truth
 2. robot.sense()                 sensors sample the truth, buses carry the readings, calibration
                                  and the estimator (200 Hz) update: the robot-side ``view``
-3. on control ticks (1 kHz)      scheduled faults start or end; on planner ticks (100 Hz) the
-                                 cond(M) monitor checks each leg's mass-matrix block (and
-                                 switches the trot planner's IK of a leg above its threshold),
-                                 then the planner (posture while calibrating, standing or lying
-                                 down; else the trot) turns the view into joint references; the
-                                 references are interpolated to now, the velocity estimate and
-                                 the feed-forward formed, the joint controller -> τ_cmd
+3. on control ticks (1 kHz)      outside changes (live view), then scheduled faults start or end;
+                                 on planner ticks (100 Hz) the cond(M) monitor checks each leg's
+                                 mass-matrix block (the planner may switch that leg's IK), then the
+                                 planner (sim/robots/: the quadruped's posture/trot, the biped's
+                                 ZMP walker) turns the view into joint references; the references
+                                 are interpolated to now, the velocity estimate and the
+                                 feed-forward formed, the joint controller -> τ_cmd
 4. plant.finish_step(τ)          τ_cmd over the CAN bus, failed motors masked; drivers/motors,
                                  implicit contact solve, MuJoCo integration
 5. on log ticks a row of the time series; on planner ticks the fall check (on the truth)
 
-Logic uses simulation time only; the wall clock is read for the real-time factor (numba's compile
-time left out: sim/compile_watch.py) and nothing else.
+Outside code changes a running loop only through its public methods (set_command, set_gait,
+set_gains, push, stop) at a control tick (``on_control_tick``). Logic uses simulation time only;
+the wall clock is read for the real-time factor (numba's compile time left out:
+sim/compile_watch.py) and nothing else.
 """
 
 import time
@@ -30,34 +32,29 @@ import numpy as np
 from legsim.control.backlash import backlash_offset
 from legsim.control.base import JointFeedback, JointReference
 from legsim.control.feedforward import gravity_feedforward
+from legsim.control.pid import JointPid
 from legsim.control.supervisor import HybridController, SafetyMonitor
 from legsim.core.config import Config
-from legsim.core.layout import JOINT_NAMES, LEGS
-from legsim.core.rotations import body_z_axis, rot_z, world_yaw_rate
+from legsim.core.errors import LegsimInputError, SimulationDiverged
+from legsim.core.rotations import body_z_axis, quat_to_rot
 from legsim.core.state import RobotState
 from legsim.physics.model.cache import ModelCache
 from legsim.realism.faults import FaultSchedule
-from legsim.sim.rig import Rig, assemble, standing_pose
-from legsim.sim.control_io import (
-    accumulate_torque,
-    interpolate_reference,
-    measure_joints,
-)
 from legsim.sim.compile_watch import watch_compiles
+from legsim.sim.control_io import accumulate_torque, interpolate_reference, measure_joints
 from legsim.sim.controllers import bus_delay_steps, find_wrapped, make_velocity_observer, safety_events
-from legsim.sim.fault_effects import apply_fault
+from legsim.sim.fault_effects import apply_fault, push_force_w
 from legsim.sim.metrics import Accumulators, summarize
-from legsim.sim.recorder import Recorder
+from legsim.sim.recorder import Recorder, RowSources
+from legsim.sim.rig import Rig, assemble
 from legsim.sim.robot_side import RobotSide
-from legsim.sim.robots.registry import own_loop
-from legsim.sim.stepping import step_to_end
+from legsim.task.balance import center_of_pressure
+from legsim.task.plan import Plan, PlannerView
 from legsim.task.quadruped.cond_monitor import CondMonitor
-from legsim.task.quadruped.damped_ik import DampedLegIk
 from legsim.task.quadruped.kinematics import leg_fk, leg_jacobian
-from legsim.task.quadruped.planner import Plan
-from legsim.task.quadruped.posture import ALL_STANCE, PosturePlanner
 
 ProgressCallback = Callable[[float], None]
+PROGRESS_EVERY_S = 0.1  # [s] of simulated time between progress callbacks
 
 
 @dataclass
@@ -77,13 +74,10 @@ def run(
     cfg: Config, rng: np.random.Generator, progress: ProgressCallback | None = None,
     on_control_tick: Callable[["Loop", float], None] | None = None, models: ModelCache | None = None,
 ) -> RunOutcome:
-    """Simulate ``cfg`` from the standing pose. ``rng`` is the run's only source of randomness;
-    ``on_control_tick(loop, t)``, if given, is called before each control tick (live changes,
-    the quadruped's loop only); ``models``: compiled models to reuse (a campaign worker's
-    cache), else the model is built."""
-    robot_loop = own_loop(cfg)  # e.g. the biped's (sim/biped_loop.py)
-    if robot_loop is not None:
-        return robot_loop(cfg, rng, progress)
+    """Simulate ``cfg`` from the robot's standing pose. ``rng`` is the run's only source of
+    randomness; ``on_control_tick(loop, t)``, if given, is called before each control tick
+    (live changes through the loop's public methods); ``models``: compiled models to reuse (a
+    campaign worker's cache), else the model is built."""
     loop = Loop(assemble(cfg, models), rng)
     loop.on_control_tick = on_control_tick
     wall_start = time.perf_counter()
@@ -96,18 +90,11 @@ def run(
     wall_s = time.perf_counter() - wall_start
     loop.collect_totals(loop.steps_done)
     columns = loop.recorder.columns()
-    summary = summarize(
-        columns,
-        loop.acc,
-        total_mass=loop.rig.desc.total_mass,
-        status=status,
-        fell_at_s=loop.fell_at_s,
-        seed=cfg.sim.seed,
-        wall_s=wall_s,
-        compile_s=compiling.seconds,
-    )
+    summary = summarize(columns, loop.acc, total_mass=loop.rig.robot.total_mass, status=status,
+                        fell_at_s=loop.fell_at_s, seed=cfg.sim.seed, wall_s=wall_s, compile_s=compiling.seconds)
     if status in ("diverged", "error"):
         summary["error"] = message
+    summary["robot"] = cfg.robot.source
     summary["controller"] = cfg.control.joint
     summary["estimator"] = cfg.estimation.estimator
     summary["safety_events"] = loop.safety_events()
@@ -125,12 +112,12 @@ class Loop:
         self.rig, self.rng = rig, rng
         cfg: Config = rig.cfg
         s = cfg.sim
+        self.layout, self.plant, self.planner = rig.robot.layout, rig.plant, rig.planner
         self.dt = s.physics_dt
         self.control_every = round(s.control_dt / s.physics_dt)
         self.planner_every = round(s.planner_dt / s.physics_dt)
         self.log_every = round(s.log_dt / s.physics_dt)
         self.n_steps = round(s.duration_s / s.physics_dt)
-        self.recorder = Recorder(self.n_steps // self.log_every + 2)  # + the final row
         self.acc = Accumulators(control_dt_s=s.control_dt)
         self.fell_at_s: float | None = None
         self.steps_done = 0
@@ -138,18 +125,18 @@ class Loop:
         self.fall_check = cfg.fall.enabled
         self.controller = rig.controller
         self.hybrid = find_wrapped(rig.controller, HybridController)
+        self.cond_monitor = _cond_monitor(rig)
         self.needs_mass_matrix = self.controller.uses_mass_matrix or cfg.control.feedforward == "computed_torque"
         self.leg_kinematics = self.controller.uses_leg_kinematics
-        self.mass, self.dofs = rig.desc.total_mass, rig.plant.dof_idx
-        n = len(self.dofs)
+        self.mass, self.dofs = rig.robot.total_mass, rig.plant.dof_idx
+        n = self.layout.n_joints
         self.feedforward = np.zeros(n)
         self.feedforward_kind = cfg.control.feedforward
-        self.rotor_inertia = cfg.robot.rotor_inertia * cfg.robot.gear_ratio**2 if cfg.control.motor_feedforward else 0.0
+        self.rotor_inertia = rig.robot.armature if cfg.control.motor_feedforward else 0.0
         self.torque_cmd = np.zeros(n)
         self.torque_cmd_prev = np.zeros(n)
         self.torque_totals = np.zeros(3)  # Σ|Δτ| [N·m], peak |τ| [N·m], saturated samples
         self.inv_control_dt = 1.0 / s.control_dt
-        self.cond_monitor, self.cond_m = _cond_monitor(rig), np.full(rig.plant.dof_idx.size // 3, np.nan)
         self.backlash_width = cfg.actuator.backlash.width_rad if cfg.control.backlash_compensation else 0.0
         self._backlash_offset = np.zeros(n)
         self.saturation_level = rig.joint_model.torque_limit * (1.0 - 1e-9)
@@ -158,92 +145,157 @@ class Loop:
         self.eso = make_velocity_observer(cfg, rig.joint_model) if cfg.control.velocity_source == "eso" else None
         self.eso_delay = bus_delay_steps(cfg)
         self._command_history, self._history_at = np.zeros((self.eso_delay + 1, n)), 0
+        self.command_target = np.array([cfg.command.vx, cfg.command.vy, cfg.command.yaw_rate])
         self.command = np.zeros(3)
         self.plan: Plan | None = None
-        qpos, self.feet_h = standing_pose(rig)
-        q0 = qpos[rig.plant.qpos_idx]
-        rig.plant.set_state(qpos)
-        self.truth: RobotState = rig.plant.state
-        self.robot = RobotSide(cfg, self.truth, rig.desc.legs, q0, rng, _encoder_angles(cfg, rig.plant))
+        plant = rig.plant
+        plant.set_state(rig.qpos0)
+        q0 = rig.qpos0[plant.qpos_idx]
+        self.truth: RobotState = plant.state
+        self.robot = RobotSide(cfg, self.truth, rig.robot.feet_in_trunk, float(np.mean(rig.robot.contact_radius))
+                               if self.layout.points_per_foot == 1 else 0.0, q0, rng, _encoder_angles(cfg, plant))
         self.state: RobotState = self.robot.view  # what planner and controller see
-        self.posture = PosturePlanner(self.feet_h, rig.desc.legs, s.planner_dt, rig.planner.damped_ik)
-        self.walk_from_s = self.robot.calibration_s if cfg.gait.kind == "trot" else np.inf
-        self.trot_t0: float | None = None  # when the trot planner started [s]
+        self.stance_points = np.ones(self.layout.n_points, dtype=bool)  # the planned support, per contact point
+        self.trunk = plant.trunk_body
+        self.com_w, self.com_vel_w = np.zeros(3), np.zeros(3)  # the estimate's [m], [m/s]
+        self._com_prev: np.ndarray | None = None  # the COM estimate at the last plan [m]
         self.faults = FaultSchedule(cfg.scheduled_faults())
         self.next_fault_s = self.faults.next_change_s()
         self.torque_scale = np.ones(n)  # 0 for failed motors, < 1 for weakened ones
         self.motor_cmd = np.zeros(n)
         self.events: list[dict] = []
         self.on_control_tick: Callable[["Loop", float], None] | None = None  # outside changes (app/views/live.py)
-        self.stop_requested = False  # set from outside (app/views/live.py) to end the run after this step
-        self._onsets_seen = rig.plant.motors.overheat_onsets.copy()
+        self.stop_requested = False
+        self._push_until_s: float | None = None
+        self._onsets_seen = plant.motors.overheat_onsets.copy()
+        self.cond_m = np.full(len(self.layout.legs), np.nan)
+        self.recorder = Recorder(self.layout, self.n_steps // self.log_every + 2, self._row_sources())  # + final row
+        if rig.robot.preload_currents:
+            self._preload_motors()
         self.controller.reset()
         self.q_prev[:] = q0
         if self.eso is not None:
             self.eso.reset(self.q_prev)
 
+    # -- what outside code may change while the loop runs (at a control tick) ----------------------
+    def set_command(self, t_s: float, vx: float | None = None, vy: float | None = None,
+                    yaw_rate: float | None = None) -> None:
+        """The velocity command's target from now: vx, vy [m/s] (heading frame), yaw rate [rad/s]
+        (None: unchanged); the ramp (command.ramp_s) starts when walking does."""
+        for i, value in enumerate((vx, vy, yaw_rate)):
+            if value is not None:
+                self.command_target[i] = float(value)
+        self._event(t_s, "command " + ", ".join(f"{k} = {v:g}" for k, v in zip(("vx", "vy", "yaw_rate"),
+                                                                                  (vx, vy, yaw_rate)) if v is not None),
+                    "robot")
+
+    def set_gait(self, t_s: float, kind: str) -> None:
+        """Change the planner's gait (LegsimInputError for one it does not have)."""
+        self._event(t_s, self.planner.set_gait(kind, t_s), "robot")
+
+    def set_gains(self, t_s: float, joint_kind: str, kp: float | None = None, kd: float | None = None) -> None:
+        """The PID's gains of the joints of one kind (LegsimInputError without a PID or for a
+        kind the robot does not have)."""
+        pid = find_wrapped(self.controller, JointPid)
+        if pid is None:
+            raise LegsimInputError(f"gain change: control.joint = {self.rig.cfg.control.joint} (live gains: pid)")
+        if joint_kind not in self.layout.joint_kinds:
+            raise LegsimInputError(f"joint kind {joint_kind!r}: the {self.layout.name}'s are "
+                                   f"{', '.join(self.layout.joint_kinds)}")
+        joints = np.array([name.endswith("_" + joint_kind) for name in self.layout.joint_names])
+        pid.set_gains(joints, kp=kp, kd=kd)
+        text = ", ".join(f"{k} = {v:g}" for k, v in (("kp", kp), ("kd", kd)) if v is not None)
+        self._event(t_s, f"gain {text}", f"{joint_kind} joints")
+
+    def push(self, t_s: float, force_N: float, direction_deg: float, duration_s: float) -> None:
+        """A horizontal force on the trunk's centre of mass from now for duration_s [s]."""
+        self.plant.set_trunk_force(push_force_w(force_N, direction_deg))
+        self._push_until_s = t_s + duration_s
+        self._event(t_s, f"push {force_N:g} N towards {direction_deg:g} deg for {duration_s:g} s", "trunk")
+
+    def stop(self, t_s: float) -> None:
+        """End the run after this step (its data are kept as at any end)."""
+        self.stop_requested = True
+        self._event(t_s, "stop", "run")
+
+    def scale_motors(self, joints: np.ndarray, factor: float) -> None:
+        """The motors of ``joints`` (n,) bool deliver ``factor`` of their torque (0: failed)."""
+        self.torque_scale[joints] = factor
+
+    def leg_failed(self, t_s: float, joints: np.ndarray) -> None:
+        """The failed joints leave the safety monitor's checks; the planner responds as
+        control.safety.leg_failure_response says."""
+        monitor = find_wrapped(self.controller, SafetyMonitor)
+        if monitor is not None:
+            monitor.ignore(joints)
+        s = self.rig.cfg.control.safety
+        for event in self.planner.leg_failed(t_s, joints, s.leg_failure_response, s.lie_height_m, s.lie_down_s):
+            self._event(t_s, event, "robot")
+
+    # -- the steps --------------------------------------------------------------------------------
     def run(self, progress: ProgressCallback | None) -> tuple[str, str | None]:
-        """Step to the end, a fall, a stop request or a divergence; returns (status, message)."""
-        status, message = step_to_end(self, progress)
-        if status == "ok" and message is None:
-            self._record_final()
-        return status, message
+        """Step to the end, a fall, a stop request or a divergence, calling progress(t [s]) every
+        PROGRESS_EVERY_S when given. Returns (status, message): ("ok", None) at the end, ("ok",
+        "stopped at …"), ("fell", …) or ("diverged", …)."""
+        progress_every = max(1, round(PROGRESS_EVERY_S / self.dt))
+        try:
+            for k in range(self.n_steps):
+                if self._step(k):
+                    return "fell", f"fell at t = {self.fell_at_s:.3f} s"
+                if progress is not None and (k + 1) % progress_every == 0:
+                    progress((k + 1) * self.dt)
+                if self.stop_requested:
+                    return "ok", f"stopped at t = {(k + 1) * self.dt:.3f} s"
+        except SimulationDiverged as err:
+            return "diverged", str(err)
+        self._record_final()
+        return "ok", None
 
     def _step(self, k: int) -> bool:
         """One physics step; True if the robot fell."""
-        plant, t = self.rig.plant, k * self.dt
+        plant, t = self.plant, k * self.dt
         plant.begin_step()
         control_tick = k % self.control_every == 0
-        monitor_tick = self.cond_monitor is not None and k % self.planner_every == 0
+        planner_tick = k % self.planner_every == 0
+        monitor_tick = self.cond_monitor is not None and planner_tick
         plant.observe(self.needs_mass_matrix and control_tick or monitor_tick)  # the truth, sampled by the sensors
-        self.robot.sense(k, self.truth, ALL_STANCE if self.plan is None else self.plan.stance)
+        self.robot.sense(k, self.truth, self._stance_feet())
         if control_tick:
             if self.on_control_tick is not None:
                 self.on_control_tick(self, t)
+            self._end_push(t)
             self._apply_faults(t)
             self._control(k, t)
         np.multiply(self.robot.command(t, self.torque_cmd), self.torque_scale, out=self.motor_cmd)
         plant.finish_step(self.motor_cmd)
         self.steps_done = k + 1
         if k % self.log_every == 0:
-            self._record(t)
-        if k % self.planner_every == 0:
+            self.recorder.record(t, self._height())
+        if planner_tick:
             self._log_overheating(t)
-        return self.fall_check and k % self.planner_every == 0 and self._fallen(t)
-
-    def _log_overheating(self, t: float) -> None:
-        """An event for every winding that went above its rating since the last check."""
-        motors = self.rig.plant.motors
-        onsets = motors.overheat_onsets
-        for j in np.flatnonzero(onsets != self._onsets_seen):
-            self.events.append({"time_s": t, "event": f"overheated ({motors.temperature_degc[j]:.1f} °C)",
-                                "target": JOINT_NAMES[j]})
-        self._onsets_seen[:] = onsets
+        return self.fall_check and planner_tick and self._fallen(t)
 
     def _control(self, k: int, t: float) -> None:
-        state = self.state
         if k % self.planner_every == 0:
             self._replan(t)
         self._update_reference(t)
         self._update_feedback()
         self._update_feedforward()
-        self.torque_cmd = self.controller.step(self.ref, self.fb, self.feedforward)
+        self.torque_cmd[:] = self.controller.step(self.ref, self.fb, self.feedforward)
         self.acc.tracking_sq_sum += self.controller.error_sq
-        self.acc.tracking_samples += len(state.q)
+        self.acc.tracking_samples += self.layout.n_joints
         accumulate_torque(self.torque_cmd, self.torque_cmd_prev, self.saturation_level, self.torque_totals)
 
     def _replan(self, t: float) -> None:
-        state = self.state
-        v_heading = rot_z(state.base_rpy[2]).T @ state.base_linvel_w
-        self.command = self._command(t)
+        self.command[:] = self._command(t)
         speed = float(np.hypot(self.command[0], self.command[1]))
         self.acc.commanded_speed_sum += speed
         self.acc.command_samples += 1
-        yaw_rate = world_yaw_rate(state.base_quat, state.base_angvel_b)
         if self.cond_monitor is not None:
             self._monitor_conditioning(t)
         previous_qd = None if self.plan is None else self.plan.qd_ref
-        self.plan = self._plan(t, v_heading, yaw_rate)
+        self.plan = self.planner.update(self._planner_view(t))
+        self._bind_plan(self.plan)
         if previous_qd is not None:  # piecewise-constant reference acceleration
             np.subtract(self.plan.qd_ref, previous_qd, out=self.ref.qdd)
             self.ref.qdd /= self.planner_every * self.dt
@@ -251,35 +303,54 @@ class Loop:
             walking = max(speed, abs(float(self.command[2]))) > self.rig.cfg.control.hybrid.walk_speed
             self.hybrid.select(0 if walking else 1)
 
+    def _planner_view(self, t: float) -> PlannerView:
+        """The planner's inputs: the robot side's view, the command, the COM (the model's offset
+        from the trunk at the current configuration, carried by the estimated trunk pose) and its
+        velocity by a difference over the planner period, the contact forces' centre of pressure
+        (as foot force sensors and the leg kinematics measure it relative to the trunk, carried by
+        the estimated pose like the COM: the planner's frame is the estimate's), and the trunk's
+        true pose for the terrain map."""
+        state, truth = self.state, self.truth
+        true_rot_t, est_rot = quat_to_rot(truth.base_quat).T, quat_to_rot(state.base_quat)
+        com_b = true_rot_t @ (self.plant.data.subtree_com[self.trunk] - truth.base_pos_w)
+        self.com_w[:] = state.base_pos_w + est_rot @ com_b
+        if self._com_prev is not None:
+            self.com_vel_w[:] = (self.com_w - self._com_prev) / (self.planner_every * self.dt)
+        self._com_prev = self.com_w.copy()
+        cop_xy, load_n = center_of_pressure(self.plant.point_w, self.plant.contact_force_w)
+        cop = np.full(2, np.nan)
+        if load_n > 0.0:
+            ground_z = float(np.mean(self.plant.point_w[:, 2]))
+            cop_b = true_rot_t @ (np.array([cop_xy[0], cop_xy[1], ground_z]) - truth.base_pos_w)
+            cop[:] = (state.base_pos_w + est_rot @ cop_b)[:2]
+        return PlannerView(t, state, self.command, self.com_w, self.com_vel_w, cop, truth.base_pos_w,
+                           float(truth.base_rpy[2]))
+
+    def _bind_plan(self, plan: Plan) -> None:
+        """Copy the plan's stance and references into the arrays the recorder and feed-forward read."""
+        self._stance_log[:] = plan.stance
+        self.stance_points[:] = self.layout.points_of(plan.stance)
+        self._com_ref[:] = np.nan if plan.com_ref_w is None else plan.com_ref_w[:2]
+        self._zmp_ref[:] = np.nan if plan.zmp_ref_w is None else plan.zmp_ref_w
+
+    def _stance_feet(self) -> np.ndarray:
+        """(n_feet,) bool: the planned support feet (all before the first plan)."""
+        return np.ones(len(self.layout.legs), dtype=bool) if self.plan is None else self.plan.stance
+
     def _monitor_conditioning(self, t: float) -> None:
         """cond(M) of each leg's joint block (the truth's M, like the controllers' model terms);
-        an event for each leg crossing its threshold, whose trot IK switches with it."""
-        monitor, damped = self.cond_monitor, self.rig.planner.damped_ik
-        for change in monitor.update(self.truth.mass_matrix):
+        an event for each leg crossing its threshold, whose IK the planner may switch with it."""
+        monitor = self.cond_monitor
+        changes = monitor.update(self.truth.mass_matrix)
+        switched = self.planner.conditioning(monitor.above)
+        for change in changes:
             if change.above:
                 limit, ik = f"above {monitor.threshold:g}", "damped numeric IK"
             else:
                 limit, ik = f"below {monitor.release * monitor.threshold:g}", "analytic IK"
-            response = f": {ik}" if damped is not None else ""
-            self.events.append({"time_s": t, "event": f"cond(M) {change.cond:.4g} {limit}{response}",
-                                "target": LEGS[change.leg]})
-        if damped is not None:
-            damped.switched[:] = monitor.above
+            self._event(t, f"cond(M) {change.cond:.4g} {limit}" + (f": {ik}" if switched else ""),
+                        self.layout.legs[change.leg])
         self.cond_m[:] = monitor.cond
-
-    def _plan(self, t: float, v_heading: np.ndarray, yaw_rate: float) -> Plan:
-        """The posture planner until walking starts (calibration at rest, `stand` gait) and after
-        a lie-down; else the trot planner on its own clock (it starts at phase 0)."""
-        if t < self.walk_from_s:
-            return self.posture.update(t)
-        if self.trot_t0 is None:
-            self.trot_t0 = t
-            self.rig.planner.reset(self.feet_h)
-        truth = self.truth  # perception: a perfect map and where the robot stands on it
-        plan = self.rig.planner.update(t - self.trot_t0, v_heading, yaw_rate, self.command, truth.base_pos_w,
-                                       float(truth.base_rpy[2]))
-        plan.time_s += self.trot_t0
-        return plan
 
     def _apply_faults(self, t: float) -> None:
         """Start and end the scheduled faults due at this control tick; log them."""
@@ -289,34 +360,22 @@ class Loop:
         self.next_fault_s = self.faults.next_change_s()
         for record, active in [(r, True) for r in starting] + [(r, False) for r in ending]:
             apply_fault(self, record, active, t)
-            self.events.append({"time_s": t, "event": f"{record.spec.kind} {'starts' if active else 'ends'}",
-                                "target": record.target})
+            self._event(t, f"{record.spec.kind} {'starts' if active else 'ends'}", record.target)
 
-    def on_leg_failure(self, t: float, joints: np.ndarray) -> None:
-        """The failed joints leave the safety monitor's checks; control.safety.leg_failure_response:
-        lie down in a controlled way (posture ramp)."""
-        monitor = find_wrapped(self.controller, SafetyMonitor)
-        if monitor is not None:
-            monitor.ignore(joints)
-        safety = self.rig.cfg.control.safety
-        if safety.leg_failure_response != "lie_down":
-            return
-        feet_now = None
-        if t >= self.walk_from_s:  # leaving the trot: start from the feet where the trot has them
-            self.posture = PosturePlanner(self.feet_h, self.rig.desc.legs, self.rig.cfg.sim.planner_dt,
-                                          self.rig.planner.damped_ik)
-            feet_now = self.plan.foot_h
-        self.posture.lower_to(safety.lie_height_m, t, safety.lie_down_s, feet_now)
-        self.walk_from_s = np.inf
-        self.events.append({"time_s": t, "event": f"lying down to {safety.lie_height_m:g} m", "target": "robot"})
+    def _end_push(self, t: float) -> None:
+        """A push from ``push()`` ends at its time."""
+        if self._push_until_s is not None and t >= self._push_until_s:
+            self.plant.set_trunk_force(np.zeros(3))
+            self._push_until_s = None
+            self._event(t, "push ends", "trunk")
 
     def _update_reference(self, t: float) -> None:
         plan, ref = self.plan, self.ref
         interpolate_reference(plan.q_ref, plan.qd_ref, t - plan.time_s, ref.q, ref.qd)
         if self.backlash_width:  # the rotor's reference: toward the tooth the last torque loads
             ref.q += backlash_offset(self.torque_cmd, self.backlash_width, self._backlash_offset)
-        if self.leg_kinematics:
-            geo = self.rig.desc.legs
+        if self.leg_kinematics:  # the quadruped's foot-space controllers (config: quadruped only)
+            geo = self.rig.robot.description.legs
             q_legs = ref.q.reshape(-1, 3)
             ref.foot_pos_b = leg_fk(q_legs, geo)
             ref.foot_vel_b = np.einsum("lij,lj->li", leg_jacobian(q_legs, geo), ref.qd.reshape(-1, 3))
@@ -335,18 +394,19 @@ class Loop:
         if self.needs_mass_matrix:
             fb.mass_matrix[:] = state.mass_matrix[np.ix_(self.dofs, self.dofs)]
         if self.leg_kinematics:
-            geo = self.rig.desc.legs
+            geo = self.rig.robot.description.legs
             fb.foot_pos_b = leg_fk(fb.q.reshape(-1, 3), geo)
             fb.foot_jac_b = leg_jacobian(fb.q.reshape(-1, 3), geo)
 
     def _update_feedforward(self) -> None:
-        """control.feedforward: gravity = bias and stance weight support; computed_torque adds
-        M_jj·q̈_ref; motor_feedforward adds the reflected rotor inertia I_r·N²·q̈_ref."""
+        """control.feedforward: gravity = bias and the planned support points' share of the weight;
+        computed_torque adds M_jj·q̈_ref; motor_feedforward adds the reflected rotor inertia
+        I_r·N²·q̈_ref."""
         kind, state, ff = self.feedforward_kind, self.state, self.feedforward
         if kind == "none":
             ff[:] = 0.0
         else:
-            gravity_feedforward(state.bias, state.foot_jac_w, self.plan.stance, self.mass, self.dofs, out=ff)
+            gravity_feedforward(state.bias, state.foot_jac_w, self.stance_points, self.mass, self.dofs, out=ff)
         if kind == "computed_torque":
             ff += self.fb.mass_matrix @ self.ref.qdd
         if self.rotor_inertia:
@@ -357,17 +417,18 @@ class Loop:
         return safety_events(self.controller)
 
     def _command(self, t: float) -> np.ndarray:
-        """(3,) vx, vy [m/s], yaw rate [rad/s], ramped up over command.ramp_s."""
+        """(3,) vx, vy [m/s], yaw rate [rad/s]: the target ramped up over command.ramp_s from
+        when walking starts (zeros before)."""
         c = self.rig.cfg.command
-        walking_s = t - self.walk_from_s
+        walking_s = t - self.planner.walk_from_s
         if walking_s < 0:
             return np.zeros(3)
         scale = min(1.0, walking_s / c.ramp_s) if c.ramp_s > 0 else 1.0
-        return scale * np.array([c.vx, c.vy, c.yaw_rate])
+        return scale * self.command_target
 
     def collect_totals(self, steps_done: int) -> None:
         """Copy the plant's running totals into the accumulators."""
-        plant, acc = self.rig.plant, self.acc
+        plant, acc = self.plant, self.acc
         acc.energy_J = plant.energy_J
         acc.saturated_samples = plant.saturated_samples
         acc.voltage_samples = steps_done * len(plant.dof_idx)
@@ -378,7 +439,7 @@ class Loop:
     def _fallen(self, t: float) -> bool:
         """Fell: the trunk's z axis tilted more than fall.tilt_deg from the ground normal, or its
         centre lower than fall.min_height above the ground."""
-        terrain, truth = self.rig.plant.terrain, self.truth
+        terrain, truth = self.plant.terrain, self.truth
         height = float(terrain.signed_distance(truth.base_pos_w))
         cos_tilt = float(body_z_axis(truth.base_quat) @ terrain.normal_w)
         if cos_tilt < self.min_cos_tilt or height < self.rig.cfg.fall.min_height:
@@ -386,34 +447,61 @@ class Loop:
             return True
         return False
 
-    def _record(self, t: float) -> None:
-        plant, pos = self.rig.plant, self.truth.base_pos_w
-        height = pos[2] - plant.terrain.height_at(pos[0], pos[1])
-        self.recorder.record(
-            t, self.truth, height, self.ref.q, self.torque_cmd, self.command, plant.last_motor, plant.contact_force_w,
-            plant.foot_normal_w, plant.contact.mode, self.plan.stance, self.robot.view, self.robot.delivered,
-            self.motor_cmd, self.cond_m,
-        )
+    def _height(self) -> float:
+        """The trunk centre's height above the ground under it (vertical) [m]."""
+        pos = self.truth.base_pos_w
+        return float(pos[2] - self.plant.terrain.height_at(pos[0], pos[1]))
 
     def _record_final(self) -> None:
         """A last row at the end time (mj_step1 only computes derived quantities: no step)."""
-        plant = self.rig.plant
+        self.plant.begin_step()
+        self.plant.observe(self.needs_mass_matrix)
+        self.robot.sense(self.n_steps, self.truth, self._stance_feet())
+        self.recorder.record(self.n_steps * self.dt, self._height())
+
+    def _log_overheating(self, t: float) -> None:
+        """An event for every winding that went above its rating since the last check."""
+        motors = self.plant.motors
+        onsets = motors.overheat_onsets
+        for j in np.flatnonzero(onsets != self._onsets_seen):
+            self._event(t, f"overheated ({motors.temperature_degc[j]:.1f} °C)", self.layout.joint_names[j])
+        self._onsets_seen[:] = onsets
+
+    def _event(self, t_s: float, event: str, target: str) -> None:
+        self.events.append({"time_s": t_s, "event": event, "target": target})
+
+    def _preload_motors(self) -> None:
+        """Start with the winding currents that hold the standing pose (gravity feed-forward /
+        (Kt N)) on every foot."""
+        plant = self.plant
         plant.begin_step()
-        plant.observe(self.needs_mass_matrix)
-        self.robot.sense(self.n_steps, self.truth, self.plan.stance)
-        self._record(self.n_steps * self.dt)
+        torque = gravity_feedforward(self.truth.bias, self.truth.foot_jac_w, self.stance_points, self.mass, self.dofs)
+        motor = plant.motors.params
+        plant.motors.current[:] = torque / (motor.kt * motor.gear_ratio)
+        plant.motors.lagged_current[:] = plant.motors.current
+
+    def _row_sources(self) -> RowSources:
+        """The recorder's inputs, bound once (the loop's arrays never move)."""
+        plant, truth, view, motor = self.plant, self.truth, self.robot.view, self.plant.last_motor
+        n_feet = len(self.layout.legs)
+        self._stance_log = np.ones(n_feet)
+        self._com_ref, self._zmp_ref = np.full(2, np.nan), np.full(2, np.nan)
+        self._com_row = plant.data.subtree_com[self.trunk]
+        return RowSources(
+            truth.base_pos_w, truth.base_quat, truth.base_rpy, truth.base_linvel_w, truth.base_angvel_b, truth.q,
+            truth.qd, truth.foot_pos_w, self.ref.q, self.torque_cmd, self.command, self._stance_log, self._com_ref,
+            self._zmp_ref, motor.torque, motor.current, motor.voltage, plant.contact_force_w, plant.foot_normal_w,
+            plant.contact.mode, plant.point_w, self._com_row, view.base_rpy, view.base_linvel_w,
+            self.robot.delivered.gyro_b, self.robot.delivered.accel_b, view.q, self.motor_cmd, self.cond_m,
+        )
 
 
 def _cond_monitor(rig: Rig) -> CondMonitor | None:
-    """The cond(M) monitor of ``cond_monitor.*`` on the legs' joints (None when off); with
-    ``damped_ik`` the trot planner gets the damped IK it switches legs to (legs the planner
-    already solves numerically, of another layout, have nothing to switch)."""
-    c = rig.cfg.cond_monitor
+    """The cond(M) monitor of ``cond_monitor.*`` on each leg's joints (None when off)."""
+    c, layout = rig.cfg.cond_monitor, rig.robot.layout
     if not c.enabled:
         return None
-    if c.damped_ik and rig.desc.legs.analytic:
-        rig.planner.damped_ik = DampedLegIk(rig.desc.legs)
-    return CondMonitor(rig.plant.dof_idx.reshape(-1, 3), c.threshold, c.release)
+    return CondMonitor(rig.plant.dof_idx.reshape(len(layout.legs), -1), c.threshold, c.release)
 
 
 def _encoder_angles(cfg: Config, plant) -> np.ndarray | None:

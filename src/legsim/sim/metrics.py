@@ -9,6 +9,8 @@ from legsim.core.constants import GRAVITY
 
 MIN_DISTANCE_FOR_COT = 0.05  # [m]; below this (or without a speed command) the cost of transport is null
 MIN_COMMAND_FOR_COT = 0.01  # [m/s]
+INSIDE_MARGIN_M = 0.002  # [m] the ZMP counts as inside the support polygon when at least this far from its edge
+SETTLE_S = 0.1  # [s] the balance statistics start after the first contact transient
 
 
 @dataclass
@@ -76,7 +78,27 @@ def summarize(columns, acc: Accumulators, *, total_mass, status, fell_at_s, seed
         **wall_clock_fields(sim_time, wall_s, compile_s),
         "seed": seed,
         "legsim_version": __version__,
+        **balance_statistics(columns),
     }
+
+
+def balance_statistics(columns: dict[str, np.ndarray]) -> dict:
+    """For a run whose planner plans a ZMP (the biped's): the share of samples with the measured
+    ZMP at least INSIDE_MARGIN_M inside the support polygon, its margin's minimum and mean (each
+    sample clipped to ±1 m) after SETTLE_S, the RMS distance of the measured ZMP from its
+    reference, and the trunk's final height above the ground [m]; nothing otherwise."""
+    t, reference = columns["time_s"], np.stack([columns["zmp_ref_w_x_m"], columns["zmp_ref_w_y_m"]], axis=1)
+    if not np.isfinite(reference).any():
+        return {}
+    margin, settled = columns["support_margin_m"], t >= SETTLE_S
+    measured = np.stack([columns["zmp_w_x_m"], columns["zmp_w_y_m"]], axis=1)
+    error_sq = np.sum((measured - reference) ** 2, axis=1)
+    out = {"zmp_tracking_rms_m": float(np.sqrt(np.nanmean(error_sq))), "final_height_m": float(columns["base_height_m"][-1])}
+    if settled.any():
+        out |= {"zmp_inside_fraction": float(np.mean(margin[settled] >= INSIDE_MARGIN_M)),
+                "zmp_margin_min_m": float(np.min(margin[settled])),
+                "zmp_margin_mean_m": float(np.mean(np.clip(margin[settled], -1, 1)))}
+    return out
 
 
 WALL_CLOCK_FIELDS = ("wall_time_s", "compile_s", "realtime_factor")

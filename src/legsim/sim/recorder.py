@@ -1,15 +1,24 @@
-"""Time-series recording into preallocated columns (one column per signal, unit and frame in its
-name: ``_w`` world, ``_b`` trunk body frame).
+"""Time-series recording into preallocated columns, for any robot layout (one column per signal,
+unit and frame in its name: ``_w`` world, ``_b`` trunk body frame).
 
 A row stamped t holds the state sensed at t (pose, velocities, q, q̇, foot positions), the
 references and command in force at t, and the actuation and contact forces applied over the step
 [t, t + physics_dt] (for the final row, the step that ended at t).
+
+Per foot (the layout's legs), from its contact points: position = their mean, force = their sum,
+normal force = Σ F·n, contact = the highest mode of its points (0 none, 1 stick, 2 slip).
+Balance, for every robot: the whole robot's COM, the centre of pressure of the vertical contact
+forces (the measured ZMP on level ground), the planner's COM and ZMP references (NaN when it has
+none) and the ZMP's margin in the support polygon of the loaded feet (task/balance.py).
 """
+
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from legsim.core.layout import JOINT_NAMES, LEGS
+from legsim.core.layout import RobotLayout
+from legsim.task.balance import center_of_pressure, support_margin
 
 AXES = ("x", "y", "z")
 JOINT_SIGNALS = ("q_rad", "qd_radps", "qref_rad", "tau_cmd_Nm", "tau_Nm", "current_A", "voltage_V")
@@ -18,10 +27,12 @@ FOOT_SIGNALS = (
     + [f"foot_force_w_{a}_N" for a in AXES]
     + ["foot_force_n_N", "contact", "stance_planned"]
 )
+LOADED_FOOT_N = 1.0  # [N] a foot whose normal forces sum above this belongs to the support polygon
 
 
-def column_groups() -> dict[str, list[str]]:
+def column_groups(layout: RobotLayout) -> dict[str, list[str]]:
     """Column names by group, in recording order."""
+    joints, legs = layout.joint_names, layout.legs
     return {
         "time": ["time_s"],
         "base": [f"base_pos_w_{a}_m" for a in AXES]
@@ -31,55 +42,81 @@ def column_groups() -> dict[str, list[str]]:
         + [f"base_vel_w_{a}_mps" for a in AXES]
         + [f"base_angvel_b_{a}_radps" for a in AXES],
         "command": ["command_vx_mps", "command_vy_mps", "command_yaw_rate_radps"],
-        "joints": [f"{joint}_{signal}" for signal in JOINT_SIGNALS for joint in JOINT_NAMES],
-        "feet": [f"{leg}_{signal}" for leg in LEGS for signal in FOOT_SIGNALS],
+        "joints": [f"{joint}_{signal}" for signal in JOINT_SIGNALS for joint in joints],
+        "feet": [f"{leg}_{signal}" for leg in legs for signal in FOOT_SIGNALS],
+        "balance": [f"com_w_{a}_m" for a in AXES] + ["com_ref_w_x_m", "com_ref_w_y_m", "zmp_w_x_m", "zmp_w_y_m",
+                                                       "zmp_ref_w_x_m", "zmp_ref_w_y_m", "support_margin_m"],
         "robot_side": [f"est_base_{a}_rad" for a in ("roll", "pitch", "yaw")]
         + [f"est_base_vel_w_{a}_mps" for a in AXES]
         + [f"imu_gyro_b_{a}_radps" for a in AXES]
         + [f"imu_accel_b_{a}_mps2" for a in AXES]
-        + [f"{joint}_q_meas_rad" for joint in JOINT_NAMES]
-        + [f"{joint}_tau_motor_cmd_Nm" for joint in JOINT_NAMES],
-        "monitor": [f"{leg}_cond_M" for leg in LEGS],
+        + [f"{joint}_q_meas_rad" for joint in joints]
+        + [f"{joint}_tau_motor_cmd_Nm" for joint in joints],
+        "monitor": [f"{leg}_cond_M" for leg in legs],
     }
 
 
-def column_names() -> list[str]:
+def column_names(layout: RobotLayout) -> list[str]:
     """All logged signals, in order."""
-    return [name for names in column_groups().values() for name in names]
+    return [name for names in column_groups(layout).values() for name in names]
+
+
+class RowSources(NamedTuple):
+    """The arrays a row is read from, bound once per run (none of them moves): the truth (base
+    pose and twist, q, q̇, contact point centres (n_points, 3)); the loop's references q_ref,
+    command τ_cmd (n_joints,), velocity command (3,), planned stance per foot (n_feet,) as
+    0/1 and the planner's COM and ZMP references (2,) (NaN: none); the motors' torque, current,
+    voltage (n_joints,); contact forces (n_points, 3) [N], ground normals (n_points, 3), contact
+    modes (n_points,) and the points on the ground (n_points, 3) [m]; the whole robot's COM (3,)
+    [m]; the robot side: estimated roll, pitch, yaw (3,), velocity (3,), delivered gyro and
+    specific force (3,), encoder angles and the drivers' received torque commands (n_joints,);
+    cond(M) per leg (n_feet,)."""
+
+    base_pos_w: np.ndarray
+    base_quat: np.ndarray
+    base_rpy: np.ndarray
+    base_linvel_w: np.ndarray
+    base_angvel_b: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    point_pos_w: np.ndarray
+    q_ref: np.ndarray
+    tau_cmd: np.ndarray
+    command: np.ndarray
+    stance: np.ndarray
+    com_ref_w: np.ndarray
+    zmp_ref_w: np.ndarray
+    motor_torque: np.ndarray
+    motor_current: np.ndarray
+    motor_voltage: np.ndarray
+    contact_force_w: np.ndarray
+    ground_normal_w: np.ndarray
+    contact_mode: np.ndarray
+    contact_point_w: np.ndarray
+    com_w: np.ndarray
+    est_rpy: np.ndarray
+    est_linvel_w: np.ndarray
+    gyro_b: np.ndarray
+    accel_b: np.ndarray
+    q_meas: np.ndarray
+    motor_cmd: np.ndarray
+    cond_m: np.ndarray
 
 
 class Recorder:
     """Rows of float64 in a (capacity, n_columns) array; ``record`` fills one row."""
 
-    def __init__(self, capacity: int):
-        self.names = column_names()
+    def __init__(self, layout: RobotLayout, capacity: int, sources: RowSources):
+        self.layout, self.sources = layout, sources
+        self.names = column_names(layout)
         self.rows = np.full((capacity, len(self.names)), np.nan)
         self.count = 0
-        self.robot_side_start = self.names.index("est_base_roll_rad")
-        self.monitor_start = self.names.index(f"{LEGS[0]}_cond_M")
 
-    def record(
-        self, time_s, state, height, q_ref, tau_cmd, command, motor, foot_force_w, normal_w, contact_mode, stance,
-        view, readings, motor_cmd, cond_m,
-    ):
-        """time_s [s]; state: RobotState; height: trunk centre above the ground under it (vertical)
-        [m]; q_ref, tau_cmd: (12,) [rad], [N·m]; command: (3,) vx, vy [m/s], yaw rate [rad/s];
-        motor: MotorOutput (torque, current, voltage (12,)); foot_force_w: (4, 3) [N]; normal_w:
-        (4, 3) ground normal under each foot; contact_mode: (4,) 0 none / 1 stick / 2 slip; stance: (4,) planned
-        support legs; view: the robot-side RobotState (estimate, encoder angles); readings: the
-        SensorReadings delivered to the robot side; motor_cmd: (12,) torque commands as the drivers
-        received them (after the CAN bus and fault masks) [N·m]; cond_m: (4,) the cond(M) monitor's
-        latest condition number per leg (NaN with the monitor off)."""
+    def record(self, time_s: float, height_m: float) -> None:
+        """A row at time_s [s]; height_m: trunk centre above the ground under it (vertical) [m]."""
         if self.count >= len(self.rows):
             raise IndexError(f"recorder full ({len(self.rows)} rows)")
-        _write_row(
-            self.rows[self.count], time_s, state.base_pos_w, height, state.base_quat, state.base_rpy,
-            state.base_linvel_w, state.base_angvel_b, command, state.q, state.qd, q_ref, tau_cmd, motor.torque,
-            motor.current, motor.voltage, state.foot_pos_w, foot_force_w, normal_w, contact_mode, stance,
-        )
-        _write_robot_side(self.rows[self.count], self.robot_side_start, view.base_rpy, view.base_linvel_w,
-                          readings.gyro_b, readings.accel_b, view.q, motor_cmd)
-        self.rows[self.count, self.monitor_start : self.monitor_start + len(cond_m)] = cond_m
+        write_row(self.rows[self.count], time_s, height_m, self.layout.points_per_foot, self.sources)
         self.count += 1
 
     def columns(self) -> dict[str, np.ndarray]:
@@ -89,31 +126,61 @@ class Recorder:
 
 
 @njit(cache=True)
-def _write_row(
-    row, time_s, base_pos, height, quat, rpy, linvel, angvel, command, q, qd, q_ref, tau_cmd, torque, current,
-    voltage, foot_pos, foot_force, normal, mode, stance,
-):
-    """Fill one row in column_groups() order (compiled: ~20 slice copies per row in Python cost
-    more than the rest of a physics step)."""
+def write_row(row, time_s, height_m, points_per_foot, s):
+    """Fill one row in column_groups() order from the RowSources ``s`` (compiled: the ~40 slice
+    copies of a row cost more than the rest of a physics step in Python)."""
     row[0] = time_s
-    row[1:4], row[4], row[5:9], row[9:12] = base_pos, height, quat, rpy
-    row[12:15], row[15:18], row[18:21] = linvel, angvel, command
-    n, start = q.shape[0], 21
-    for signal in (q, qd, q_ref, tau_cmd, torque, current, voltage):
-        row[start : start + n] = signal
-        start += n
-    for leg in range(foot_pos.shape[0]):
-        row[start : start + 3], row[start + 3 : start + 6] = foot_pos[leg], foot_force[leg]
-        row[start + 6] = foot_force[leg, 0] * normal[leg, 0] + foot_force[leg, 1] * normal[leg, 1] + foot_force[leg, 2] * normal[leg, 2]
-        row[start + 7], row[start + 8] = mode[leg], stance[leg]
-        start += 9
+    row[1:4], row[4], row[5:9], row[9:12] = s.base_pos_w, height_m, s.base_quat, s.base_rpy
+    row[12:15], row[15:18], row[18:21] = s.base_linvel_w, s.base_angvel_b, s.command
+    n, at = s.q.shape[0], 21
+    for signal in (s.q, s.qd, s.q_ref, s.tau_cmd, s.motor_torque, s.motor_current, s.motor_voltage):
+        row[at:at + n] = signal
+        at += n
+    at = _write_feet(row, at, points_per_foot, s)
+    at = _write_balance(row, at, points_per_foot, s)
+    row[at:at + 3], row[at + 3:at + 6] = s.est_rpy, s.est_linvel_w
+    row[at + 6:at + 9], row[at + 9:at + 12] = s.gyro_b, s.accel_b
+    row[at + 12:at + 12 + n] = s.q_meas
+    row[at + 12 + n:at + 12 + 2 * n] = s.motor_cmd
+    at += 12 + 2 * n
+    row[at:at + s.cond_m.shape[0]] = s.cond_m
 
 
 @njit(cache=True)
-def _write_robot_side(row, start, rpy, linvel, gyro, accel, q_meas, motor_cmd):
-    """The robot-side columns: estimate, delivered IMU readings, encoder angles, motor commands."""
-    row[start : start + 3], row[start + 3 : start + 6] = rpy, linvel
-    row[start + 6 : start + 9], row[start + 9 : start + 12] = gyro, accel
-    n = q_meas.shape[0]
-    row[start + 12 : start + 12 + n] = q_meas
-    row[start + 12 + n : start + 12 + 2 * n] = motor_cmd
+def _write_feet(row, at, per_foot, s):
+    """Each foot's 9 columns from its contact points; returns the next column."""
+    for foot in range(s.stance.shape[0]):
+        force_n, mode = 0.0, 0.0
+        row[at:at + 6] = 0.0
+        for p in range(foot * per_foot, (foot + 1) * per_foot):
+            for a in range(3):
+                row[at + a] += s.point_pos_w[p, a] / per_foot
+                row[at + 3 + a] += s.contact_force_w[p, a]
+                force_n += s.contact_force_w[p, a] * s.ground_normal_w[p, a]
+            mode = max(mode, float(s.contact_mode[p]))
+        row[at + 6], row[at + 7], row[at + 8] = force_n, mode, s.stance[foot]
+        at += 9
+    return at
+
+
+@njit(cache=True)
+def _write_balance(row, at, per_foot, s):
+    """COM (3), COM reference (2), measured ZMP (2), ZMP reference (2), support margin (1)."""
+    zmp, _ = center_of_pressure(s.contact_point_w, s.contact_force_w)
+    n_points = s.point_pos_w.shape[0]
+    polygon = np.empty((n_points, 2))
+    m = 0
+    for foot in range(n_points // per_foot):
+        load = 0.0
+        for p in range(foot * per_foot, (foot + 1) * per_foot):
+            load += s.contact_force_w[p, 2]
+        if load > LOADED_FOOT_N:
+            for p in range(foot * per_foot, (foot + 1) * per_foot):
+                polygon[m, 0], polygon[m, 1] = s.point_pos_w[p, 0], s.point_pos_w[p, 1]
+                m += 1
+    row[at:at + 3] = s.com_w
+    row[at + 3:at + 5] = s.com_ref_w
+    row[at + 5], row[at + 6] = zmp[0], zmp[1]
+    row[at + 7:at + 9] = s.zmp_ref_w
+    row[at + 9] = support_margin(polygon[:m], zmp[0], zmp[1])
+    return at + 10

@@ -12,6 +12,8 @@ own model at its estimate, which differs by the encoder and attitude errors. Fau
 (IMU failure, frozen sensors, encoder dropout, bus loss and delay).
 """
 
+from typing import Callable
+
 import numpy as np
 
 from legsim.core.config import Config
@@ -23,7 +25,8 @@ from legsim.realism.sensors.calibration import Calibration
 from legsim.realism.estimation.estimator import StateEstimator, estimate_from_truth
 from legsim.realism.buses.exchange import exchange, refresh_view
 from legsim.realism.sensors.imu import SensorSuite
-from legsim.task.quadruped.kinematics import leg_fk, leg_jacobian
+
+FeetKinematics = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 IMU_FAILURE_NOISE_RAD_S = 0.5  # [rad/s] std of the noise a failed gyro outputs (seed 002 §5.3)
 SENSING_FAULTS = ("imu_failure", "sensor_freeze", "encoder_dropout", "can_loss", "bus_delay_spike")
@@ -33,14 +36,17 @@ class RobotSide:
     """Sensors, buses, calibration and estimator of one run; ``view`` is what the robot knows."""
 
     def __init__(
-        self, cfg: Config, truth: RobotState, geo, q0: np.ndarray, rng: np.random.Generator,
-        encoder_angles: np.ndarray | None = None,
+        self, cfg: Config, truth: RobotState, feet: FeetKinematics, foot_radius_m: float, q0: np.ndarray,
+        rng: np.random.Generator, encoder_angles: np.ndarray | None = None,
     ):
-        """encoder_angles (n,): the angles the encoders read, updated in place by the plant
+        """feet: the robot's leg kinematics, (q, q̇) (n,) -> each foot's centre relative to the
+        trunk centre and its velocity, trunk frame (n_feet, 3) [m], [m/s] (Robot.feet_in_trunk);
+        foot_radius_m: the feet's radius (the leg odometry's rolling foot; 0 for flat soles);
+        encoder_angles (n,): the angles the encoders read, updated in place by the plant
         (motor-side encoders: the rotor angles); None: the link angles ``truth.q``."""
         n, dt = len(q0), cfg.sim.physics_dt
         sensor_rng, imu_rng, joint_rng, command_rng, fault_rng = rng.spawn(5)
-        self.geo, self.dt = geo, dt
+        self.feet, self.dt = feet, dt
         self.encoder_angles = truth.q if encoder_angles is None else encoder_angles
         self.sensors = SensorSuite(cfg.sensors, n, dt, sensor_rng)
         rest = np.array([0.0, 0.0, 0.0, 0.0, 0.0, GRAVITY])  # gyro, specific force at rest, level
@@ -52,7 +58,8 @@ class RobotSide:
         self.delivered.q_rad[:] = q0
         self._imu_payload = np.zeros(6)
         self.ground_truth = cfg.estimation.estimator == "ground_truth"
-        self.estimator = None if self.ground_truth else StateEstimator(cfg.estimation, geo.foot_radius)
+        n_feet = len(feet(q0, np.zeros_like(q0))[0])
+        self.estimator = None if self.ground_truth else StateEstimator(cfg.estimation, foot_radius_m, n_feet, n)
         self.estimate = BaseEstimate.identity() if self.estimator is None else self.estimator.estimate
         self.estimator_every = round(cfg.estimation.estimator_dt / dt)
         c = cfg.sensors.calibration
@@ -128,7 +135,7 @@ class RobotSide:
         d = self.delivered
         if k % self.sensors.imu.period_steps == 0 and self.calibration.add(d.gyro_b, d.accel_b):
             result = self.calibration.result()
-            self.estimator.reset(result.gyro_bias_b, result.roll_rad, result.pitch_rad, d, self._feet(d.q_rad)[0])
+            self.estimator.reset(result.gyro_bias_b, result.roll_rad, result.pitch_rad, d, self._feet_at_rest(d.q_rad))
             self.q_est_prev[:] = d.q_rad
 
     def _reset_uncalibrated(self) -> None:
@@ -136,7 +143,7 @@ class RobotSide:
         d = self.delivered
         f = d.accel_b
         roll, pitch = float(np.arctan2(f[1], f[2])), float(np.arctan2(-f[0], np.hypot(f[1], f[2])))
-        self.estimator.reset(np.zeros(3), roll, pitch, d, self._feet(d.q_rad)[0])
+        self.estimator.reset(np.zeros(3), roll, pitch, d, self._feet_at_rest(d.q_rad))
 
     def _estimate(self, truth: RobotState, stance: np.ndarray) -> None:
         if self.estimator is None:
@@ -145,17 +152,23 @@ class RobotSide:
         d = self.delivered
         qd = (d.q_rad - self.q_est_prev) / (self.estimator_every * self.dt)
         self.q_est_prev[:] = d.q_rad
-        foot_pos_b, jac = self._feet(d.q_rad)
-        foot_vel_b = np.einsum("lij,lj->li", jac, qd.reshape(-1, 3))
+        foot_pos_b, foot_vel_b = self.feet(d.q_rad, qd)
         self.estimator.update(d, foot_pos_b, foot_vel_b, stance)
 
-    def _feet(self, q_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Foot centres relative to the trunk centre, trunk frame (4, 3) [m], and their Jacobians."""
-        q_legs = q_rad.reshape(-1, 3)
-        return leg_fk(q_legs, self.geo) + self.geo.hip_pos_b, leg_jacobian(q_legs, self.geo)
+    def _feet_at_rest(self, q_rad: np.ndarray) -> np.ndarray:
+        """Foot centres relative to the trunk centre, trunk frame (n_feet, 3) [m]."""
+        return self.feet(q_rad, np.zeros_like(q_rad))[0]
 
     def _refresh_view(self) -> None:
         refresh_view(*self._view_args)
+
+    def set_imu_failed(self, failed: bool) -> None:
+        """The gyro outputs noise while failed (seed 002 §5.3)."""
+        self.imu_failed = failed
+
+    def set_frozen(self, frozen: bool) -> None:
+        """Every sensor holds its last reading while frozen."""
+        self.frozen = frozen
 
     def start_dropout(self, joints: np.ndarray) -> None:
         """Encoders at ``joints`` (bool (n,)) stop reporting: they hold their last reading."""

@@ -40,11 +40,15 @@ def capture_point(com_xy: np.ndarray, com_vel_xy: np.ndarray, com_height_m: floa
 @njit(cache=True)
 def support_margin(points_xy, px, py):
     """Signed distance [m] from (px, py) to the boundary of the convex hull of points_xy (m, 2) [m]:
-    > 0 inside, < 0 outside; −inf for m < 3, collinear points or a NaN point. For the few points of a
-    support polygon (m ≤ ~16): every ordered pair with all points on its left is a hull edge."""
+    > 0 inside, < 0 outside; a support without area (one point, or points on a line: a trot's
+    diagonal feet) has no inside: minus the distance to its nearest point or segment; −inf without
+    points or for a NaN point. For the few points of a support polygon (m ≤ ~16): every ordered
+    pair with all points on its left is a hull edge."""
     m = points_xy.shape[0]
-    if m < 3 or not (np.isfinite(px) and np.isfinite(py)) or not _has_area(points_xy):
+    if m == 0 or not (np.isfinite(px) and np.isfinite(py)):
         return -np.inf
+    if m < 3 or not _has_area(points_xy):
+        return -_distance_to_segments(points_xy, px, py)
     inside, outside = np.inf, np.inf
     is_inside = True
     for i in range(m):
@@ -71,6 +75,22 @@ def support_margin(points_xy, px, py):
                 s = min(max(s, 0.0), 1.0)
                 outside = min(outside, np.hypot(points_xy[i, 0] + s * ex - px, points_xy[i, 1] + s * ey - py))
     return inside if is_inside else -outside
+
+
+@njit(cache=True)
+def _distance_to_segments(points_xy, px, py):
+    """The distance [m] from (px, py) to the nearest point of any segment between two of the points
+    (m, 2) (or to the one point)."""
+    m = points_xy.shape[0]
+    nearest = np.hypot(points_xy[0, 0] - px, points_xy[0, 1] - py)
+    for i in range(m):
+        for j in range(i, m):
+            ex, ey = points_xy[j, 0] - points_xy[i, 0], points_xy[j, 1] - points_xy[i, 1]
+            length_sq = ex * ex + ey * ey
+            s = 0.0 if length_sq <= 0.0 else ((px - points_xy[i, 0]) * ex + (py - points_xy[i, 1]) * ey) / length_sq
+            s = min(max(s, 0.0), 1.0)
+            nearest = min(nearest, np.hypot(points_xy[i, 0] + s * ex - px, points_xy[i, 1] + s * ey - py))
+    return nearest
 
 
 @njit(cache=True)

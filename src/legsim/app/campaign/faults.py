@@ -18,6 +18,7 @@ from legsim.app.plots import campaign as plots
 from legsim.core.config.faults import FAULT_KINDS
 from legsim.core.errors import LegsimInputError
 from legsim.core.config.fault_draws import draw_fault
+from legsim.core.layout import QUADRUPED, RobotLayout
 
 FAULT_WINDOW = (0.2, 0.6)  # faults start between these fractions of the run duration
 CONFIDENCE = 0.95
@@ -35,15 +36,17 @@ def parse_kinds(text: str | None, option: str = "--kinds") -> list[str]:
     return kinds
 
 
-def random_fault(kind: str, duration_s: float, rng: np.random.Generator) -> dict:
-    """One fault table of ``kind`` (config_faults.FaultConfig keys) for a run of ``duration_s``:
-    its start uniform in FAULT_WINDOW, target and size as core/config/fault_draws.py draws them."""
-    return draw_fault(kind, round(float(rng.uniform(*FAULT_WINDOW)) * duration_s, 3), rng)
+def random_fault(kind: str, duration_s: float, rng: np.random.Generator, layout: RobotLayout = QUADRUPED) -> dict:
+    """One fault table of ``kind`` (core/config/faults.py's FaultConfig keys) for a run of
+    ``duration_s``: its start uniform in FAULT_WINDOW, target (of the robot's ``layout``) and
+    size as core/config/fault_draws.py draws them."""
+    return draw_fault(kind, round(float(rng.uniform(*FAULT_WINDOW)) * duration_s, 3), rng, layout=layout)
 
 
-def fault_lists(kinds: list[str], seeds: list[int], duration_s: float, base_seed: int) -> list[list[dict]]:
-    """Per run (kind-major, then seed), its single-fault list."""
-    return [[random_fault(kind, duration_s, np.random.default_rng([base_seed, FAULT_KINDS.index(kind), i]))]
+def fault_lists(kinds: list[str], seeds: list[int], duration_s: float, base_seed: int,
+                layout: RobotLayout = QUADRUPED) -> list[list[dict]]:
+    """Per run (kind-major, then seed), its single-fault list on a robot of ``layout``."""
+    return [[random_fault(kind, duration_s, np.random.default_rng([base_seed, FAULT_KINDS.index(kind), i]), layout)]
             for kind in kinds for i in range(len(seeds))]
 
 

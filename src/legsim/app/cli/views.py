@@ -52,9 +52,9 @@ def read_quadruped_run(run: Path):
     cfg = run_config(run)
     from legsim.app.output.geometry import geometry_columns, qpos_rows
     from legsim.app.output.views import read_run
-    from legsim.sim.robots.registry import runs_quadruped_loop
+    from legsim.core.layout import QUADRUPED, layout_of
 
-    if not runs_quadruped_loop(cfg):
+    if layout_of(cfg.robot.source) is not QUADRUPED:
         raise LegsimInputError(f"RUN {str(run)!r}: a {cfg.robot.source} run; the replay and the video draw "
                                "quadruped runs only (see its plots/ and report.md)")  # fmt: skip
     columns, _ = read_run(run, geometry_columns())

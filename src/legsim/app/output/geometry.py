@@ -71,8 +71,8 @@ def robot_model(cfg: Config):
     """(description, terrain, compiled MjModel) of the run's robot on its terrain: the same model
     the run stepped (robot.source: built-in or imported, sim/robots/registry.py)."""
     terrain = make_terrain(cfg.terrain, ContactParams(**cfg.contact.model_dump()))
-    desc, spec = build_robot(cfg, terrain)
-    return desc, terrain, spec.compile()
+    robot = build_robot(cfg, terrain)
+    return robot.description, terrain, robot.spec.compile()
 
 
 def qpos_rows(columns: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:

@@ -20,7 +20,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from legsim.app.plots.biped import has_biped_columns, write_biped_plots
+from legsim.app.plots.biped import write_biped_plots
 from legsim.app.plots.run import write_plots
 from legsim.app.output.processes import owner_alive, owner_tag
 from legsim.app.output.report import write_report
@@ -29,7 +29,7 @@ from legsim.app.output.write_steps import ERROR_FILE, StepFailure, WriteSteps, f
 from legsim.core.config import Config
 from legsim.core.config.io import to_toml
 from legsim.sim.loop import RunOutcome
-from legsim.sim.robots.registry import runs_quadruped_loop
+from legsim.core.layout import QUADRUPED, layout_of
 
 # publish's temporary folders: .<name>.<pid>-<start>-<host>-<hex>.tmp (older legsim wrote .<name>.<pid>-<hex>.tmp)
 TEMPORARY = re.compile(r"^\..+\.(?P<pid>\d+)-(?:(?P<start>\d+)-(?P<host>[0-9a-f]{8})-)?[0-9a-f]{8}\.tmp$")
@@ -121,10 +121,10 @@ def fill_run_folder(
     replay = False
     if outcome.columns and len(outcome.columns["time_s"]):
         steps.run("timeseries.parquet", write_timeseries, folder / "timeseries.parquet", outcome.columns)
-        if runs_quadruped_loop(cfg):  # plots and replay draw the quadruped loop's signals
+        if layout_of(cfg.robot.source) is QUADRUPED:  # plots and replay draw the quadruped loop's signals
             steps.run("plots/*.png", write_plots, folder / "plots", outcome.columns, cfg)
             replay = write_views(steps, folder, outcome.columns, cfg)
-        elif has_biped_columns(outcome.columns):  # the biped loop's: its plots and the report, no replay
+        else:  # the biped: its plots and the report
             steps.run("biped plots/*.png", write_biped_plots, folder / "plots", outcome.columns, cfg)
         title = f"legsim run {folder_title(folder)}"
         steps.run("report.md", write_report, folder, failed_summary(outcome, steps.failures), title, replay)

@@ -1,6 +1,6 @@
-"""PNG plots of a biped run (sim/biped_loop.py's columns): the ZMP and COM against their
-references, the stability state (the measured ZMP's margin inside the support polygon) with the
-feet's vertical loads, and the torso's motion and attitude.
+"""PNG plots of a biped run (sim/recorder.py's columns of the biped's layout): the ZMP and COM
+against their references, the stability state (the measured ZMP's margin inside the support
+polygon) with the feet's vertical loads, and the torso's motion and attitude.
 
 Single support (one foot carrying less than LOADED_FOOT_N) is shaded on every time axis."""
 
@@ -12,15 +12,11 @@ from matplotlib.figure import Figure
 from legsim.app.plots.run import MARGINS, Signals, save_figures
 from legsim.core.config import Config
 from legsim.core.constants import GRAVITY
-from legsim.sim.biped_assemble import walk_params
-from legsim.sim.biped_loop import COLUMNS, INSIDE_MARGIN_M, LOADED_FOOT_N
+from legsim.sim.metrics import INSIDE_MARGIN_M
+from legsim.sim.recorder import LOADED_FOOT_N
+from legsim.sim.robots.biped import walk_params
 
 SINGLE_SHADE = dict(color="0.85", lw=0)  # single-support intervals
-
-
-def has_biped_columns(columns: dict) -> bool:
-    """Whether a run's columns are the biped loop's (sim.biped_loop.COLUMNS), which these plots draw."""
-    return set(COLUMNS) <= set(columns)
 
 
 def write_biped_plots(folder: Path, columns: dict[str, np.ndarray], cfg: Config) -> list[Path]:
@@ -30,7 +26,7 @@ def write_biped_plots(folder: Path, columns: dict[str, np.ndarray], cfg: Config)
 
 def _single_support(s: Signals) -> np.ndarray:
     """(T,) bool: exactly one foot loaded above LOADED_FOOT_N."""
-    return (s["fz_left"] > LOADED_FOOT_N) != (s["fz_right"] > LOADED_FOOT_N)
+    return (s["L_foot_force_w_z_N"] > LOADED_FOOT_N) != (s["R_foot_force_w_z_N"] > LOADED_FOOT_N)
 
 
 def _shade(ax, s: Signals, where: np.ndarray) -> None:
@@ -42,10 +38,10 @@ def _zmp(fig: Figure, s: Signals, cfg: Config) -> None:
     single = _single_support(s)
     for ax, axis in zip(axes, "xy"):
         _shade(ax, s, single)
-        ax.plot(s.t, s[f"zmp_{axis}"], lw=0.8, label="ZMP measured (COP)")
-        ax.plot(s.t, s[f"zmp_ref_{axis}"], "k--", lw=1, label="ZMP reference")
-        ax.plot(s.t, s[f"com_{axis}"], lw=1.2, label="COM")
-        ax.plot(s.t, s[f"com_ref_{axis}"], ":", lw=1.2, label="COM reference (preview control)")
+        ax.plot(s.t, s[f"zmp_w_{axis}_m"], lw=0.8, label="ZMP measured (COP)")
+        ax.plot(s.t, s[f"zmp_ref_w_{axis}_m"], "k--", lw=1, label="ZMP reference")
+        ax.plot(s.t, s[f"com_w_{axis}_m"], lw=1.2, label="COM")
+        ax.plot(s.t, s[f"com_ref_w_{axis}_m"], ":", lw=1.2, label="COM reference (preview control)")
         ax.set_ylabel(f"{axis} [m]")
         ax.grid(alpha=0.3)
     axes[0].set_title("ZMP and COM against their references (grey: single support)")
@@ -56,21 +52,22 @@ def _zmp(fig: Figure, s: Signals, cfg: Config) -> None:
 def _stability(fig: Figure, s: Signals, cfg: Config) -> None:
     margin_ax, load_ax = fig.subplots(2, 1, sharex=True, gridspec_kw=MARGINS)
     single = _single_support(s)
-    margin_mm = 1000.0 * np.clip(s["zmp_margin_m"], -0.1, 0.1)  # −inf (no polygon) drawn at −100 mm
+    margin_mm = 1000.0 * np.clip(s["support_margin_m"], -0.1, 0.1)  # −inf (no polygon) drawn at −100 mm
     _shade(margin_ax, s, single)
     margin_ax.plot(s.t, margin_mm, lw=0.8, label="ZMP margin inside the support polygon")
     inside_mm = 1000.0 * INSIDE_MARGIN_M
     margin_ax.axhline(inside_mm, color="r", ls="--", lw=1, label=f"inside: ≥ {inside_mm:g} mm")
-    outside = s["zmp_inside"] < 0.5
+    outside = ~(s["support_margin_m"] >= INSIDE_MARGIN_M)
     margin_ax.fill_between(s.t, 0, 1, where=outside, transform=margin_ax.get_xaxis_transform(), color="r", alpha=0.3,
                            lw=0, label=f"outside ({100 * np.mean(outside):.2f} % of the time)")
     margin_ax.set_ylabel("margin [mm]")
     margin_ax.set_title("Stability state (grey: single support)")
     margin_ax.legend(loc="lower left", fontsize=8)
     _shade(load_ax, s, single)
-    load_ax.plot(s.t, s["fz_left"], lw=0.8, label="left foot")
-    load_ax.plot(s.t, s["fz_right"], lw=0.8, label="right foot")
-    weight = np.nanmedian(s["fz_left"] + s["fz_right"])
+    left, right = s["L_foot_force_w_z_N"], s["R_foot_force_w_z_N"]
+    load_ax.plot(s.t, left, lw=0.8, label="left foot")
+    load_ax.plot(s.t, right, lw=0.8, label="right foot")
+    weight = np.nanmedian(left + right)
     load_ax.axhline(weight, color="k", ls=":", lw=1,
                     label=f"median total {weight:.1f} N (= {weight / GRAVITY:.2f} kg · g)")
     load_ax.set_ylabel("vertical load [N]")
@@ -82,20 +79,20 @@ def _stability(fig: Figure, s: Signals, cfg: Config) -> None:
 
 def _torso(fig: Figure, s: Signals, cfg: Config) -> None:
     position_ax, height_ax, attitude_ax = fig.subplots(3, 1, sharex=True, gridspec_kw=MARGINS)
-    x0 = s["torso_x"][0]
-    position_ax.plot(s.t, s["torso_x"] - x0, label="x − x(0)")
+    x0 = s["base_pos_w_x_m"][0]
+    position_ax.plot(s.t, s["base_pos_w_x_m"] - x0, label="x − x(0)")
     walk = walk_params(cfg)  # the footstep plan's span: command from start_s, no step ends after end_s
     position_ax.plot(s.t, walk.speed * (np.clip(s.t, walk.start_s, walk.end_s) - walk.start_s), "k--", lw=1,
                      label=f"command {walk.speed:g} m/s, {walk.start_s:g}–{walk.end_s:g} s")
-    position_ax.plot(s.t, s["torso_y"], label="y")
+    position_ax.plot(s.t, s["base_pos_w_y_m"], label="y")
     position_ax.set_ylabel("torso position [m]")
     position_ax.legend(loc="upper left", fontsize=8)
-    height_ax.plot(s.t, s["torso_z"], label="torso origin")
+    height_ax.plot(s.t, s["base_height_m"], label="torso origin above the ground")
     height_ax.axhline(cfg.fall.min_height, color="r", ls="--", lw=1, label=f"fall below {cfg.fall.min_height:g} m")
     height_ax.set_ylabel("height [m]")
     height_ax.legend(loc="lower left", fontsize=8)
-    attitude_ax.plot(s.t, np.degrees(s["roll_rad"]), label="roll")
-    attitude_ax.plot(s.t, np.degrees(s["pitch_rad"]), label="pitch")
+    attitude_ax.plot(s.t, np.degrees(s["base_roll_rad"]), label="roll")
+    attitude_ax.plot(s.t, np.degrees(s["base_pitch_rad"]), label="pitch")
     attitude_ax.set_ylabel("attitude [deg]")
     attitude_ax.set_xlabel("time [s]")
     attitude_ax.legend(loc="upper left", fontsize=8)

@@ -18,7 +18,7 @@ from legsim.core.config import Config
 from legsim.core.config.control import JOINT_CONTROLLERS
 from legsim.core.errors import LegsimInputError
 from legsim.sim.loop import RunOutcome
-from legsim.sim.robots.registry import runs_quadruped_loop
+from legsim.core.layout import QUADRUPED, layout_of
 
 # (column title, summary key, scale, format); scale turns fractions into percent
 COLUMNS = (
@@ -111,7 +111,7 @@ def save_comparison(out_dir: Path, scenario: str, runs: list[ControllerRun]) -> 
             run_steps = WriteSteps(prefix=f"{run.controller}/")
             fill_run_folder(folder / run.controller, run.cfg, run.outcome, run.traceback, run_steps)
             steps.failures += run_steps.failures
-        if runs_quadruped_loop(runs[0].cfg):  # the overlays draw the quadruped loop's signals
+        if layout_of(runs[0].cfg.robot.source) is QUADRUPED:  # the overlays draw the quadruped loop's signals
             overlays = {r.controller: r.outcome.columns for r in runs}
             steps.run("overlay plots/*.png", write_overlay_plots, folder / "plots", overlays)
         if steps.failures:

@@ -61,16 +61,16 @@ def study(seeds: int, duration_s: float, pm_deg: float = 65.0, progress=None) ->
 def _walking_pair(cfg) -> dict:
     """The scenario's FOPID on the hip model (its phase margin and crossover) and the integer PID
     (λ = μ = 1) of the same crossover and phase margin, as --set overrides for every joint."""
-    from legsim.analysis.biped_joint import biped_joint_index, biped_joint_setup
     from legsim.analysis.fopid_tuning import integer_order_pid
-    from legsim.analysis.joint_loop import build_joint_loop
+    from legsim.analysis.joint_loop import build_joint_loop, joint_index
     from legsim.sim.controllers import make_controller
+    from legsim.sim.rig import assemble
 
     report = joint_analysis(cfg, "fopid", "hip").report
     pm, crossover_hz = report["phase_margin_deg"], report["crossover_hz"]
-    cfg, model, _ = biped_joint_setup(cfg)
-    joint = biped_joint_index("hip")
-    loop = build_joint_loop(cfg, model.inertia, make_controller(cfg, model, "fopid"), joint)
+    model = assemble(cfg).joint_model
+    joint = joint_index("hip", model.layout)
+    loop = build_joint_loop(cfg, model, make_controller(cfg, model, "fopid"), joint)
     _, kp, kd = integer_order_pid(cfg, model, loop, pm, 2 * np.pi * crossover_hz)
     return {"phase_margin_deg": pm, "crossover_hz": crossover_hz, "fopid_overshoot_pct": report["overshoot_pct"],
             "pid_kp": kp, "pid_kd": kd,
@@ -95,11 +95,11 @@ def _walks(sets: list[str], seeds, duration_s: float, say, label: str) -> dict:
 def _cost_us(sets: list[str]) -> float:
     """Wall time of one controller step on 12 joints [µs], fastest of 5 batches of COST_CALLS."""
     from legsim.control.base import JointFeedback, JointReference
-    from legsim.sim.biped_assemble import assemble_biped
     from legsim.sim.controllers import make_controller
+    from legsim.sim.rig import assemble
 
     _, cfg = load_config("biped", sets, None, 1.0)
-    controller = make_controller(cfg, assemble_biped(cfg).joint_model, "fopid")  # the FOPID alone, no safety monitor
+    controller = make_controller(cfg, assemble(cfg).joint_model, "fopid")  # the FOPID alone, no safety monitor
     ref, fb, ff = JointReference.zeros(12), JointFeedback.zeros(12), np.zeros(12)
     rng = np.random.default_rng(0)
     batches = []

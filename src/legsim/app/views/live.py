@@ -125,7 +125,7 @@ def _switch_gait(loop, t: float, gait: str) -> None:
     cfg, trotting = loop.rig.cfg, t >= loop.walk_from_s
     if gait == "stand":
         if trotting:
-            loop.posture = PosturePlanner(loop.feet_h, loop.rig.desc.legs, cfg.sim.planner_dt, loop.rig.planner.damped_ik)
+            loop.posture = PosturePlanner(loop.feet_h, loop.rig.robot.description.legs, cfg.sim.planner_dt, loop.rig.planner.damped_ik)
             loop.posture.lower_to(cfg.gait.body_height, t, STAND_RAMP_S, loop.plan.foot_h)
         loop.walk_from_s = np.inf
     elif not trotting:

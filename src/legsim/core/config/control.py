@@ -15,7 +15,19 @@ from legsim.core.config.base import (
     field,
 )
 
-PerKind = Num | tuple[Num, Num, Num]  # one value for every joint, or (abad, hip, knee)
+PerKind = Num | tuple[Num, ...]  # one value for every joint, or one per joint kind of the robot (core/layout.py)
+
+
+def per_kind_values(control: BaseModel) -> list[tuple[str, object]]:
+    """(dotted key, value) of every per-kind field in the control table and its sub-tables."""
+    found = []
+    for name, info in type(control).model_fields.items():
+        value = getattr(control, name)
+        if info.annotation is PerKind:
+            found.append((f"control.{name}", value))
+        elif isinstance(value, BaseModel):
+            found += [(f"control.{name}.{key.removeprefix('control.')}", v) for key, v in per_kind_values(value)]
+    return found
 
 
 def _non_negative(section: str, model: BaseModel, names: tuple[str, ...]) -> None:
@@ -58,7 +70,7 @@ class ScheduleConfig(Section):
 
 
 class PidConfig(Section):
-    kp: PerKind = field((80.0, 80.0, 60.0), "N*m/rad", "proportional gain (scalar or abad, hip, knee)")
+    kp: PerKind = field((80.0, 80.0, 60.0), "N*m/rad", "proportional gain (scalar or one per joint kind: abad, hip, knee on a quadruped)")
     ki: PerKind = field(0.0, "N*m/(rad*s)", "integral gain (scalar or per joint kind)")
     kd: PerKind = field((2.0, 2.0, 1.0), "N*m*s/rad", "derivative gain (scalar or per joint kind)")
     derivative_on: Literal["error", "measurement"] = field(

@@ -14,7 +14,7 @@ the same faults, and the run's own Generator (sensor noise, buses) is not touche
 
 import numpy as np
 
-from legsim.core.layout import JOINT_NAMES, LEGS
+from legsim.core.layout import QUADRUPED, RobotLayout
 
 # kind -> (value range or None, duration range [s] or None: to the end of the run)
 SIZES = {
@@ -33,15 +33,16 @@ STREAM = 2  # faults_random's stream of the run's seed
 
 
 def draw_fault(kind: str, at_s: float, rng: np.random.Generator, push_force_N: tuple[float, float] = PUSH_FORCE_N,
-               hold_s: tuple[float, float] | None = None) -> dict:
-    """One fault table of ``kind`` (core.config_faults.FaultConfig keys) starting at ``at_s`` [s];
-    ``hold_s``: the duration range [s] of kinds that would otherwise last to the end (None: they do)."""
+               hold_s: tuple[float, float] | None = None, layout: RobotLayout = QUADRUPED) -> dict:
+    """One fault table of ``kind`` (core/config/faults.py's FaultConfig keys) starting at ``at_s`` [s];
+    ``hold_s``: the duration range [s] of kinds that would otherwise last to the end (None: they do);
+    a target leg or joint is drawn from the robot's ``layout``."""
     fault = {"kind": kind, "at_s": at_s}
     values, durations = SIZES[kind]
     if kind == "encoder_dropout":
-        fault["joint"] = JOINT_NAMES[int(rng.integers(len(JOINT_NAMES)))]
+        fault["joint"] = layout.joint_names[int(rng.integers(layout.n_joints))]
     elif kind in ("leg_failure", "motor_weakening", "overheating"):
-        fault["leg"] = LEGS[int(rng.integers(len(LEGS)))]
+        fault["leg"] = layout.legs[int(rng.integers(len(layout.legs)))]
     if values is not None:
         fault["value"] = float(rng.uniform(*values))
     durations = hold_s if durations is None else durations
@@ -57,10 +58,11 @@ def longest_duration_s(kinds: tuple[str, ...], hold_s: tuple[float, float]) -> f
     return max((SIZES[k][1] or hold_s)[1] for k in kinds)
 
 
-def random_faults(table, seed: int, run_end_s: float) -> list[dict]:
-    """The fault tables of a ``faults_random`` table (core.config_faults.RandomFaultsConfig) for a
-    run of seed ``seed`` ending at ``run_end_s`` [s], in start order: one per whole slot of
-    60/per_minute s between start_s and end_s (or the run's end, if sooner)."""
+def random_faults(table, seed: int, run_end_s: float, layout: RobotLayout = QUADRUPED) -> list[dict]:
+    """The fault tables of a ``faults_random`` table (core/config/faults.py's RandomFaultsConfig)
+    for a run of seed ``seed`` ending at ``run_end_s`` [s] on a robot of ``layout``, in start
+    order: one per whole slot of 60/per_minute s between start_s and end_s (or the run's end, if
+    sooner)."""
     if table.per_minute <= 0:
         return []
     rng = np.random.default_rng([seed, STREAM])
@@ -70,5 +72,5 @@ def random_faults(table, seed: int, run_end_s: float) -> list[dict]:
     for i in range(int(np.floor((end_s - table.start_s) / slot_s + 1e-9))):
         kind = table.kinds[int(rng.integers(len(table.kinds)))]
         at_s = round(table.start_s + slot_s * (i + 0.5 * float(rng.uniform())), 3)
-        faults.append(draw_fault(kind, at_s, rng, table.push_force_N, table.hold_s))
+        faults.append(draw_fault(kind, at_s, rng, table.push_force_N, table.hold_s, layout))
     return faults

@@ -21,7 +21,7 @@ from pydantic import model_validator
 
 from legsim.core.config.base import Num, Range, Section, field
 from legsim.core.config.fault_draws import PUSH_FORCE_N, longest_duration_s
-from legsim.core.layout import JOINT_NAMES, LEGS
+from legsim.core.layout import RobotLayout
 
 FAULT_KINDS = (
     "leg_failure", "motor_weakening", "imu_failure", "sensor_freeze", "encoder_dropout", "can_loss",
@@ -41,8 +41,8 @@ class FaultConfig(Section):
     at_s: Num = field(0.0, "s", "when the fault starts", ge=0)
     kind: Literal[FAULT_KINDS] = field("push", "-", "what fails: " + ", ".join(FAULT_KINDS))
     duration_s: Num | None = field(None, "s", "how long it lasts; unset: to the end of the run", gt=0)
-    leg: Literal[LEGS] | None = field(None, "-", "leg it affects (leg_failure, motor_weakening, ...)")
-    joint: Literal[JOINT_NAMES] | None = field(None, "-", "single joint it affects instead of a whole leg")
+    leg: str | None = field(None, "-", "leg it affects (leg_failure, motor_weakening, ...): FL, FR, RL, RR; the biped's L, R")
+    joint: str | None = field(None, "-", "single joint it affects instead of a whole leg, e.g. FL_knee, L_ankle_pitch")
     value: Num | None = field(None, "-", "size of the fault: " + "; ".join(f"{k}: {v[0]}" for k, v in VALUE_MEANING.items()))
     force_N: Num = field(0.0, "N", "push: force magnitude on the trunk centre", ge=0, le=1e4)
     direction_deg: Num = field(90.0, "deg", "push: direction in the horizontal plane, 0 = +x (forward), 90 = +y (left)")
@@ -50,7 +50,7 @@ class FaultConfig(Section):
     @model_validator(mode="after")
     def _fields_of_kind(self):
         if self.kind in NEEDS_TARGET and self.leg is None and self.joint is None:
-            raise ValueError(f"a {self.kind} fault needs leg (one of {', '.join(LEGS)}) or joint")
+            raise ValueError(f"a {self.kind} fault needs leg or joint")
         if self.kind in VALUE_MEANING:
             meaning, low, high = VALUE_MEANING[self.kind]
             if self.value is None or not low <= self.value <= high:
@@ -90,3 +90,12 @@ class RandomFaultsConfig(Section):
                 f"than the longest fault ({longest_s:g} s): fewer faults per minute or a shorter hold_s"
             )
         return self
+
+
+def check_fault_target(fault: FaultConfig, layout: RobotLayout, where: str) -> None:
+    """ValueError when ``fault`` names a leg or joint the robot of ``layout`` does not have."""
+    if fault.leg is not None and fault.leg not in layout.legs:
+        raise ValueError(f"{where}.leg = {fault.leg!r}: the {layout.name} has the legs {', '.join(layout.legs)}")
+    if fault.joint is not None and fault.joint not in layout.joint_names:
+        raise ValueError(f"{where}.joint = {fault.joint!r}: the {layout.name}'s joints are "
+                         f"{', '.join(layout.joint_names)}")

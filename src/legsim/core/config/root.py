@@ -18,10 +18,10 @@ from legsim.core.config.base import (
 from legsim.core.config.biped import BipedConfig
 from legsim.core.config.buses import BusesConfig
 from legsim.core.config.contact import ContactConfig
-from legsim.core.config.control import ControlConfig
+from legsim.core.config.control import ControlConfig, per_kind_values
 from legsim.core.config.estimation import EstimationConfig, check_estimator_rate
 from legsim.core.config.fault_draws import random_faults
-from legsim.core.config.faults import FaultConfig, RandomFaultsConfig
+from legsim.core.config.faults import FaultConfig, RandomFaultsConfig, check_fault_target
 from legsim.core.config.gait import CommandConfig, GaitConfig
 from legsim.core.config.monitor import CondMonitorConfig
 from legsim.core.config.motor import MotorConfig
@@ -30,6 +30,7 @@ from legsim.core.config.robot_file import RobotFileConfig
 from legsim.core.config.sensors import SensorsConfig, check_sensor_rates
 from legsim.core.config.sim import FallConfig, SimConfig
 from legsim.core.config.terrain import TerrainConfig, merge_material
+from legsim.core.layout import QUADRUPED, layout_of, per_kind_message
 
 
 class Config(Section):
@@ -55,7 +56,7 @@ class Config(Section):
 
     def scheduled_faults(self) -> tuple[FaultConfig, ...]:
         """``faults`` and the ``faults_random`` draws of this run's seed (core/config/fault_draws.py), by start time."""
-        drawn = random_faults(self.faults_random, self.sim.seed, self.sim.duration_s)
+        drawn = random_faults(self.faults_random, self.sim.seed, self.sim.duration_s, layout_of(self.robot.source))
         return tuple(sorted(self.faults + tuple(FaultConfig.model_validate(f) for f in drawn), key=lambda f: f.at_s))
 
     @model_validator(mode="before")
@@ -63,6 +64,23 @@ class Config(Section):
     def _material(cls, raw):
         """terrain.material fills the contact keys not given explicitly (config_terrain)."""
         return merge_material(raw)
+
+    @model_validator(mode="after")
+    def _fits_the_robot(self):
+        """Per-kind values, fault targets and controllers that the robot's layout has."""
+        layout = layout_of(self.robot.source)
+        for key, values in per_kind_values(self.control):
+            if isinstance(values, tuple) and len(values) != len(layout.joint_kinds):
+                raise ValueError(per_kind_message(layout, key, values))
+        for i, fault in enumerate(self.faults):
+            check_fault_target(fault, layout, f"faults[{i}]")
+        joint_controllers = {self.control.joint}
+        if self.control.joint == "hybrid":
+            joint_controllers |= {self.control.hybrid.walking, self.control.hybrid.standing}
+        if "task_smc" in joint_controllers and layout is not QUADRUPED:
+            raise ValueError(f"control.joint: task_smc acts on the quadruped's foot positions; the {layout.name} "
+                             "takes the joint-space controllers (pid, smc, adrc, fopid, hybrid)")
+        return self
 
     @model_validator(mode="after")
     def _realism_rates(self):

@@ -10,7 +10,8 @@ the contact layer's job.
 import mujoco
 import numpy as np
 
-from legsim.core.biped_layout import BIPED_JOINT_AXES, BIPED_JOINT_KINDS, BIPED_LEGS, CORNERS
+from legsim.core.biped_geometry import BIPED_JOINT_AXES, CORNERS
+from legsim.core.layout import BIPED
 from legsim.physics.model.build import FOOT_RGBA, LEG_RGBA, TRUNK_RGBA, _collision_geom, add_inertial, new_spec
 from legsim.physics.terrain.surfaces import Terrain
 from legsim.robots.biped import TORSO_BOX_LIFT, BipedDescription
@@ -25,7 +26,7 @@ def build_biped_spec(desc: BipedDescription, physics_dt: float, terrain: Terrain
     add_inertial(torso, desc.torso)
     _collision_geom(torso, name="trunk", type=mujoco.mjtGeom.mjGEOM_BOX, pos=[0.0, 0.0, TORSO_BOX_LIFT],
                     size=desc.torso_size / 2, rgba=TRUNK_RGBA)
-    for i, leg in enumerate(BIPED_LEGS):
+    for i, leg in enumerate(BIPED.legs):
         _add_leg(spec, torso, desc, i, leg)
     return spec
 
@@ -36,7 +37,7 @@ def _add_leg(spec, torso, desc: BipedDescription, i: int, leg: str) -> None:
     offsets = ([0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, -g.thigh_length],
                [0.0, 0.0, -g.shank_length], [0.0, 0.0, 0.0])
     parent, pos = torso, g.hip_pos_b[i]
-    for j, (kind, link) in enumerate(zip(BIPED_JOINT_KINDS, links)):
+    for j, (kind, link) in enumerate(zip(BIPED.joint_kinds, links)):
         body = parent.add_body(name=f"{leg}_{kind}_link", pos=pos if j == 0 else offsets[j])
         add_inertial(body, link)
         name = f"{leg}_{kind}"

@@ -41,12 +41,13 @@ class StateEstimator:
     """Attitude filter + velocity KF: three compiled calls per update (~8-11 µs).
 
     cfg: the `estimation` table (estimator "complementary" or "ekf"); foot_radius_m: radius of
-    the spherical feet [m] (the leg kinematics give foot centres).
+    the spherical feet [m] (the leg kinematics give foot centres; 0 for flat soles, whose centres
+    they give); n_feet, n_joints: the robot's.
     estimate: BaseEstimate whose arrays are views of the filters' state, refreshed by every
     ``update`` (read-only for the caller; copy what you keep).
     """
 
-    def __init__(self, cfg: EstimationConfig, foot_radius_m: float):
+    def __init__(self, cfg: EstimationConfig, foot_radius_m: float, n_feet: int = 4, n_joints: int = 12):
         if cfg.estimator not in ("complementary", "ekf"):
             raise ValueError(f"StateEstimator runs 'complementary' or 'ekf', not {cfg.estimator!r}")
         self.attitude = make_attitude_filter(cfg)
@@ -55,7 +56,7 @@ class StateEstimator:
             v.pos_density, v.accel_density, v.foot_stance_density, v.foot_swing_density, v.foot_pos_std_m,
             v.swing_pos_factor, v.foot_vel_std_mps, v.contact_height_std_m if v.contact_height else None,
             foot_radius_m, v.rolling_foot, (v.initial_pos_std_m, v.initial_vel_std_mps, v.initial_pos_std_m),
-            cfg.estimator_dt,
+            cfg.estimator_dt, n_feet, n_joints,
         )
         # the trunk acceleration the tilt correction removes: the KF's estimate, or zeros
         self._accel_w = self.velocity.accel_w if cfg.accel_compensation else np.zeros(3)
@@ -65,15 +66,15 @@ class StateEstimator:
     def reset(self, gyro_bias_b: np.ndarray, roll_rad: float, pitch_rad: float, readings: SensorReadings,
               foot_pos_b: np.ndarray) -> None:
         """Start at rest from the calibration (gyro bias (3,) [rad/s], roll, pitch [rad]), with the
-        readings and foot positions (4, 3) [m] of that moment (all four feet on the ground)."""
+        readings and foot positions (n_feet, 3) [m] of that moment (all feet on the ground)."""
         self.attitude.reset(gyro_bias_b, roll_rad, pitch_rad)
         self.velocity.reset(self.attitude.quat, foot_pos_b, readings.q_rad)
 
     def update(self, readings: SensorReadings, foot_pos_b: np.ndarray, foot_vel_b: np.ndarray,
                stance: np.ndarray) -> None:
-        """One estimator period: readings (gyro_b, accel_b, q_rad); foot_pos_b, foot_vel_b (4, 3)
+        """One estimator period: readings (gyro_b, accel_b, q_rad); foot_pos_b, foot_vel_b (n_feet, 3)
         foot centres relative to the trunk centre and their rates, trunk frame [m], [m/s] (leg FK
-        and Jacobian·q̇ of the encoder angles); stance (4,) bool planned support legs."""
+        and Jacobian·q̇ of the encoder angles); stance (n_feet,) bool planned support legs."""
         att, vel = self.attitude, self.velocity
         attitude_predict(att.kind, att.state, att.params, readings.gyro_b)
         kf_step(vel.state, vel.params, att.quat, att.angvel_b, readings.accel_b, foot_pos_b, foot_vel_b, stance,

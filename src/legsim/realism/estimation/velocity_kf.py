@@ -1,8 +1,9 @@
 """Trunk position and velocity from the IMU and leg kinematics: a linear Kalman filter in the style
 of the MIT Cheetah 3 state estimator (Bledt et al. 2018).
 
-State x (18,), world frame of the attitude estimate: trunk position p (0:3) [m], trunk velocity
-v (3:6) [m/s], foot centres p_i (6:18) [m] (legs FL, FR, RL, RR).
+State x (6 + 3 n_feet,), world frame of the attitude estimate: trunk position p (0:3) [m], trunk
+velocity v (3:6) [m/s], foot centres p_i (6:) [m] (the layout's feet: FL, FR, RL, RR on the
+quadruped; the biped's sole centres L, R, whose flat feet do not roll: foot radius 0).
 
 Process, with the attitude R taken as known and the specific force f as input:
     a = R f + g,  p ← p + v dt + a dt²/2,  v ← v + a dt,  p_i ← p_i + v_ci dt (stance) or p_i (swing)
@@ -17,8 +18,8 @@ ground, v_ci = (R ω_shank) × ρ e_z, with the shank rate ω_shank = ω + q̇_a
 (q̇_hip + q̇_knee)(0, cos q_abad, sin q_abad) and q̇ the difference of the encoder angles over
 one update. Without it the estimate is low by ρ·ψ̇ (≈ 7 % at 0.5 m/s for ρ = 2 cm).
 
-Implementation: the measurement noise is diagonal, so the up to 28 scalar measurements are
-processed one after the other (exactly the batch update, O(n²) each instead of a 28 × 28
+Implementation: the measurement noise is diagonal, so the up to 7 n_feet scalar measurements are
+processed one after the other (exactly the batch update, O(n²) each instead of a batch
 inversion); each H row has one or two non-zeros. One numba kernel per update, ~5 µs.
 """
 
@@ -62,8 +63,9 @@ def _scalar_update(x, cov, pht, a, b, y, var):
 
 @njit(cache=True)
 def _rolling_velocity(rot, angvel_b, q_rad, q_prev, dt, radius, vel_w):
-    """vel_w (4, 3) ← centre velocities of rolling spherical feet, world [m/s]."""
-    for i in range(4):
+    """vel_w (4, 3) ← centre velocities of rolling spherical feet of the quadruped's abad-hip-knee
+    legs, world [m/s]."""
+    for i in range(vel_w.shape[0]):
         qa = q_rad[3 * i]
         rate_a = (qa - q_prev[3 * i]) / dt
         rate_hk = (q_rad[3 * i + 1] + q_rad[3 * i + 2] - q_prev[3 * i + 1] - q_prev[3 * i + 2]) / dt
@@ -83,7 +85,7 @@ def _predict(x, cov, rot, accel_b, stance, foot_vel_w, params):
         a = rot[k, 0] * accel_b[0] + rot[k, 1] * accel_b[1] + rot[k, 2] * accel_b[2] - (GRAVITY if k == 2 else 0.0)
         x[k] += x[3 + k] * dt + 0.5 * a * dt * dt
         x[3 + k] += a * dt
-    for i in range(4):
+    for i in range(stance.shape[0]):
         if stance[i]:
             for k in range(3):
                 x[6 + 3 * i + k] += foot_vel_w[i, k] * dt
@@ -97,7 +99,7 @@ def _predict(x, cov, rot, accel_b, stance, foot_vel_w, params):
     for k in range(3):
         cov[k, k] += params[P_VAR_P]
         cov[3 + k, 3 + k] += params[P_VAR_V]
-    for i in range(4):
+    for i in range(stance.shape[0]):
         var = params[P_VAR_FOOT_ST] if stance[i] else params[P_VAR_FOOT_SW]
         for k in range(3):
             cov[6 + 3 * i + k, 6 + 3 * i + k] += var
@@ -106,7 +108,7 @@ def _predict(x, cov, rot, accel_b, stance, foot_vel_w, params):
 @njit(cache=True)
 def _correct(x, cov, rot, angvel_b, foot_pos_b, foot_vel_b, stance, foot_vel_w, params, pht):
     """The scalar measurements of each leg (module docstring), one after the other."""
-    for i in range(4):
+    for i in range(stance.shape[0]):
         r0, r1, r2 = foot_pos_b[i, 0], foot_pos_b[i, 1], foot_pos_b[i, 2]
         var_pos = params[P_VAR_POS] if stance[i] else params[P_VAR_POS_SW]
         for k in range(3):
@@ -125,24 +127,32 @@ def _correct(x, cov, rot, angvel_b, foot_pos_b, foot_vel_b, stance, foot_vel_w, 
             _scalar_update(x, cov, pht, 6 + 3 * i + 2, -1, params[P_RADIUS], params[P_VAR_H])
 
 
-# state buffer: x (18) | cov (18, 18) | accel_w (3) | vel_prev (3) | q_prev (12) | foot_vel_w (4, 3) |
-# rot (3, 3) | pht (18) (scratch)
-STATE_SIZE = 18 + 324 + 3 + 3 + 12 + 12 + 9 + 18
+def state_size(n_feet: int, n_joints: int) -> int:
+    """Length of the state buffer: x (n) | cov (n, n) | accel_w (3) | vel_prev (3) | q_prev (n_joints)
+    | foot_vel_w (n_feet, 3) | rot (3, 3) | pht (n) (scratch), n = 6 + 3 n_feet."""
+    n = 6 + 3 * n_feet
+    return n + n * n + 3 + 3 + n_joints + 3 * n_feet + 9 + n
 
 
 @njit(cache=True)
-def state_views(state):
-    """x (18,), cov (18, 18), accel_w (3,), vel_prev (3,), q_prev (12,), foot_vel_w (4, 3),
-    rot (3, 3), pht (18,) of the state buffer."""
-    return (state[0:18], state[18:342].reshape(18, 18), state[342:345], state[345:348], state[348:360],
-            state[360:372].reshape(4, 3), state[372:381].reshape(3, 3), state[381:399])
+def state_views(state, n_feet, n_joints):
+    """x (n,), cov (n, n), accel_w (3,), vel_prev (3,), q_prev (n_joints,), foot_vel_w (n_feet, 3),
+    rot (3, 3), pht (n,) of the state buffer (state_size), n = 6 + 3 n_feet."""
+    n = 6 + 3 * n_feet
+    at = n + n * n
+    q_at = at + 6
+    feet_at = q_at + n_joints
+    rot_at = feet_at + 3 * n_feet
+    return (state[0:n], state[n:at].reshape(n, n), state[at:at + 3], state[at + 3:at + 6], state[q_at:feet_at],
+            state[feet_at:rot_at].reshape(n_feet, 3), state[rot_at:rot_at + 9].reshape(3, 3),
+            state[rot_at + 9:rot_at + 9 + n])
 
 
 @njit(cache=True)
 def kf_step(state, params, quat, angvel_b, accel_b, foot_pos_b, foot_vel_b, stance, q_rad):
     """One predict + correct (module docstring); accel_w ← (v⁺ − v⁺_previous)/dt, the trunk
     acceleration estimate. Arguments as VelocityKF.update."""
-    x, cov, accel_w, vel_prev, q_prev, foot_vel_w, rot, pht = state_views(state)
+    x, cov, accel_w, vel_prev, q_prev, foot_vel_w, rot, pht = state_views(state, stance.shape[0], q_rad.shape[0])
     dt = params[P_DT]
     _rotation(quat, rot)
     if params[P_ROLLING] > 0:
@@ -161,7 +171,7 @@ def kf_step(state, params, quat, angvel_b, accel_b, foot_pos_b, foot_vel_b, stan
 
 
 class VelocityKF:
-    """The 18-state leg-kinematics/IMU Kalman filter (module docstring).
+    """The (6 + 3 n_feet)-state leg-kinematics/IMU Kalman filter (module docstring).
 
     Densities (white, one-sided) and standard deviations, SI: pos_density [m/√s] on p;
     accel_density [m/s²/√Hz] on v (accelerometer noise and the attitude error's gravity leak);
@@ -169,14 +179,16 @@ class VelocityKF:
     foot_pos_std [m] (kinematics), swing_pos_factor [-] (its inflation for swing legs);
     foot_vel_std [m/s]; height_std [m] (None: no contact-height pseudo-measurement);
     foot_radius [m] (0: no rolling); rolling: model the rolling foot; dt_s [s];
-    initial_std: (3,) p [m], v [m/s], feet [m] standard deviations at reset.
+    initial_std: (3,) p [m], v [m/s], feet [m] standard deviations at reset; n_feet, n_joints: the
+    robot's (4, 12 on the quadruped).
 
-    state: the (399,) buffer; views x (18,), cov (18, 18), accel_w (3,) trunk acceleration
+    state: the state_size buffer; views x (n,), cov (n, n), accel_w (3,) trunk acceleration
     estimate [m/s²] (world).
     """
 
     def __init__(self, pos_density, accel_density, foot_stance_density, foot_swing_density, foot_pos_std,
-                 swing_pos_factor, foot_vel_std, height_std, foot_radius, rolling: bool, initial_std, dt_s):
+                 swing_pos_factor, foot_vel_std, height_std, foot_radius, rolling: bool, initial_std, dt_s,
+                 n_feet: int = 4, n_joints: int = 12):
         self.params = np.zeros(12)
         p = self.params
         p[P_DT], p[P_VAR_P], p[P_VAR_V] = dt_s, pos_density**2 * dt_s, accel_density**2 * dt_s
@@ -185,15 +197,16 @@ class VelocityKF:
         p[P_VAR_VEL] = foot_vel_std**2
         p[P_USE_HEIGHT], p[P_VAR_H] = (0.0, 1.0) if height_std is None else (1.0, height_std**2)
         p[P_RADIUS], p[P_ROLLING] = foot_radius, float(rolling and foot_radius > 0)
-        self.initial_var = np.repeat(np.asarray(initial_std, dtype=float) ** 2, [3, 3, 12])
-        self.state = np.zeros(STATE_SIZE)
-        self.x, self.cov, self.accel_w, *_ = state_views(self.state)
+        self.n_feet, self.n_joints = n_feet, n_joints
+        self.initial_var = np.repeat(np.asarray(initial_std, dtype=float) ** 2, [3, 3, 3 * n_feet])
+        self.state = np.zeros(state_size(n_feet, n_joints))
+        self.x, self.cov, self.accel_w, *_ = state_views(self.state, n_feet, n_joints)
 
     def reset(self, quat: np.ndarray, foot_pos_b: np.ndarray, q_rad: np.ndarray) -> None:
-        """Start at rest with all four feet on the ground (z = foot radius), trunk above the world
-        origin: quat (4,) attitude; foot_pos_b (4, 3) [m]; q_rad (12,) encoder angles [rad]."""
+        """Start at rest with all feet on the ground (z = foot radius), trunk above the world
+        origin: quat (4,) attitude; foot_pos_b (n_feet, 3) [m]; q_rad (n_joints,) encoder angles [rad]."""
         self.state[:] = 0.0
-        x, cov, _, _, q_prev, _, rot, _ = state_views(self.state)
+        x, cov, _, _, q_prev, _, rot, _ = state_views(self.state, self.n_feet, self.n_joints)
         _rotation(np.asarray(quat, dtype=float), rot)
         feet_rel_w = foot_pos_b @ rot.T
         x[2] = self.params[P_RADIUS] - feet_rel_w[:, 2].mean()
@@ -203,6 +216,6 @@ class VelocityKF:
 
     def update(self, quat, angvel_b, accel_b, foot_pos_b, foot_vel_b, stance, q_rad) -> None:
         """quat (4,) attitude estimate; angvel_b (3,) bias-corrected rate [rad/s]; accel_b (3,)
-        specific force [m/s²]; foot_pos_b, foot_vel_b (4, 3) [m], [m/s]; stance (4,) bool;
-        q_rad (12,) encoder angles [rad]."""
+        specific force [m/s²]; foot_pos_b, foot_vel_b (n_feet, 3) [m], [m/s]; stance (n_feet,) bool;
+        q_rad (n_joints,) encoder angles [rad]."""
         kf_step(self.state, self.params, quat, angvel_b, accel_b, foot_pos_b, foot_vel_b, stance, q_rad)

@@ -6,9 +6,8 @@ and robot files (``.urdf`` / ``.xml``, imported by physics/model/import_file.py)
 
 - ``defaults(raw)``: config tables the robot brings, laid under the scenario (defaults <- robot
   <- scenario <- --set), so that a zoo robot or an imported file walks without hand tuning;
-- ``build(cfg, terrain)``: (description, MjSpec) of the robot on the terrain; the description
-  has ``legs`` (LegGeometry), ``total_mass`` [kg] and ``armature`` [kg·m²] and the spec names
-  its joints, actuators and foot sites after core/layout.py.
+- ``build(cfg, terrain)``: the Robot (sim/robots/robot.py) on the terrain: its layout, MjSpec,
+  motors, planner and standing pose. Every robot runs in the one loop (sim/loop.py).
 """
 
 import tomllib
@@ -22,8 +21,13 @@ from pydantic import ValidationError
 
 from legsim.core.config import Config
 from legsim.core.config.base import check_path
+from legsim.core.config.control import ControlConfig, per_kind_values
 from legsim.core.config.robot_file import RobotFileConfig
 from legsim.core.errors import LegsimInputError
+from legsim.core.layout import JOINT_KINDS
+from legsim.sim.robots.biped import BipedRobot
+from legsim.sim.robots.quadruped import QuadrupedRobot
+from legsim.sim.robots.robot import Robot
 
 DEFAULT_SOURCE = "builtin:quadruped"
 PACK_DIR = files("legsim") / "robots"
@@ -32,14 +36,11 @@ PACK_DIR = files("legsim") / "robots"
 @dataclass(frozen=True)
 class RobotKind:
     """description: one line for ``legsim robots``; defaults: raw config -> config tables;
-    build: (cfg, terrain) -> (description, MjSpec); run: a loop of its own, (cfg, rng, progress)
-    -> RunOutcome, or None for the quadruped's loop (sim/loop.py), whose signals the plots, the
-    replay and the comparison overlays draw."""
+    build: (cfg, terrain) -> Robot."""
 
     description: str
     defaults: Callable[[dict], dict]
-    build: Callable[[Config, Any], tuple[Any, Any]]
-    run: Callable[..., Any] | None = None
+    build: Callable[[Config, Any], Robot]
 
 
 BUILTIN_ROBOTS: dict[str, RobotKind] = {}
@@ -76,28 +77,18 @@ def robot_defaults(raw: dict) -> dict:
     return robot_kind(source).defaults(raw)
 
 
-def own_loop(cfg: Config) -> Callable[..., Any] | None:
-    """The loop ``cfg.robot.source`` runs in when it is not the quadruped's (RobotKind.run)."""
-    return robot_kind(cfg.robot.source).run
-
-
-def runs_quadruped_loop(cfg: Config) -> bool:
-    """Whether the run has the quadruped loop's signals (plots, replay, overlays draw them)."""
-    return own_loop(cfg) is None
-
-
-def build_robot(cfg: Config, terrain) -> tuple[Any, Any]:
-    """(description, MjSpec) of ``cfg.robot.source`` on ``terrain``."""
+def build_robot(cfg: Config, terrain) -> Robot:
+    """The Robot of ``cfg.robot.source`` on ``terrain``."""
     return robot_kind(cfg.robot.source).build(cfg, terrain)
 
 
 # -- the parametric quadruped and the zoo packs --------------------------------------------------
-def _build_quadruped(cfg: Config, terrain) -> tuple[Any, Any]:
+def _build_quadruped(cfg: Config, terrain) -> Robot:
     from legsim.physics.model.build import build_quadruped_spec
     from legsim.robots.quadruped import describe_quadruped
 
     desc = describe_quadruped(cfg.robot)
-    return desc, build_quadruped_spec(desc, cfg.sim.physics_dt, terrain)
+    return QuadrupedRobot(desc, build_quadruped_spec(desc, cfg.sim.physics_dt, terrain))
 
 
 def read_pack(name: str) -> dict:
@@ -118,23 +109,29 @@ def _register_packs() -> None:
 _register_packs()
 
 
-# -- the biped (its own loop: sim/biped_loop.py) ---------------------------------------------------
-def _build_biped_as_quadruped(cfg: Config, terrain) -> tuple[Any, Any]:
-    raise LegsimInputError(
-        "builtin:biped runs in its own loop (legsim run biped, legsim analyze joint --robot biped); "
-        "this command takes quadrupeds: builtin:<name> from legsim robots or a .urdf/.xml file"
-    )
-
-
-def _run_biped(cfg: Config, rng, progress):
-    from legsim.sim.biped_loop import run_biped
-
-    return run_biped(cfg, rng, progress)
+# -- the biped ------------------------------------------------------------------------------------
+def _biped_defaults(raw: dict) -> dict:
+    """What the biped brings beneath the scenario: its joint kinds are its own, so each per-kind
+    gain the quadruped defaults as (abad, hip, knee) defaults to the quadruped hip's value for
+    every joint (the biped scenarios set the gains of the controllers they run); and a Nao-class
+    robot closes its joint loops on the motor boards (local encoder, local driver), so the
+    joint-state and command buses are not inside its joint loop: they are off (the IMU still
+    reaches the main board over its bus). On, the default 0.3 ms + 1.2 ms in the loop leave the
+    hip's 5.7° of phase margin (legsim analyze joint biped --robot biped --joint hip) negative."""
+    tables: dict = {"buses": {"joint_state": {"enabled": False}, "command": {"enabled": False}}}
+    for key, value in per_kind_values(ControlConfig()):
+        if isinstance(value, tuple):
+            *path, name = key.split(".")[1:]
+            section = tables.setdefault("control", {})
+            for part in path:
+                section = section.setdefault(part, {})
+            section[name] = value[JOINT_KINDS.index("hip")]
+    return tables
 
 
 register_robot("biped", RobotKind(
     "Nao-sized biped, ~5 kg, 12 DOF, ZMP preview walking (scenarios biped, biped_stand, biped_slope, biped_push)",
-    lambda raw: {}, _build_biped_as_quadruped, _run_biped,
+    _biped_defaults, BipedRobot,
 ))
 
 
@@ -147,12 +144,12 @@ def _file_defaults(raw: dict) -> dict:
     return import_robot(raw["robot"]["source"], options).defaults
 
 
-def _build_file(cfg: Config, terrain) -> tuple[Any, Any]:
+def _build_file(cfg: Config, terrain) -> Robot:
     from legsim.physics.model.import_file import build_imported_spec
 
     robot = import_robot(cfg.robot.source, cfg.robot_file)
     desc = robot.description(cfg.robot.rotor_inertia * cfg.robot.gear_ratio**2)
-    return desc, build_imported_spec(robot.file, robot.plan, cfg.sim.physics_dt, terrain, desc.armature)
+    return QuadrupedRobot(desc, build_imported_spec(robot.file, robot.plan, cfg.sim.physics_dt, terrain, desc.armature))
 
 
 FILE_ROBOT = RobotKind("a URDF or MJCF file", _file_defaults, _build_file)

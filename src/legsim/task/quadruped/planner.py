@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from legsim.core.leg_geometry import LegGeometry
+from legsim.task.plan import Plan
 from legsim.task.quadruped.foothold import FootholdSelector
 from legsim.task.quadruped.gait import GaitParams, is_stance, leg_phase, swing_progress_of
 from legsim.task.quadruped.damped_ik import DampedLegIk
@@ -47,18 +48,6 @@ class PlannerParams:
     stance_width: float
     raibert_gain: float
     max_step_length: float
-
-
-@dataclass
-class Plan:
-    """Planner output at ``time_s``: q_ref, qd_ref (12,) [rad], [rad/s]; stance (4,) bool
-    (planned support legs); foot_h (4, 3) foot-centre targets in the heading frame [m]."""
-
-    time_s: float
-    q_ref: np.ndarray
-    qd_ref: np.ndarray
-    stance: np.ndarray
-    foot_h: np.ndarray
 
 
 class TrotPlanner:
@@ -120,7 +109,7 @@ class TrotPlanner:
         if _roll_compensation(feet, q, stance, self.geo.foot_radius):  # the stance feet roll
             self.stance_pos_h[stance] = feet[4:][stance]
             q = self.joint_targets(feet)
-        return Plan(time_s, q[:4].reshape(-1), ((q[4:] - q[:4]) / self.dt).reshape(-1), stance, feet[:4])
+        return Plan(time_s, q[:4].reshape(-1), ((q[4:] - q[:4]) / self.dt).reshape(-1), stance, foot_h=feet[:4])
 
     def _time_to_touchdown(self, phase: float) -> np.ndarray:
         """(4,) time left until each swing leg touches down (0 in stance) [s]."""

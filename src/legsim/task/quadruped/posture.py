@@ -14,7 +14,7 @@ import numpy as np
 from legsim.core.leg_geometry import LegGeometry
 from legsim.task.quadruped.damped_ik import DampedLegIk
 from legsim.task.quadruped.kinematics import leg_ik
-from legsim.task.quadruped.planner import Plan
+from legsim.task.plan import Plan
 
 ALL_STANCE = np.ones(4, dtype=bool)
 
@@ -51,7 +51,7 @@ class PosturePlanner:
         """The plan at t_s: q_ref (12,) [rad], q̇_ref (12,) [rad/s], all legs in stance."""
         feet = self.feet_at(t_s)
         q_now, q_next = self._joints(feet), self._joints(self.feet_at(t_s + self.dt))
-        return Plan(t_s, q_now, (q_next - q_now) / self.dt, ALL_STANCE.copy(), feet)
+        return Plan(t_s, q_now, (q_next - q_now) / self.dt, ALL_STANCE.copy(), foot_h=feet)
 
     def _progress(self, t_s: float) -> float:
         return min(max((t_s - self.start_s) / self.ramp_s, 0.0), 1.0) if self.ramp_s > 0 else 1.0

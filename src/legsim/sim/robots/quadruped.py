@@ -1,0 +1,90 @@
+"""The quadruped family in the loop: the parametric robot, the zoo packs and every imported file
+(their legs mapped onto core/layout.py's QUADRUPED), with the posture/trot planner of
+task/quadruped/locomotion.py.
+
+Standing pose: a level trunk ``gait.body_height`` above the ground under it and every foot resting
+on the terrain at the static penetration m·g·cos θ / (4k), at the trot planner's nominal footholds.
+"""
+
+import numpy as np
+
+from legsim.core.config import Config
+from legsim.core.constants import GRAVITY
+from legsim.core.layout import LEGS, QUADRUPED
+from legsim.physics.actuation.motor import MotorParams
+from legsim.physics.plant import Plant
+from legsim.sim.robots.robot import Robot, Start
+from legsim.task.quadruped.gait import GaitParams
+from legsim.task.quadruped.kinematics import leg_fk, leg_ik, leg_jacobian
+from legsim.task.quadruped.locomotion import QuadrupedPlanner
+from legsim.task.quadruped.planner import PlannerParams, TrotPlanner
+
+
+class QuadrupedRobot(Robot):
+    """description: a QuadrupedDescription or an imported file's (``legs``: LegGeometry,
+    ``total_mass``, ``armature``); spec: its MjSpec with the feet's contact sites ``<leg>_foot``."""
+
+    layout = QUADRUPED
+
+    def __init__(self, description, spec):
+        radius = np.full(len(LEGS), description.legs.foot_radius)
+        super().__init__(description, spec, [f"{leg}_foot" for leg in LEGS], radius)
+
+    def motor(self, cfg: Config) -> MotorParams:
+        return MotorParams(**cfg.motor.model_dump(), gear_ratio=cfg.robot.gear_ratio)
+
+    def joint_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        geo = self.description.legs
+        return geo.q_lower.reshape(-1).copy(), geo.q_upper.reshape(-1).copy()
+
+    def torque_limit(self, cfg: Config) -> float:
+        return cfg.control.torque_limit if cfg.control.torque_limit is not None else self.motor(cfg).peak_torque
+
+    def step_frequency_hz(self, cfg: Config) -> float:
+        return cfg.gait.step_frequency_hz
+
+    def start(self, cfg: Config, plant: Plant) -> Start:
+        trot = trot_planner(cfg, self.description, plant.terrain.height if cfg.terrain.perception else None)
+        qpos, feet_h = self._standing_qpos(cfg, plant, trot)
+        c = cfg.sensors.calibration
+        planner = QuadrupedPlanner(trot, feet_h, self.description.legs, cfg.sim.planner_dt, cfg.gait.kind,
+                                   c.duration_s if c.enabled else 0.0, cfg.gait.body_height,
+                                   cfg.cond_monitor.enabled and cfg.cond_monitor.damped_ik)
+        return Start(planner, qpos)
+
+    def feet_in_trunk(self, q_rad: np.ndarray, qd_rad_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        geo, q_legs = self.description.legs, q_rad.reshape(-1, 3)
+        velocity = np.einsum("lij,lj->li", leg_jacobian(q_legs, geo), qd_rad_s.reshape(-1, 3))
+        return leg_fk(q_legs, geo) + geo.hip_pos_b, velocity
+
+    def _standing_qpos(self, cfg: Config, plant: Plant, trot: TrotPlanner) -> tuple[np.ndarray, np.ndarray]:
+        """(qpos (nq,), the feet's centres in the heading frame (4, 3) [m])."""
+        geo, terrain = self.description.legs, plant.terrain
+        normal = terrain.normal_w
+        settle = self.total_mass * GRAVITY * normal[2] / (len(LEGS) * cfg.contact.stiffness)
+        trunk_z = cfg.gait.body_height + float(terrain.height(np.zeros(2)))
+        feet_h = trot.nominal_h.copy()
+        # foot centre at distance (r - settle) from the plane: n·(trunk + foot_h) = r - settle
+        clearance = geo.foot_radius - settle
+        feet_h[:, 2] = (clearance - normal[0] * feet_h[:, 0] - normal[1] * feet_h[:, 1]) / normal[2] - trunk_z
+        q, _ = leg_ik(feet_h - geo.hip_pos_b, geo)
+        qpos = np.zeros(plant.model.nq)
+        qpos[0:3] = [0.0, 0.0, trunk_z]
+        qpos[3] = 1.0
+        qpos[plant.qpos_idx] = q.reshape(-1)
+        return qpos, feet_h
+
+
+def trot_planner(cfg: Config, description, ground_height=None) -> TrotPlanner:
+    """The trot planner; ground_height: world xy (k, 2) -> heights (k,) [m], a perfect terrain
+    map (``terrain.perception``), or None for a blind planner."""
+    g = cfg.gait
+    params = PlannerParams(
+        gait=GaitParams(g.step_frequency_hz, g.duty_factor),
+        body_height=g.body_height,
+        step_height=g.step_height,
+        stance_width=g.stance_width,
+        raibert_gain=g.raibert_gain,
+        max_step_length=g.max_step_length,
+    )
+    return TrotPlanner(params, description.legs, cfg.sim.planner_dt, ground_height)
