@@ -24,7 +24,7 @@ from legsim.app.plots import biped as biped_plots
 
 from legsim.app.campaign import store as campaign_store
 
-from legsim.app.cli import main as cli
+from legsim.app.cli import run as cli_run
 
 from legsim.app.studies import compare
 
@@ -109,12 +109,12 @@ REAL_WRITER = {plots_geometry: (views, "write_geometry_plots"), biped_plots: (ru
 
 def _run(argv: list[str], outcome: RunOutcome, monkeypatch, capsys, traceback_text: str | None = None):
     """(exit code, stdout, stderr) of ``legsim ARGV`` whose simulation returns ``outcome``."""
-    monkeypatch.setattr(cli, "_simulate", lambda cfg, viewer=False: (outcome, traceback_text))
+    monkeypatch.setattr(cli_run, "simulate", lambda cfg, viewer=False: (outcome, traceback_text))
     return legsim_inline(argv, capsys)
 
 
 def _one_line(err: str) -> str:
-    """The single line on stderr (no progress bar is drawn: _simulate is replaced; compare's
+    """The single line on stderr (no progress bar is drawn: simulate is replaced; compare's
     ``<controller>:`` labels are left out)."""
     lines = [line for line in err.strip().splitlines() if not re.fullmatch(r"\w+:", line)]
     assert len(lines) == 1, err

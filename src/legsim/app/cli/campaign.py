@@ -10,9 +10,18 @@ from typing import Annotated, NamedTuple, Optional
 
 import typer
 
-from legsim.app.cli.main import DurationOpt, ScenarioArg, SeedOpt, SetOpt, _check_out_dir, _number
 from legsim.app.campaign.spec import MAX_RUNS
-from legsim.app.cli.robots import PackagePathOpt, RobotOpt, robot_sets
+from legsim.app.cli.options import (
+    DurationOpt,
+    PackagePathOpt,
+    RobotOpt,
+    ScenarioArg,
+    SeedOpt,
+    SetOpt,
+    check_out_dir,
+    parse_number,
+    robot_sets,
+)
 from legsim.app.scenarios import build_robot_config, read_scenario
 from legsim.core.config.base import seed_range
 from legsim.core.errors import LegsimInputError
@@ -69,7 +78,7 @@ def sweep_command(
 
 def start_campaign(out: Path, name: str, spec: dict, backend) -> int:
     """Create the campaign folder for a validated spec and run it."""
-    _check_out_dir(out)
+    check_out_dir(out)
     from legsim.app.campaign import store
 
     folder = store.create(out, name, spec)
@@ -115,7 +124,7 @@ def _base(scenario: str, sets: list[str] | None, seed: str | None, duration: str
     """The campaign's CampaignBase from the run options shared by sweep, faults and tune."""
     from legsim.app.campaign.spec import base_table
 
-    seed_n, duration_s = _number("--seed", seed, int), _number("--duration", duration, float)
+    seed_n, duration_s = parse_number("--seed", seed, int), parse_number("--duration", duration, float)
     sets = [*robot_sets(robot, package_path), *(sets or [])]
     name, raw = read_scenario(scenario)
     table = base_table(raw, sets, duration_s)
@@ -125,7 +134,7 @@ def _base(scenario: str, sets: list[str] | None, seed: str | None, duration: str
 
 
 def _spec(kind: str, name: str, base: dict, tasks: list[dict], time_limit: str | None, options: dict, **extra) -> dict:
-    limit = _number("--time-limit", time_limit, float)
+    limit = parse_number("--time-limit", time_limit, float)
     if limit is not None and not 0 < limit < float("inf"):
         raise LegsimInputError(f"--time-limit {time_limit!r}: expected a finite number of seconds > 0")
     return {"kind": kind, "scenario": name, "base": base, "time_limit_s": limit or DEFAULT_TIME_LIMIT_S,
@@ -144,7 +153,7 @@ def _backend(workers: str | None, ray: str | None):
 
 def _count(option: str, text: str, most: int = MAX_RUNS) -> int:
     """``text`` as a whole number in 1 .. ``most`` (default: a campaign's most runs)."""
-    n = _number(option, text, int)
+    n = parse_number(option, text, int)
     if not 1 <= n <= most:
         raise LegsimInputError(f"{option} {text!r}: expected a whole number in 1 .. {most}")
     return n
@@ -254,7 +263,7 @@ def tune_command(
     _check_params(base, params, base_seed)
     options = {"param": param, "objective": metric, "trials": n_trials, "set": sets, "duration": duration}
     spec = _spec("tune", name, base, [], time_limit, options, objective=metric, direction=direction)
-    _check_out_dir(out)
+    check_out_dir(out)
     from legsim.app.campaign.tune_run import run_tuning
 
     folder = run_tuning(out, name, spec, params, n_trials, base_seed, backend)

@@ -1,41 +1,17 @@
-"""The robot commands: ``legsim robots`` and ``legsim check-model``, and the ``--robot`` /
-``--package-path`` options that ``run`` and ``compare`` share (they become ``--set`` overrides
-of robot.source and robot_file.package_paths)."""
+"""The robot commands: ``legsim robots`` and ``legsim check-model``, and the warnings about an
+imported robot file that ``run`` and ``compare`` print."""
 
 import json
 from typing import Annotated, Optional
 
 import typer
 
-from legsim.core.errors import LegsimInputError
+from legsim.app.cli.options import PackagePathOpt, robot_sets
 
-RobotOpt = Annotated[
-    Optional[str], typer.Option("--robot", metavar="SOURCE", help="robot.source: builtin:<name> or a .urdf/.xml file.")
-]
-PackagePathOpt = Annotated[
-    Optional[list[str]],
-    typer.Option("--package-path", metavar="NAME=DIR", help="Where package://NAME/... meshes live."),
-]
-SetOpt = Annotated[
+CheckSetOpt = Annotated[
     Optional[list[str]],
     typer.Option("--set", metavar="KEY=VALUE", help="Override a config key, e.g. robot_file.feet.FL=lf_foot."),
 ]
-
-
-def robot_sets(robot: str | None, package_paths: list[str] | None) -> list[str]:
-    """--robot and --package-path as ``--set`` assignments (values quoted as TOML strings); a bare
-    built-in name (``--robot biped``) stands for ``builtin:<name>``."""
-    from legsim.sim.robots.registry import BUILTIN_ROBOTS
-
-    if robot in BUILTIN_ROBOTS:
-        robot = f"builtin:{robot}"
-    sets = [] if robot is None else [f"robot.source={json.dumps(robot)}"]
-    for item in package_paths or []:
-        name, sep, folder = item.partition("=")
-        if not sep or not name.strip() or not folder.strip() or "." in name:
-            raise LegsimInputError(f"--package-path {item!r}: expected NAME=DIR, e.g. a1_description=/opt/a1")
-        sets.append(f"robot_file.package_paths.{name.strip()}={json.dumps(folder.strip())}")
-    return sets
 
 
 def robots_command() -> None:
@@ -49,7 +25,7 @@ def robots_command() -> None:
 def check_model_command(
     robot: Annotated[str, typer.Argument(help="builtin:<name> or a .urdf/.xml file.")],
     package_paths: PackagePathOpt = None,
-    sets: SetOpt = None,
+    sets: CheckSetOpt = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the report as one JSON object.")] = False,
 ) -> int:
     """Check that a robot can be simulated: masses, inertia repairs, joints and motors, legs and

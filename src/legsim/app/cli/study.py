@@ -7,6 +7,8 @@ from typing import Annotated
 
 import typer
 
+from legsim.app.cli.options import check_out_dir, parse_number
+from legsim.app.cli.printing import rich_table
 from legsim.core.errors import LegsimInputError
 
 MAX_STUDY_SEEDS = 1000  # walks per controller pair; each is a --duration run
@@ -30,12 +32,10 @@ def fopid_vs_pid_command(
 
 def _study_options(seeds: str, duration: str, out: Path) -> tuple[int, float]:
     """--seeds and --duration read and checked, --out checked, before anything runs."""
-    from legsim.app.cli.main import _check_out_dir, _number
-
-    n, duration_s = _number("--seeds", seeds, int), _number("--duration", duration, float)
+    n, duration_s = parse_number("--seeds", seeds, int), parse_number("--duration", duration, float)
     if not 1 <= n <= MAX_STUDY_SEEDS or not 1.0 <= duration_s <= 600.0:
         raise LegsimInputError(f"--seeds must be in 1 .. {MAX_STUDY_SEEDS} and --duration in [1, 600] s")
-    _check_out_dir(out)
+    check_out_dir(out)
     return n, duration_s
 
 
@@ -44,7 +44,6 @@ def _publish_study(out: Path, name: str, result: dict, module, title: str, width
     (module.HEADER, module.table_rows) printed, the folder as the last line."""
     from rich.console import Console
 
-    from legsim.app.cli.main import _rich_table
     from legsim.app.output.rundir import folder_name, publish
 
     text = json.dumps(result, indent=2)
@@ -54,7 +53,7 @@ def _publish_study(out: Path, name: str, result: dict, module, title: str, width
         (tmp / "study.md").write_text(module.markdown_table(result), encoding="utf-8")
 
     folder = publish(out, folder_name(name), fill)
-    Console(width=width).print(_rich_table(title, module.HEADER, module.table_rows(result)))
+    Console(width=width).print(rich_table(title, module.HEADER, module.table_rows(result)))
     typer.echo(str(folder))
     return 0
 

@@ -9,7 +9,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from legsim.app.scenarios import load_config
+from legsim.app.cli.options import parse_number
 from legsim.core.errors import LegsimInputError
 
 RunArg = Annotated[Path, typer.Argument(help="A run folder written by `legsim run`.")]
@@ -18,10 +18,11 @@ RunArg = Annotated[Path, typer.Argument(help="A run folder written by `legsim ru
 def replay_command(run: RunArg, open_browser: Annotated[bool, typer.Option("--open/--no-open",
                    help="Open the page in a browser when a display is available.")] = True) -> int:
     """Rebuild RUN/replay.html from the run's config and time series; open it; print its path."""
-    cfg, columns = read_quadruped_run(run)
-    from legsim.app.views.replay import write_replay
     from legsim.app.output.geometry import run_geometry
+    from legsim.app.output.run_folder import read_quadruped_run
+    from legsim.app.views.replay import write_replay
 
+    cfg, columns = read_quadruped_run(run)
     geo = run_geometry(columns, cfg)
     tmp = run / ".replay.html.tmp"
     try:
@@ -33,34 +34,6 @@ def replay_command(run: RunArg, open_browser: Annotated[bool, typer.Option("--op
         webbrowser.open(path.resolve().as_uri())
     typer.echo(str(path))
     return 0
-
-
-def run_config(run: Path):
-    """The validated Config of a run folder; a LegsimInputError when ``run`` is not one."""
-    if not run.is_dir():
-        raise LegsimInputError(f"RUN {str(run)!r}: not a folder (expected a run folder written by `legsim run`)")
-    for name in ("config.toml", "timeseries.parquet", "summary.json"):
-        if not (run / name).is_file():
-            raise LegsimInputError(f"RUN {str(run)!r}: not a run folder (no {name})")
-    return load_config(str(run / "config.toml"), [], None, None)[1]
-
-
-def read_quadruped_run(run: Path):
-    """(Config, columns) of a quadruped run folder that the replay and the video can draw; a
-    LegsimInputError when it is none (not a run folder, a file of it unreadable, a biped run,
-    no finite row)."""
-    cfg = run_config(run)
-    from legsim.app.output.geometry import geometry_columns, qpos_rows
-    from legsim.app.output.views import read_run
-    from legsim.sim.robots.registry import runs_quadruped_loop
-
-    if not runs_quadruped_loop(cfg):
-        raise LegsimInputError(f"RUN {str(run)!r}: a {cfg.robot.source} run; the replay and the video draw "
-                               "quadruped runs only (see its plots/ and report.md)")  # fmt: skip
-    columns, _ = read_run(run, geometry_columns())
-    if not qpos_rows(columns)[0].any():
-        raise LegsimInputError(f"RUN {str(run)!r}: the time series has no finite rows to replay")
-    return cfg, columns
 
 
 def has_display() -> bool:
@@ -79,14 +52,15 @@ def video_command(
 ) -> int:
     """Render RUN to an MP4 with MuJoCo's offscreen renderer (EGL, else OSMesa), foot forces as
     arrows; prints its path."""
-    from legsim.app.cli.main import _number
-
-    fps_n, width_px, height_px = _number("--fps", fps, float), _number("--width", width, int), _number("--height", height, int)
+    fps_n = parse_number("--fps", fps, float)
+    width_px, height_px = parse_number("--width", width, int), parse_number("--height", height, int)
     if not 0 < fps_n <= 240:
         raise LegsimInputError(f"--fps {fps}: expected a number in (0, 240]")
     for option, value, top in (("--width", width_px, 3840), ("--height", height_px, 2160)):
         if not (16 <= value <= top and value % 2 == 0):
             raise LegsimInputError(f"{option} {value}: expected an even number of pixels in [16, {top}]")
+    from legsim.app.output.run_folder import read_quadruped_run
+
     read_quadruped_run(run)
     target = out or run / "video.mp4"
     if target.suffix.lower() != ".mp4" or not target.parent.is_dir():

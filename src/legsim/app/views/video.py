@@ -57,8 +57,8 @@ def _child(run: Path, out: Path, fps: float, width: int, height: int) -> None:
     """In the child process: render every frame and pipe it to ffmpeg."""
     import imageio_ffmpeg
 
-    from legsim.app.cli.views import run_config
     from legsim.app.output.geometry import qpos_rows, robot_model
+    from legsim.app.output.run_folder import run_config
     from legsim.app.output.views import read_run
     from legsim.core.constants import GRAVITY
     from legsim.core.layout import LEGS
