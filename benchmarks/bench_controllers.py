@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 from legsim.control.base import JointFeedback, JointReference
-from legsim.core.config.control import JOINT_CONTROLLERS
+from legsim.core.config.control import CONTROLLERS
 from legsim.core.config.io import build_config
 from legsim.sim.rig import assemble
 from legsim.sim.controllers import make_controller
@@ -66,7 +66,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=20000, help="control steps timed per controller")
     parser.add_argument("--duration", type=float, default=5.0, help="simulated seconds per scenario run")
     args = parser.parse_args()
-    costs = {kind: controller_cost_us(kind, args.steps) for kind in JOINT_CONTROLLERS}
+    costs = {kind: controller_cost_us(kind, args.steps) for kind in CONTROLLERS}
     print(f"{'controller':<10} {'µs/step':>8} {'vs pid':>7}")
     for kind, cost in costs.items():
         print(f"{kind:<10} {cost:8.1f} {cost / costs['pid']:7.2f}")

@@ -17,12 +17,12 @@ import pytest
 
 from legsim.app.scenarios import load_config
 from legsim.control.pid import JointPid
-from legsim.core.config.control import JOINT_CONTROLLERS
+from legsim.core.config.control import CONTROLLERS
 from legsim.core.layout import JOINT_NAMES, per_joint_kind
 from legsim.sim.loop import run
 
 
-@pytest.fixture(scope="module", params=JOINT_CONTROLLERS)
+@pytest.fixture(scope="module", params=list(CONTROLLERS))
 def trot(request):
     _, cfg = load_config("default", [f"control.joint={request.param}"], None, None)
     return request.param, run(cfg, np.random.default_rng(cfg.sim.seed))

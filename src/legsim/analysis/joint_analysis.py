@@ -25,11 +25,11 @@ from legsim.analysis.joint_loop import JointLoop, build_joint_loop, joint_index
 from legsim.analysis.margins import Margins, frequency_grid, loop_margins
 from legsim.analysis.step_response import DEFAULT_HORIZON_S, StepResponse, simulate_step
 from legsim.core.config import Config
+from legsim.core.config.control import CONTROLLERS
 from legsim.core.errors import LegsimInputError
 from legsim.core.layout import JOINT_NAMES
 from legsim.sim.rig import assemble
 from legsim.sim.controllers import (
-    BUILDERS,
     JointModel,
     compensated_delay_s,
     driver_lag_s,
@@ -147,7 +147,7 @@ def _target_crossover(pid_loop: JointLoop, omega: np.ndarray, crossover_hz: floa
 
 def linear_controllers(cfg: Config, model: JointModel) -> list[str]:
     """The controller kinds with a linear model (frequency_response) that run on joint feedback."""
-    return [kind for kind in BUILDERS if not _no_linear_model(make_controller(cfg, model, kind))]
+    return [kind for kind in CONTROLLERS if not _no_linear_model(make_controller(cfg, model, kind))]
 
 
 def _linear_controller(cfg: Config, model: JointModel, kind: str):
@@ -173,8 +173,8 @@ def _no_linear_model(controller) -> str:
 
 
 def _check_inputs(cfg, controller_kind, tune_pm, step_rad, delay_steps, crossover_hz) -> None:
-    if controller_kind not in BUILDERS:
-        raise LegsimInputError(f"unknown controller {controller_kind!r}: choose from {', '.join(BUILDERS)}")
+    if controller_kind not in CONTROLLERS:
+        raise LegsimInputError(f"unknown controller {controller_kind!r}: choose from {', '.join(CONTROLLERS)}")
     if tune_pm is not None and not 0.0 < tune_pm < 90.0:
         raise LegsimInputError(f"--tune-pm {tune_pm:g}: the target phase margin must be in (0, 90) deg")
     if tune_pm is not None and cfg.control.delay_compensation != "none":

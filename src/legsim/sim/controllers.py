@@ -19,6 +19,7 @@ from legsim.control.schedule import GainSchedule
 from legsim.control.smc import JointSmc, SmcGains, TaskSmc, TaskSmcGains
 from legsim.control.supervisor import HybridController, SafetyMonitor
 from legsim.core.config import Config
+from legsim.core.config.control import check_builders
 from legsim.core.layout import per_joint_kind
 from legsim.realism.buses.channel import mean_age_s
 
@@ -217,10 +218,11 @@ def make_velocity_observer(cfg: Config, model: JointModel) -> LinearEso:
     return LinearEso(2 * np.pi * cfg.control.eso.bandwidth_hz, 1.0 / model.inertia, cfg.sim.control_dt, len(model.inertia))
 
 
-BUILDERS = {
+BUILDERS = {  # one per name of core/config/control.py CONTROLLERS, checked here at import
     "pid": make_pid, "smc": make_smc, "task_smc": make_task_smc, "adrc": make_adrc, "fopid": make_fopid,
     "hybrid": make_hybrid,
 }
+check_builders(BUILDERS, "legsim.sim.controllers.BUILDERS")
 
 
 def find_wrapped(controller, kind):

@@ -32,8 +32,11 @@ from legsim.app.cli.robots import warn_robot_repairs
 from legsim.app.cli.views import has_display
 from legsim.app.scenarios import builtin_scenarios, load_config
 from legsim.core.config import Config
+from legsim.core.config.control import CONTROLLERS
 from legsim.core.config.io import to_toml
 from legsim.core.errors import LegsimInputError, error_line
+
+CONTROLLERS_HELP = "Joint controllers to compare, from: " + ", ".join(f"{n} ({d})" for n, d in CONTROLLERS.items())
 
 
 def run_command(
@@ -70,9 +73,7 @@ def run_command(
 
 def compare_command(
     scenario: ScenarioArg = "default",
-    controllers: Annotated[
-        str, typer.Option(metavar="A,B,...", help="Joint controllers to compare, e.g. pid,smc,fopid,adrc.")
-    ] = "pid,smc,fopid,adrc",
+    controllers: Annotated[str, typer.Option(metavar="A,B,...", help=CONTROLLERS_HELP)] = ",".join(CONTROLLERS),
     sets: SetOpt = None,
     seed: SeedOpt = None,
     duration: DurationOpt = None,

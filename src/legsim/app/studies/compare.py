@@ -15,7 +15,7 @@ from legsim.app.plots.compare import write_overlay_plots
 from legsim.app.output.rundir import SavedRun, fill_run_folder, folder_name, publish
 from legsim.app.output.write_steps import ERROR_FILE, WriteSteps, failure_text
 from legsim.core.config import Config
-from legsim.core.config.control import JOINT_CONTROLLERS
+from legsim.core.config.control import CONTROLLERS
 from legsim.core.errors import LegsimInputError
 from legsim.sim.loop import RunOutcome
 from legsim.sim.robots.registry import runs_quadruped_loop
@@ -48,11 +48,11 @@ class ControllerRun:
 def parse_controllers(text: str) -> list[str]:
     """``"pid,smc"`` -> ["pid", "smc"]; unknown or repeated names are a LegsimInputError."""
     names = [n.strip() for n in text.split(",") if n.strip()]
-    allowed = ", ".join(JOINT_CONTROLLERS)
+    allowed = ", ".join(CONTROLLERS)
     if not names:
         raise LegsimInputError(f"--controllers {text!r}: expected a comma-separated list from: {allowed}")
     for name in names:
-        if name not in JOINT_CONTROLLERS:
+        if name not in CONTROLLERS:
             raise LegsimInputError(f"--controllers: unknown controller {name!r}; allowed: {allowed}")
     repeated = sorted({n for n in names if names.count(n) > 1})
     if repeated:

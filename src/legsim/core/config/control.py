@@ -1,7 +1,7 @@
 """``control``: the joint controller (one of CONTROLLERS, each with its own table), its feed-forward,
 velocity source, delay compensation and the safety monitor."""
 
-from typing import Literal
+from typing import Literal, Mapping
 
 from pydantic import BaseModel, model_validator
 
@@ -16,6 +16,32 @@ from legsim.core.config.base import (
 )
 
 PerKind = Num | tuple[Num, Num, Num]  # one value for every joint, or (abad, hip, knee)
+
+# The joint controllers, the one list of them: control.joint's allowed values, control.hybrid's
+# (every one but hybrid itself), `legsim compare --controllers`, `legsim analyze joint` and the
+# builders of sim/controllers.py (check_builders) all come from it. control.<name> holds each one's
+# parameters.
+CONTROLLERS = {
+    "pid": "PID per joint",
+    "smc": "sliding mode per joint",
+    "task_smc": "sliding mode on each foot's position",
+    "adrc": "active disturbance rejection: ESO + PD",
+    "fopid": "fractional-order PID",
+    "hybrid": "one controller walking, another standing",
+}
+HYBRID_PARTS = tuple(name for name in CONTROLLERS if name != "hybrid")
+ControllerName = Literal[tuple(CONTROLLERS)]
+HybridPartName = Literal[HYBRID_PARTS]
+
+
+def check_builders(builders: Mapping[str, object], where: str) -> None:
+    """Every controller of CONTROLLERS has a builder in ``builders`` (named ``where`` in the
+    message) and every builder a controller; else a RuntimeError (raised at the builders' import)."""
+    unbuilt = [name for name in CONTROLLERS if name not in builders]
+    unlisted = [name for name in builders if name not in CONTROLLERS]
+    if unbuilt or unlisted:
+        raise RuntimeError(f"{where} does not match core/config/control.py CONTROLLERS: "
+                           f"no builder for {unbuilt}, builders not in CONTROLLERS: {unlisted}")  # fmt: skip
 
 
 def _non_negative(section: str, model: BaseModel, names: tuple[str, ...]) -> None:
@@ -155,8 +181,8 @@ class FopidConfig(Section):
 
 
 class HybridConfig(Section):
-    walking: Literal["pid", "smc", "task_smc", "adrc", "fopid"] = field("smc", "-", "controller while walking")
-    standing: Literal["pid", "smc", "task_smc", "adrc", "fopid"] = field("pid", "-", "controller while standing")
+    walking: HybridPartName = field("smc", "-", "controller while walking")
+    standing: HybridPartName = field("pid", "-", "controller while standing")
     walk_speed: Num = field(0.05, "m/s", "command speed (or yaw rate in rad/s) above which the robot walks", ge=0)
     transfer_s: Num = field(0.05, "s", "bumpless-transfer decay time constant", gt=0)
 
@@ -182,13 +208,8 @@ class SafetyConfig(Section):
     lie_down_s: Num = field(1.0, "s", "duration of the lie-down ramp", gt=0)
 
 
-JOINT_CONTROLLERS = ("pid", "smc", "task_smc", "adrc", "fopid", "hybrid")
-
-
 class ControlConfig(Section):
-    joint: Literal["pid", "smc", "task_smc", "adrc", "fopid", "hybrid"] = field(
-        "pid", "-", "joint controller: pid | smc | task_smc | adrc | fopid | hybrid"
-    )
+    joint: ControllerName = field("pid", "-", "joint controller: " + " | ".join(CONTROLLERS))
     feedforward: Literal["none", "gravity", "computed_torque"] = field(
         "gravity", "-", "gravity: bias C*qd+G plus weight support of stance feet; computed_torque: + M*qdd_ref"
     )
