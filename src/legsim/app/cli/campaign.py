@@ -20,6 +20,7 @@ from legsim.app.cli.options import (
     SetOpt,
     check_out_dir,
     parse_number,
+    parse_seed_duration,
     robot_sets,
 )
 from legsim.app.scenarios import build_robot_config, read_scenario
@@ -124,7 +125,7 @@ def _base(scenario: str, sets: list[str] | None, seed: str | None, duration: str
     """The campaign's CampaignBase from the run options shared by sweep, faults and tune."""
     from legsim.app.campaign.spec import base_table
 
-    seed_n, duration_s = parse_number("--seed", seed, int), parse_number("--duration", duration, float)
+    seed_n, duration_s = parse_seed_duration(seed, duration)
     sets = [*robot_sets(robot, package_path), *(sets or [])]
     name, raw = read_scenario(scenario)
     table = base_table(raw, sets, duration_s)

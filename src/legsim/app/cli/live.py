@@ -9,7 +9,16 @@ import numpy as np
 import typer
 from rich.console import Console
 
-from legsim.app.cli.options import DurationOpt, OutOpt, ScenarioArg, SeedOpt, SetOpt, check_out_dir, parse_number
+from legsim.app.cli.options import (
+    DurationOpt,
+    OutOpt,
+    ScenarioArg,
+    SeedOpt,
+    SetOpt,
+    check_out_dir,
+    parse_number,
+    parse_seed_duration,
+)
 from legsim.app.cli.printing import EXIT_CODES, print_summary, stop_line
 from legsim.app.scenarios import load_config
 from legsim.core.errors import LegsimInputError
@@ -29,7 +38,7 @@ def live_command(
     """Simulate in real time with a 3D page on http://127.0.0.1:PORT and controls for gains, gait,
     velocity command and pushes; starts when a browser connects; writes a run folder at the end
     of --duration (default 60 s), on the page's stop button or on Ctrl-C."""
-    seed_n, duration_s = parse_number("--seed", seed, int), parse_number("--duration", duration, float)
+    seed_n, duration_s = parse_seed_duration(seed, duration)
     rate_x, port_n = parse_number("--rate", rate, float), parse_number("--port", port, int)
     if not 0 < rate_x <= 1:
         raise LegsimInputError(f"--rate {rate}: expected a fraction of real time in (0, 1]")

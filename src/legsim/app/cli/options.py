@@ -45,6 +45,11 @@ def parse_number(option: str, text: str | None, kind: type[int] | type[float]) -
         raise LegsimInputError(f"{option} {text!r}: expected {expected}") from None
 
 
+def parse_seed_duration(seed: str | None, duration: str | None) -> tuple[int | None, float | None]:
+    """(--seed as a whole number, --duration as seconds), each None when not given."""
+    return parse_number("--seed", seed, int), parse_number("--duration", duration, float)
+
+
 def check_out_dir(out: Path) -> None:
     """The run folder's parent must be (or become) a writable folder: say so before simulating."""
     try:

@@ -24,7 +24,7 @@ from legsim.app.cli.options import (
     SeedOpt,
     SetOpt,
     check_out_dir,
-    parse_number,
+    parse_seed_duration,
     robot_sets,
 )
 from legsim.app.cli.printing import EXIT_CODES, print_summary, print_table, rich_table, stop_line
@@ -50,7 +50,7 @@ def run_command(
     viewer: Annotated[bool, typer.Option("--viewer", help="Show the run in MuJoCo's viewer (needs a display).")] = False,
 ) -> int:
     """Simulate a scenario and write a run folder; its path is the last line printed."""
-    seed_n, duration_s = parse_number("--seed", seed, int), parse_number("--duration", duration, float)
+    seed_n, duration_s = parse_seed_duration(seed, duration)
     name, cfg = load_config(scenario, [*robot_sets(robot, package_path), *(sets or [])], seed_n, duration_s)
     warn_robot_repairs(cfg)
     check_out_dir(out)
@@ -84,7 +84,7 @@ def compare_command(
     """Run one scenario and seed with each controller; write a comparison folder (last line printed)."""
     from legsim.app.studies.compare import parse_controllers
 
-    seed_n, duration_s = parse_number("--seed", seed, int), parse_number("--duration", duration, float)
+    seed_n, duration_s = parse_seed_duration(seed, duration)
     names = parse_controllers(controllers)
     robot_args = robot_sets(robot, package_path)
     configs = {c: load_config(scenario, [*robot_args, *(sets or []), f"control.joint={c}"], seed_n, duration_s)
