@@ -13,7 +13,7 @@ from cli_runner import legsim_inline
 
 from legsim.app.cli import main as cli
 from legsim.app.scenarios import load_config
-from legsim.core.layout import per_joint_kind
+from legsim.core.layout import QUADRUPED
 
 REQUIRED_KEYS = {
     "gain_margin_db", "phase_margin_deg", "crossover_hz", "rise_time_s", "settling_time_s", "overshoot_pct",
@@ -44,7 +44,7 @@ def test_json_is_one_object_with_the_required_keys(pid_json_run):
     assert REQUIRED_KEYS <= report.keys()
     assert report["controller"] == "pid" and report["joint"] == "FL_hip"
     assert 0.0 < report["phase_margin_deg"] < 90.0 and report["crossover_hz"] > 0.0
-    configured_kp = per_joint_kind(load_config("default", [], None, None)[1].control.pid.kp)
+    configured_kp = QUADRUPED.per_kind(load_config("default", [], None, None)[1].control.pid.kp)
     assert report["parameters"]["kp"] == pytest.approx(configured_kp.tolist())
 
 

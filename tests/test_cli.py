@@ -17,6 +17,7 @@ from legsim.app.output.rundir import publish, summary_json
 from legsim.app.scenarios import load_config
 from legsim.core.errors import SimulationDiverged
 from legsim.sim import loop
+from legsim.core.layout import QUADRUPED
 from legsim.sim.recorder import column_names
 
 SHORT_S = "0.3"  # [s] simulated time of the test runs (the simulation is ~1-2x real time)
@@ -122,7 +123,7 @@ def test_run_folder_contents(short_run):
     assert summary["status"] == "ok" and summary["seed"] == 0 and summary["fell"] is False
     assert summary["sim_time_s"] == pytest.approx(float(SHORT_S), abs=0.01)
     table = pq.read_table(folder / "timeseries.parquet")
-    assert table.column_names == column_names()
+    assert table.column_names == column_names(QUADRUPED)
     assert pq.ParquetFile(folder / "timeseries.parquet").metadata.row_group(0).column(0).compression == "ZSTD"
     assert np.all(np.diff(table.column("time_s").to_numpy()) > 0)
     plots = {p.name for p in (folder / "plots").glob("*.png")}

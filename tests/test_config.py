@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 from pydantic import BaseModel
 
+from legsim.app.scenarios import build_robot_config, load_config
 from legsim.core.config import Config
 from legsim.core.config.io import apply_override, build_config, parse_override, to_toml
 from legsim.core.errors import LegsimInputError
-from legsim.core.layout import JOINT_KINDS, JOINT_NAMES, per_joint_kind
+from legsim.core.layout import BIPED, JOINT_KINDS, JOINT_NAMES, QUADRUPED
 
 OVERRIDES = {
     "description": 'trot on a slope, "fast" µ·° \\ check',
@@ -248,6 +249,7 @@ def test_error_messages_are_one_line_and_name_the_key(raw, key, says):
 def test_per_joint_kind_expands_scalar_and_triple_leg_major():
     """A scalar fills all 12 joints; (abad, hip, knee) values repeat for FL, FR, RL, RR, so joint
     j = 3·leg + kind gets values[kind], matching JOINT_NAMES[j] = '<leg>_<kind>'."""
+    per_joint_kind = QUADRUPED.per_kind
     scalar = per_joint_kind(80.0)
     assert scalar.shape == (12,) and scalar.dtype == np.float64
     np.testing.assert_array_equal(scalar, np.full(12, 80.0))
@@ -258,6 +260,40 @@ def test_per_joint_kind_expands_scalar_and_triple_leg_major():
         assert got == values[JOINT_KINDS.index(name.split("_")[1])], name
     np.testing.assert_array_equal(triple, [1, 2, 3] * 4)
     assert JOINT_NAMES[:4] == ("FL_abad", "FL_hip", "FL_knee", "FR_abad")
+
+
+def test_per_kind_values_follow_the_robots_own_joint_kinds():
+    """The biped's six kinds map by name (L_hip_yaw gets values[0] ... R_ankle_roll values[5]); a
+    list of another length is refused for the robot it is given to, naming the key and the kinds
+    (the quadruped's [abad, hip, knee] spread onto the biped gave L_knee the abad's gain)."""
+    six = BIPED.per_kind([1, 2, 3, 4, 5, 6])
+    for name, got in zip(BIPED.joint_names, six, strict=True):
+        assert got == 1 + BIPED.joint_kinds.index(name.split("_", 1)[1]), name
+    with pytest.raises(ValueError, match="biped has 6 joint kinds"):
+        BIPED.per_kind([1, 2, 3], "control.pid.kp")
+    message = robot_error_of({"robot": {"source": "builtin:biped"}, "control": {"pid": {"kp": [1.0, 2.0, 3.0]}}})
+    assert "control.pid.kp = [1.0, 2.0, 3.0]" in message and "hip_yaw, hip_roll, hip_pitch, knee" in message, message
+    message = error_of({"control": {"fopid": {"kd": [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]}}})
+    assert "control.fopid.kd" in message and "the quadruped has 3 joint kinds (abad, hip, knee)" in message, message
+    ok = load_config("biped", ["control.pid.kp=[1,2,3,4,5,6]"], None, 1.0)[1]
+    assert ok.control.pid.kp == (1, 2, 3, 4, 5, 6)
+
+
+@pytest.mark.parametrize("raw, says", [
+    ({"robot": {"source": "builtin:biped"}, "faults": [{"at_s": 1.0, "kind": "leg_failure", "leg": "FL"}]},
+     "faults[0].leg = 'FL': the biped has the legs L, R"),
+    ({"faults": [{"at_s": 1.0, "kind": "encoder_dropout", "joint": "L_knee"}]}, "faults[0].joint = 'L_knee'"),
+    ({"robot": {"source": "builtin:biped"}, "control": {"joint": "task_smc"}}, "task_smc acts on the quadruped's"),
+])
+def test_targets_and_controllers_the_robot_does_not_have_are_refused(raw, says):
+    assert says in robot_error_of(raw)
+
+
+def robot_error_of(raw: dict) -> str:
+    """The config error of ``raw`` laid over its robot's defaults, as a scenario is."""
+    with pytest.raises(LegsimInputError) as info:
+        build_robot_config(raw)
+    return str(info.value)
 
 
 @pytest.mark.parametrize("raw", [

@@ -18,7 +18,7 @@ import pytest
 from legsim.app.scenarios import load_config
 from legsim.control.pid import JointPid
 from legsim.core.config.control import CONTROLLERS
-from legsim.core.layout import JOINT_NAMES, per_joint_kind
+from legsim.core.layout import JOINT_NAMES, QUADRUPED
 from legsim.sim.loop import run
 
 
@@ -115,7 +115,7 @@ def test_gain_schedule_scales_the_gains_it_should(trot_5s, monkeypatch):
 
     monkeypatch.setattr(JointPid, "step", spy)
     _, cfg = load_config("default", [], None, None)
-    base = np.stack([per_joint_kind(getattr(cfg.control.pid, name)) for name in ("kp", "ki", "kd")])
+    base = np.stack([QUADRUPED.per_kind(getattr(cfg.control.pid, name)) for name in ("kp", "ki", "kd")])
     trot_5s("control.pid.schedule.enabled=true", "control.pid.schedule.kp_scale=[[1.0,1.0],[1.2,1.2],[1.4,1.4]]")
     pitch_deg = np.rad2deg([p for p, _ in seen])
     used = np.array([g for _, g in seen])

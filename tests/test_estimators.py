@@ -275,11 +275,12 @@ def test_estimator_converges_on_a_synthetic_trot(kind):
     rng = np.random.default_rng(11)
     gyro_bias = np.radians([0.3, -0.2, 0.15])
     samples = _synthetic_trot(4.0, rng, gyro_bias)
-    est = StateEstimator(EstimationConfig(estimator=kind), foot_radius_m=0.0)
+    # the synthetic trot moves from its first sample: no rest after the reset to warm up in
+    est = StateEstimator(EstimationConfig(estimator=kind, compensation_warmup_s=0.0), foot_radius_m=0.0)
     readings = SensorReadings.zeros(12)
     rpy0, _ = _rpy_and_rates(0.0)
     est.reset(gyro_bias + np.radians(0.02), rpy0[0] + np.radians(0.3), rpy0[1] - np.radians(0.3), readings,
-              NOMINAL_FEET_B)
+              NOMINAL_FEET_B, np.zeros(3))
     tilt, vel_err = [], []
     for s in samples:
         readings.gyro_b[:], readings.accel_b[:] = s["gyro"], s["accel"]
@@ -300,7 +301,7 @@ def trot_run():
     cfg = Config(sim=SimConfig(duration_s=3.0))
     outcome = run(cfg, np.random.default_rng(0))
     assert outcome.status == "ok"
-    return outcome.columns, assemble(cfg).desc.legs
+    return outcome.columns, assemble(cfg).robot.description.legs
 
 
 def _replay(columns, legs, kind, rng):
@@ -337,7 +338,8 @@ def _replay(columns, legs, kind, rng):
     readings = SensorReadings.zeros(12)
     readings.q_rad[:] = q[0]
     est.reset(gyro_bias + np.radians(0.02), columns["base_roll_rad"][0] + np.radians(0.2),
-              columns["base_pitch_rad"][0] - np.radians(0.2), readings, feet(0)[0])
+              columns["base_pitch_rad"][0] - np.radians(0.2), readings, feet(0)[0],
+              np.array([columns[f"base_pos_w_{a}_m"][0] for a in "xyz"]))
     tilt, vel_err = [], []
     for k in range(1, n):
         readings.gyro_b[:], readings.accel_b[:], readings.q_rad[:] = gyro[k], accel[k], q[k]

@@ -46,7 +46,7 @@ def test_recovered_means_no_fall_within_the_window():
     ({"at_s": 1.0, "kind": "can_loss"}, "loss probability"),
     ({"at_s": 1.0, "kind": "can_loss", "value": 1.5}, "[0, 1]"),
     ({"at_s": 1.0, "kind": "push", "force_N": 50.0}, "duration_s"),
-    ({"at_s": 1.0, "kind": "leg_failure", "leg": "XX"}, "faults.0.leg"),
+    ({"at_s": 1.0, "kind": "leg_failure", "leg": "XX"}, "faults[0].leg = 'XX': the quadruped has the legs FL, FR, RL, RR"),
     ({"at_s": 1.0, "kind": "meteor"}, "faults.0.kind"),
 ])
 def test_bad_faults_are_one_line_errors(entry, says):

@@ -15,15 +15,14 @@ from legsim.app.scenarios import load_config
 from legsim.physics.contact.layer import solve_contacts
 from legsim.physics.contact.mass_factor import factor_damped, solve_lt
 from legsim.sim.rig import assemble
-from legsim.sim.biped_assemble import assemble_biped
-from legsim.sim.biped_loop import BipedLoop
+from legsim.sim.loop import Loop
 
 DT = 1e-3  # [s]
 
 
 def biped_model() -> tuple[mujoco.MjModel, mujoco.MjData]:
     _, cfg = load_config("biped", [], None, 1.0)
-    plant = assemble_biped(cfg).plant
+    plant = assemble(cfg).plant
     return plant.model, plant.data
 
 
@@ -102,12 +101,12 @@ def test_contact_step_delassus_is_the_damped_one():
     equal those of the same solve (physics/contact/layer.py's solve_contacts) fed the dense W = J M̃⁻¹ Jᵀ
     and v_free = v + h J M̃⁻¹ f, and they carry the weight m g (Σ F_n within 5 %)."""
     _, cfg = load_config("biped_stand", [], None, 1.0)
-    loop = BipedLoop(assemble_biped(cfg), np.random.default_rng(0))
+    loop = Loop(assemble(cfg), np.random.default_rng(0))
     for k in range(300):
         loop._step(k)
     rig, plant = loop.rig, loop.rig.plant
     plant.begin_step()
-    plant.motors.drive(loop.torque, *plant._drive_args)
+    plant.motors.drive(loop.motor_cmd, *plant._drive_args)
     model, data, n = plant.model, plant.data, len(plant.depth)
     assert np.all(plant.depth > 0.0)
     dense = np.zeros((model.nv, model.nv))

@@ -167,6 +167,7 @@ class Loop:
         self.on_control_tick: Callable[["Loop", float], None] | None = None  # outside changes (app/views/live.py)
         self.stop_requested = False
         self._push_until_s: float | None = None
+        self._push_by = ""
         self._onsets_seen = plant.motors.overheat_onsets.copy()
         self.cond_m = np.full(len(self.layout.legs), np.nan)
         self.recorder = Recorder(self.layout, self.n_steps // self.log_every + 2, self._row_sources())  # + final row
@@ -178,22 +179,23 @@ class Loop:
             self.eso.reset(self.q_prev)
 
     # -- what outside code may change while the loop runs (at a control tick) ----------------------
+    # Each logs a run event, its text prefixed with ``by`` (e.g. "live"), and returns that text.
     def set_command(self, t_s: float, vx: float | None = None, vy: float | None = None,
-                    yaw_rate: float | None = None) -> None:
+                    yaw_rate: float | None = None, by: str = "") -> str:
         """The velocity command's target from now: vx, vy [m/s] (heading frame), yaw rate [rad/s]
         (None: unchanged); the ramp (command.ramp_s) starts when walking does."""
-        for i, value in enumerate((vx, vy, yaw_rate)):
-            if value is not None:
-                self.command_target[i] = float(value)
-        self._event(t_s, "command " + ", ".join(f"{k} = {v:g}" for k, v in zip(("vx", "vy", "yaw_rate"),
-                                                                                  (vx, vy, yaw_rate)) if v is not None),
-                    "robot")
+        given = {k: v for k, v in (("vx", vx), ("vy", vy), ("yaw_rate", yaw_rate)) if v is not None}
+        for i, key in enumerate(("vx", "vy", "yaw_rate")):
+            if key in given:
+                self.command_target[i] = float(given[key])
+        return self._event(t_s, "command " + ", ".join(f"{k} = {v:g}" for k, v in given.items()), "robot", by)
 
-    def set_gait(self, t_s: float, kind: str) -> None:
+    def set_gait(self, t_s: float, kind: str, by: str = "") -> str:
         """Change the planner's gait (LegsimInputError for one it does not have)."""
-        self._event(t_s, self.planner.set_gait(kind, t_s), "robot")
+        return self._event(t_s, self.planner.set_gait(kind, t_s), "robot", by)
 
-    def set_gains(self, t_s: float, joint_kind: str, kp: float | None = None, kd: float | None = None) -> None:
+    def set_gains(self, t_s: float, joint_kind: str, kp: float | None = None, kd: float | None = None,
+                  by: str = "") -> str:
         """The PID's gains of the joints of one kind (LegsimInputError without a PID or for a
         kind the robot does not have)."""
         pid = find_wrapped(self.controller, JointPid)
@@ -205,18 +207,18 @@ class Loop:
         joints = np.array([name.endswith("_" + joint_kind) for name in self.layout.joint_names])
         pid.set_gains(joints, kp=kp, kd=kd)
         text = ", ".join(f"{k} = {v:g}" for k, v in (("kp", kp), ("kd", kd)) if v is not None)
-        self._event(t_s, f"gain {text}", f"{joint_kind} joints")
+        return self._event(t_s, f"gain {text}", f"{joint_kind} joints", by)
 
-    def push(self, t_s: float, force_N: float, direction_deg: float, duration_s: float) -> None:
+    def push(self, t_s: float, force_N: float, direction_deg: float, duration_s: float, by: str = "") -> str:
         """A horizontal force on the trunk's centre of mass from now for duration_s [s]."""
         self.plant.set_trunk_force(push_force_w(force_N, direction_deg))
-        self._push_until_s = t_s + duration_s
-        self._event(t_s, f"push {force_N:g} N towards {direction_deg:g} deg for {duration_s:g} s", "trunk")
+        self._push_until_s, self._push_by = t_s + duration_s, by
+        return self._event(t_s, f"push {force_N:g} N towards {direction_deg:g} deg for {duration_s:g} s", "trunk", by)
 
-    def stop(self, t_s: float) -> None:
+    def stop(self, t_s: float, by: str = "") -> str:
         """End the run after this step (its data are kept as at any end)."""
         self.stop_requested = True
-        self._event(t_s, "stop", "run")
+        return self._event(t_s, "stop", "run", by)
 
     def scale_motors(self, joints: np.ndarray, factor: float) -> None:
         """The motors of ``joints`` (n,) bool deliver ``factor`` of their torque (0: failed)."""
@@ -367,7 +369,7 @@ class Loop:
         if self._push_until_s is not None and t >= self._push_until_s:
             self.plant.set_trunk_force(np.zeros(3))
             self._push_until_s = None
-            self._event(t, "push ends", "trunk")
+            self._event(t, "push ends", "trunk", self._push_by)
 
     def _update_reference(self, t: float) -> None:
         plan, ref = self.plan, self.ref
@@ -467,8 +469,12 @@ class Loop:
             self._event(t, f"overheated ({motors.temperature_degc[j]:.1f} °C)", self.layout.joint_names[j])
         self._onsets_seen[:] = onsets
 
-    def _event(self, t_s: float, event: str, target: str) -> None:
-        self.events.append({"time_s": t_s, "event": event, "target": target})
+    def _event(self, t_s: float, event: str, target: str, by: str = "") -> str:
+        """Log a run event (its text prefixed with ``by: `` when given); returns the line
+        ``<text> (<target>)``."""
+        text = f"{by}: {event}" if by else event
+        self.events.append({"time_s": t_s, "event": text, "target": target})
+        return f"{event} ({target})"
 
     def _preload_motors(self) -> None:
         """Start with the winding currents that hold the standing pose (gravity feed-forward /

@@ -60,6 +60,9 @@ class RobotSide:
         self.ground_truth = cfg.estimation.estimator == "ground_truth"
         n_feet = len(feet(q0, np.zeros_like(q0))[0])
         self.estimator = None if self.ground_truth else StateEstimator(cfg.estimation, foot_radius_m, n_feet, n)
+        self.start_pos_w = truth.base_pos_w.copy()  # the estimate's frame is the planner's: the run's start pose
+        if self.estimator is not None:
+            self.estimator.hold_at(self.start_pos_w)
         self.estimate = BaseEstimate.identity() if self.estimator is None else self.estimator.estimate
         self.estimator_every = round(cfg.estimation.estimator_dt / dt)
         c = cfg.sensors.calibration
@@ -135,7 +138,8 @@ class RobotSide:
         d = self.delivered
         if k % self.sensors.imu.period_steps == 0 and self.calibration.add(d.gyro_b, d.accel_b):
             result = self.calibration.result()
-            self.estimator.reset(result.gyro_bias_b, result.roll_rad, result.pitch_rad, d, self._feet_at_rest(d.q_rad))
+            self.estimator.reset(result.gyro_bias_b, result.roll_rad, result.pitch_rad, d, self._feet_at_rest(d.q_rad),
+                                 self.start_pos_w)
             self.q_est_prev[:] = d.q_rad
 
     def _reset_uncalibrated(self) -> None:
@@ -143,7 +147,7 @@ class RobotSide:
         d = self.delivered
         f = d.accel_b
         roll, pitch = float(np.arctan2(f[1], f[2])), float(np.arctan2(-f[0], np.hypot(f[1], f[2])))
-        self.estimator.reset(np.zeros(3), roll, pitch, d, self._feet_at_rest(d.q_rad))
+        self.estimator.reset(np.zeros(3), roll, pitch, d, self._feet_at_rest(d.q_rad), self.start_pos_w)
 
     def _estimate(self, truth: RobotState, stance: np.ndarray) -> None:
         if self.estimator is None:

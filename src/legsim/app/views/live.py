@@ -13,17 +13,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from legsim.app.views.replay import terrain_grid
 from legsim.app.views.meshes import geom_mesh
-from legsim.control.pid import JointPid
+from legsim.app.views.replay import terrain_grid
 from legsim.core.config import Config
-from legsim.core.layout import JOINT_KINDS, JOINT_NAMES
+from legsim.core.errors import LegsimInputError
+from legsim.core.layout import layout_of
 from legsim.physics.render.poses import PoseProbe
-from legsim.task.quadruped.posture import PosturePlanner
 
 DRAW_EVERY_S = 1.0 / 30.0  # [s] wall time between scene updates
 PACE_EVERY_TICKS = 10  # control ticks between real-time pacing checks
-STAND_RAMP_S = 0.5  # [s] from the trot's feet to the standing footholds
 GROUND_HALF_M = 6.0  # [m] ground mesh: ± this around the start
 
 
@@ -46,18 +44,14 @@ class LiveSession:
                                          flat_shading=True, cast_shadow=False, receive_shadow=False)
             for s in probe.shapes
         ]  # fmt: skip
-        self.push_until_s: float | None = None
-        self.ticks = 0
+        self.ticks, self.events_seen = 0, 0
         self.wall_start: float | None = None
         self.last_draw = 0.0
 
     def __call__(self, loop, t: float) -> None:
         while not self.changes.empty():
             self._apply(loop, t, self.changes.get_nowait())
-        if self.push_until_s is not None and t >= self.push_until_s:
-            loop.rig.plant.set_trunk_force(np.zeros(3))
-            self.push_until_s = None
-            self._log(loop, t, "push ends", "trunk")
+        self._echo_new_events(loop)
         self.ticks += 1
         if self.ticks % PACE_EVERY_TICKS:
             return
@@ -79,67 +73,39 @@ class LiveSession:
                 mesh.position, mesh.wxyz = position, wxyz
 
     def _apply(self, loop, t: float, change: Change) -> None:
+        """One change through the loop's public methods; one it refuses (a gain without a PID, a
+        gait the robot does not have) is printed and logged as ignored."""
         v = change.values
-        if change.kind == "gain":
-            pid = _find_pid(loop.controller)
-            if pid is None:
-                self._log(loop, t, f"gain change ignored: control.joint = {self.cfg.control.joint} (live gains: pid)", "-")
-                return
-            joints = np.array([name.endswith("_" + v["joint_kind"]) for name in JOINT_NAMES])
-            pid.set_gains(joints, kp=v.get("kp"), kd=v.get("kd"))
-            text = ", ".join(f"{k} = {v[k]:g}" for k in ("kp", "kd") if v.get(k) is not None)
-            self._log(loop, t, f"gain {text}", f"{v['joint_kind']} joints")
-        elif change.kind == "gait":
-            _switch_gait(loop, t, v["gait"])
-            self._log(loop, t, f"gait {v['gait']}", "robot")
-        elif change.kind == "command":
-            cfg = loop.rig.cfg
-            loop.rig.cfg = cfg.model_copy(update={"command": cfg.command.model_copy(update=v)})
-            self._log(loop, t, "command " + ", ".join(f"{k} = {x:g}" for k, x in v.items()), "robot")
-        elif change.kind == "stop":
-            loop.stop_requested = True
-            self._log(loop, t, "stop", "run")
-        elif change.kind == "push":
-            angle = np.deg2rad(v["direction_deg"])
-            loop.rig.plant.set_trunk_force(v["force_N"] * np.array([np.cos(angle), np.sin(angle), 0.0]))
-            self.push_until_s = t + v["duration_s"]
-            self._log(loop, t, f"push {v['force_N']:g} N towards {v['direction_deg']:g} deg for {v['duration_s']:g} s",
-                      "trunk")  # fmt: skip
+        try:
+            if change.kind == "gain":
+                loop.set_gains(t, v["joint_kind"], kp=v.get("kp"), kd=v.get("kd"), by="live")
+            elif change.kind == "gait":
+                loop.set_gait(t, v["gait"], by="live")
+            elif change.kind == "command":
+                loop.set_command(t, **v, by="live")
+            elif change.kind == "stop":
+                loop.stop(t, by="live")
+            else:
+                loop.push(t, v["force_N"], v["direction_deg"], v["duration_s"], by="live")
+        except LegsimInputError as err:
+            loop.events.append({"time_s": t, "event": f"live: {change.kind} change ignored: {err}", "target": "-"})
 
-    def _log(self, loop, t: float, event: str, target: str) -> None:
-        loop.events.append({"time_s": t, "event": f"live: {event}", "target": target})
-        self.echo(f"live: t = {t:.3f} s: {event} ({target})", flush=True)
-
-
-def _find_pid(controller) -> JointPid | None:
-    """The PID inside the controller chain (safety monitor → inner ...), or None."""
-    while controller is not None and not isinstance(controller, JointPid):
-        controller = getattr(controller, "inner", None)
-    return controller
-
-
-def _switch_gait(loop, t: float, gait: str) -> None:
-    """'stand': while trotting, ramp from the trot's feet to the standing footholds, then stay;
-    'trot': walk again (not before the start-up calibration ends) from the standing footholds (the
-    trot planner restarts; the command ramps up again). Choosing the current gait changes nothing."""
-    cfg, trotting = loop.rig.cfg, t >= loop.walk_from_s
-    if gait == "stand":
-        if trotting:
-            loop.posture = PosturePlanner(loop.feet_h, loop.rig.robot.description.legs, cfg.sim.planner_dt, loop.rig.planner.damped_ik)
-            loop.posture.lower_to(cfg.gait.body_height, t, STAND_RAMP_S, loop.plan.foot_h)
-        loop.walk_from_s = np.inf
-    elif not trotting:
-        loop.walk_from_s, loop.trot_t0 = max(t, loop.robot.calibration_s), None
+    def _echo_new_events(self, loop) -> None:
+        """Print the run's new events that came from this page (a push's end included)."""
+        for event in loop.events[self.events_seen:]:
+            if event["event"].startswith("live: "):
+                self.echo(f"live: t = {event['time_s']:.3f} s: {event['event'][6:]} ({event['target']})", flush=True)
+        self.events_seen = len(loop.events)
 
 
 def add_controls(server, session: LiveSession, cfg: Config) -> None:
     """The page's panels: gains per joint kind, gait, velocity command, push."""
     put = session.changes.put
-    pid = cfg.control.pid
+    pid, layout = cfg.control.pid, layout_of(cfg.robot.source)
     with server.gui.add_folder("Joint PID gains"):
-        for i, kind in enumerate(JOINT_KINDS):
+        for i, kind in enumerate(layout.joint_kinds):
             for gain, values, top in (("kp", pid.kp, 400.0), ("kd", pid.kd, 20.0)):
-                initial = float(np.broadcast_to(values, (3,))[i])
+                initial = float(layout.per_kind(values)[i])
                 handle = server.gui.add_number(f"{gain} {kind}", initial_value=initial, min=0.0, max=top, step=0.1)
                 handle.on_update(lambda event, g=gain, k=kind: put(Change("gain", {"joint_kind": k, g: event.target.value})))
     with server.gui.add_folder("Gait"):

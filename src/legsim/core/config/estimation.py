@@ -78,6 +78,10 @@ class EstimationConfig(Section):
     accel_compensation: Bool = field(
         True, "-", "subtract the velocity filter's trunk acceleration from the specific force before the tilt correction"
     )
+    compensation_warmup_s: Num = field(
+        0.1, "s", "no acceleration compensation this long after the estimator starts: the robot is at rest then, and "
+        "the velocity filter's first corrections are not accelerations (without it the EKF's pitch rang to 13 deg)",
+        ge=0, le=10)
     complementary: ComplementaryConfig = ComplementaryConfig()
     ekf: AttitudeEkfConfig = AttitudeEkfConfig()
     velocity: VelocityKfConfig = VelocityKfConfig()

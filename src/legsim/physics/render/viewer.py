@@ -27,7 +27,7 @@ class ViewerHook:
         if now - self.last_sync < SYNC_EVERY_S:
             return
         if not self.handle.is_running():
-            loop.stop_requested = True
+            loop.stop(t, by="viewer")
             return
         ahead = self.wall_start + t - now
         if ahead > 0:

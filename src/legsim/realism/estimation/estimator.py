@@ -6,7 +6,11 @@
 2. velocity KF (velocity_kf.py) with the predicted attitude: IMU acceleration as input, leg
    kinematics of the stance feet as measurements; it also yields the trunk acceleration estimate
    a_w = Δv/dt;
-3. attitude correct: the gravity direction from f − R̂ᵀ a_w (``accel_compensation``; else f).
+3. attitude correct: the gravity direction from f − R̂ᵀ a_w (``accel_compensation``; else f, and
+   during the first ``compensation_warmup_s`` after a reset, when the robot is at rest and the
+   velocity KF's first corrections, Δv/dt of its converging estimate, are no acceleration: fed
+   back into the tilt at the EKF's start-up gain they made the standing robot's pitch estimate
+   ring to 13° and its velocity to 0.44 m/s within 0.3 s of the calibration).
    With the compensation f − R̂ᵀ a_w = −R̂ᵀ(g + c), c the KF's correction acceleration (what the
    legs say the IMU-propagated velocity got wrong; a tilt error δ leaks g·δ into it), so the
    accelerations of the trot and of a speed change do not tilt the estimate. The tilt
@@ -58,17 +62,28 @@ class StateEstimator:
             foot_radius_m, v.rolling_foot, (v.initial_pos_std_m, v.initial_vel_std_mps, v.initial_pos_std_m),
             cfg.estimator_dt, n_feet, n_joints,
         )
-        # the trunk acceleration the tilt correction removes: the KF's estimate, or zeros
-        self._accel_w = self.velocity.accel_w if cfg.accel_compensation else np.zeros(3)
+        # the trunk acceleration the tilt correction removes: the KF's estimate, or zeros (also during the
+        # warm-up after each reset)
+        self._no_accel = np.zeros(3)
+        self._kf_accel_w = self.velocity.accel_w if cfg.accel_compensation else self._no_accel
+        self._warmup_updates = round(cfg.compensation_warmup_s / cfg.estimator_dt)
+        self._updates = 0
         att, x = self.attitude, self.velocity.x
         self.estimate = BaseEstimate(att.quat, att.rpy, att.angvel_b, x[3:6], x[0:3])
 
     def reset(self, gyro_bias_b: np.ndarray, roll_rad: float, pitch_rad: float, readings: SensorReadings,
-              foot_pos_b: np.ndarray) -> None:
+              foot_pos_b: np.ndarray, start_pos_w: np.ndarray) -> None:
         """Start at rest from the calibration (gyro bias (3,) [rad/s], roll, pitch [rad]), with the
-        readings and foot positions (n_feet, 3) [m] of that moment (all feet on the ground)."""
+        readings and foot positions (n_feet, 3) [m] of that moment (all feet on the ground), the
+        trunk above start_pos_w's x, y [m] (the frame the planner plans in)."""
         self.attitude.reset(gyro_bias_b, roll_rad, pitch_rad)
-        self.velocity.reset(self.attitude.quat, foot_pos_b, readings.q_rad)
+        self.velocity.reset(self.attitude.quat, foot_pos_b, readings.q_rad, (start_pos_w[0], start_pos_w[1]))
+        self._updates = 0
+
+    def hold_at(self, start_pos_w: np.ndarray) -> None:
+        """Before the first reset (the start-up calibration): the estimate is the start pose, the
+        trunk at start_pos_w (3,) [m] at rest."""
+        self.velocity.x[0:3] = start_pos_w
 
     def update(self, readings: SensorReadings, foot_pos_b: np.ndarray, foot_vel_b: np.ndarray,
                stance: np.ndarray) -> None:
@@ -79,7 +94,9 @@ class StateEstimator:
         attitude_predict(att.kind, att.state, att.params, readings.gyro_b)
         kf_step(vel.state, vel.params, att.quat, att.angvel_b, readings.accel_b, foot_pos_b, foot_vel_b, stance,
                 readings.q_rad)
-        attitude_correct(att.kind, att.state, att.params, readings.accel_b, self._accel_w)
+        warm = self._updates >= self._warmup_updates
+        self._updates += 1
+        attitude_correct(att.kind, att.state, att.params, readings.accel_b, self._kf_accel_w if warm else self._no_accel)
 
 
 def make_attitude_filter(cfg: EstimationConfig) -> ComplementaryFilter | AttitudeEKF:

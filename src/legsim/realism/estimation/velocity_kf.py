@@ -202,13 +202,16 @@ class VelocityKF:
         self.state = np.zeros(state_size(n_feet, n_joints))
         self.x, self.cov, self.accel_w, *_ = state_views(self.state, n_feet, n_joints)
 
-    def reset(self, quat: np.ndarray, foot_pos_b: np.ndarray, q_rad: np.ndarray) -> None:
-        """Start at rest with all feet on the ground (z = foot radius), trunk above the world
-        origin: quat (4,) attitude; foot_pos_b (n_feet, 3) [m]; q_rad (n_joints,) encoder angles [rad]."""
+    def reset(self, quat: np.ndarray, foot_pos_b: np.ndarray, q_rad: np.ndarray,
+              start_xy: tuple[float, float] = (0.0, 0.0)) -> None:
+        """Start at rest with all feet on the ground (z = foot radius), trunk above start_xy [m]
+        (the planner's frame: where the run put it): quat (4,) attitude; foot_pos_b (n_feet, 3)
+        [m]; q_rad (n_joints,) encoder angles [rad]."""
         self.state[:] = 0.0
         x, cov, _, _, q_prev, _, rot, _ = state_views(self.state, self.n_feet, self.n_joints)
         _rotation(np.asarray(quat, dtype=float), rot)
         feet_rel_w = foot_pos_b @ rot.T
+        x[0], x[1] = start_xy
         x[2] = self.params[P_RADIUS] - feet_rel_w[:, 2].mean()
         x[6:] = (x[:3] + feet_rel_w).reshape(-1)
         cov[:, :] = np.diag(self.initial_var)

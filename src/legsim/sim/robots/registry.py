@@ -25,9 +25,6 @@ from legsim.core.config.control import ControlConfig, per_kind_values
 from legsim.core.config.robot_file import RobotFileConfig
 from legsim.core.errors import LegsimInputError
 from legsim.core.layout import JOINT_KINDS
-from legsim.sim.robots.biped import BipedRobot
-from legsim.sim.robots.quadruped import QuadrupedRobot
-from legsim.sim.robots.robot import Robot
 
 DEFAULT_SOURCE = "builtin:quadruped"
 PACK_DIR = files("legsim") / "robots"
@@ -40,7 +37,7 @@ class RobotKind:
 
     description: str
     defaults: Callable[[dict], dict]
-    build: Callable[[Config, Any], Robot]
+    build: Callable[[Config, Any], Any]  # -> sim/robots/robot.py's Robot (built on demand: it loads mujoco)
 
 
 BUILTIN_ROBOTS: dict[str, RobotKind] = {}
@@ -77,15 +74,16 @@ def robot_defaults(raw: dict) -> dict:
     return robot_kind(source).defaults(raw)
 
 
-def build_robot(cfg: Config, terrain) -> Robot:
+def build_robot(cfg: Config, terrain):
     """The Robot of ``cfg.robot.source`` on ``terrain``."""
     return robot_kind(cfg.robot.source).build(cfg, terrain)
 
 
 # -- the parametric quadruped and the zoo packs --------------------------------------------------
-def _build_quadruped(cfg: Config, terrain) -> Robot:
+def _build_quadruped(cfg: Config, terrain):
     from legsim.physics.model.build import build_quadruped_spec
     from legsim.robots.quadruped import describe_quadruped
+    from legsim.sim.robots.quadruped import QuadrupedRobot
 
     desc = describe_quadruped(cfg.robot)
     return QuadrupedRobot(desc, build_quadruped_spec(desc, cfg.sim.physics_dt, terrain))
@@ -110,6 +108,12 @@ _register_packs()
 
 
 # -- the biped ------------------------------------------------------------------------------------
+def _build_biped(cfg: Config, terrain):
+    from legsim.sim.robots.biped import BipedRobot
+
+    return BipedRobot(cfg, terrain)
+
+
 def _biped_defaults(raw: dict) -> dict:
     """What the biped brings beneath the scenario: its joint kinds are its own, so each per-kind
     gain the quadruped defaults as (abad, hip, knee) defaults to the quadruped hip's value for
@@ -131,7 +135,7 @@ def _biped_defaults(raw: dict) -> dict:
 
 register_robot("biped", RobotKind(
     "Nao-sized biped, ~5 kg, 12 DOF, ZMP preview walking (scenarios biped, biped_stand, biped_slope, biped_push)",
-    _biped_defaults, BipedRobot,
+    _biped_defaults, _build_biped,
 ))
 
 
@@ -144,8 +148,9 @@ def _file_defaults(raw: dict) -> dict:
     return import_robot(raw["robot"]["source"], options).defaults
 
 
-def _build_file(cfg: Config, terrain) -> Robot:
+def _build_file(cfg: Config, terrain):
     from legsim.physics.model.import_file import build_imported_spec
+    from legsim.sim.robots.quadruped import QuadrupedRobot
 
     robot = import_robot(cfg.robot.source, cfg.robot_file)
     desc = robot.description(cfg.robot.rotor_inertia * cfg.robot.gear_ratio**2)

@@ -71,11 +71,12 @@ class QuadrupedPlanner:
         if kind not in GAITS:
             raise LegsimInputError(f"gait {kind!r}: the quadruped's gaits are {', '.join(GAITS)}")
         trotting = t_s >= self.walk_from_s
-        if kind == "stand" and trotting:
-            self.posture = self._new_posture()
-            self.posture.lower_to(self.body_height, t_s, STAND_RAMP_S, self.plan.foot_h)
+        if kind == "stand":
+            if trotting:
+                self.posture = self._new_posture()
+                self.posture.lower_to(self.body_height, t_s, STAND_RAMP_S, self.plan.foot_h)
             self.walk_from_s = np.inf
-        elif kind == "trot" and not trotting and not self.lying:
+        elif not trotting and not self.lying:
             self.walk_from_s, self.trot_t0 = max(t_s, self.calibration_s), None
         return f"gait {kind}"
 
