@@ -13,8 +13,9 @@ import pytest
 from legsim.app.cli.run import compare_command
 from legsim.app.scenarios import load_config
 from legsim.app.studies.compare import parse_controllers
-from legsim.core.config.control import CONTROLLERS, HYBRID_PARTS, check_builders
+from legsim.core.config.control import CONTROLLERS, HYBRID_PARTS, check_builders, controllers_for
 from legsim.core.errors import LegsimInputError
+from legsim.core.layout import BIPED, QUADRUPED
 from legsim.sim.controllers import BUILDERS
 
 ALLOWED = ", ".join(repr(name) for name in CONTROLLERS)  # 'pid', 'smc', ... as the config error lists them
@@ -42,9 +43,12 @@ def test_hybrid_switches_between_every_other_controller_but_not_itself():
         load_config("default", ["control.hybrid.walking=hybrid"], None, None)
 
 
-def test_compare_offers_and_by_default_runs_every_registered_controller():
-    default = inspect.signature(compare_command).parameters["controllers"].default
-    assert parse_controllers(default) == list(CONTROLLERS)
+def test_compare_offers_and_by_default_runs_every_controller_the_robot_takes():
+    """Unset, --controllers is every registered controller the robot takes: all of them on the
+    quadruped, all but the foot-space task_smc on the biped."""
+    assert inspect.signature(compare_command).parameters["controllers"].default is None
+    assert controllers_for(QUADRUPED) == list(CONTROLLERS)
+    assert controllers_for(BIPED) == [name for name in CONTROLLERS if name != "task_smc"]
     with pytest.raises(LegsimInputError, match="allowed: " + ", ".join(CONTROLLERS) + "$"):
         parse_controllers("lqr")
 

@@ -32,11 +32,13 @@ from legsim.app.cli.robots import warn_robot_repairs
 from legsim.app.cli.views import has_display
 from legsim.app.scenarios import builtin_scenarios, load_config
 from legsim.core.config import Config
-from legsim.core.config.control import CONTROLLERS
+from legsim.core.config.control import CONTROLLERS, controllers_for
 from legsim.core.config.io import to_toml
 from legsim.core.errors import LegsimInputError, error_line
+from legsim.core.layout import layout_of
 
-CONTROLLERS_HELP = "Joint controllers to compare, from: " + ", ".join(f"{n} ({d})" for n, d in CONTROLLERS.items())
+CONTROLLERS_HELP = ("Joint controllers to compare (default: every one the robot takes), from: "
+                    + ", ".join(f"{n} ({d})" for n, d in CONTROLLERS.items()))
 
 
 def run_command(
@@ -73,7 +75,7 @@ def run_command(
 
 def compare_command(
     scenario: ScenarioArg = "default",
-    controllers: Annotated[str, typer.Option(metavar="A,B,...", help=CONTROLLERS_HELP)] = ",".join(CONTROLLERS),
+    controllers: Annotated[str | None, typer.Option(metavar="A,B,...", help=CONTROLLERS_HELP)] = None,
     sets: SetOpt = None,
     seed: SeedOpt = None,
     duration: DurationOpt = None,
@@ -85,8 +87,11 @@ def compare_command(
     from legsim.app.studies.compare import parse_controllers
 
     seed_n, duration_s = parse_seed_duration(seed, duration)
-    names = parse_controllers(controllers)
     robot_args = robot_sets(robot, package_path)
+    if controllers is None:  # every controller the scenario's robot takes
+        robot_cfg = load_config(scenario, [*robot_args, *(sets or [])], seed_n, duration_s)[1]
+        controllers = ",".join(controllers_for(layout_of(robot_cfg.robot.source)))
+    names = parse_controllers(controllers)
     configs = {c: load_config(scenario, [*robot_args, *(sets or []), f"control.joint={c}"], seed_n, duration_s)
                for c in names}
     warn_robot_repairs(next(iter(configs.values()))[1])

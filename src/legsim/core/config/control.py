@@ -14,6 +14,7 @@ from legsim.core.config.base import (
     check_range,
     field,
 )
+from legsim.core.layout import QUADRUPED, RobotLayout
 
 PerKind = Num | tuple[Num, ...]  # one value for every joint, or one per joint kind of the robot (core/layout.py)
 
@@ -42,6 +43,12 @@ CONTROLLERS = {
     "hybrid": "one controller walking, another standing",
 }
 HYBRID_PARTS = tuple(name for name in CONTROLLERS if name != "hybrid")
+QUADRUPED_ONLY = ("task_smc",)  # controllers on the quadruped's foot positions (its leg kinematics)
+
+
+def controllers_for(layout: RobotLayout) -> list[str]:
+    """The controllers a robot of ``layout`` takes: all but QUADRUPED_ONLY off the quadruped."""
+    return [name for name in CONTROLLERS if layout is QUADRUPED or name not in QUADRUPED_ONLY]
 ControllerName = Literal[tuple(CONTROLLERS)]
 HybridPartName = Literal[HYBRID_PARTS]
 

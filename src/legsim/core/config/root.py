@@ -18,7 +18,7 @@ from legsim.core.config.base import (
 from legsim.core.config.biped import BipedConfig
 from legsim.core.config.buses import BusesConfig
 from legsim.core.config.contact import ContactConfig
-from legsim.core.config.control import ControlConfig, per_kind_values
+from legsim.core.config.control import ControlConfig, controllers_for, per_kind_values
 from legsim.core.config.estimation import EstimationConfig, check_estimator_rate
 from legsim.core.config.fault_draws import random_faults
 from legsim.core.config.faults import FaultConfig, RandomFaultsConfig, check_fault_target
@@ -30,7 +30,7 @@ from legsim.core.config.robot_file import RobotFileConfig
 from legsim.core.config.sensors import SensorsConfig, check_sensor_rates
 from legsim.core.config.sim import FallConfig, SimConfig
 from legsim.core.config.terrain import TerrainConfig, merge_material
-from legsim.core.layout import QUADRUPED, layout_of, per_kind_message
+from legsim.core.layout import layout_of, per_kind_message
 
 
 class Config(Section):
@@ -77,9 +77,10 @@ class Config(Section):
         joint_controllers = {self.control.joint}
         if self.control.joint == "hybrid":
             joint_controllers |= {self.control.hybrid.walking, self.control.hybrid.standing}
-        if "task_smc" in joint_controllers and layout is not QUADRUPED:
-            raise ValueError(f"control.joint: task_smc acts on the quadruped's foot positions; the {layout.name} "
-                             "takes the joint-space controllers (pid, smc, adrc, fopid, hybrid)")
+        refused = sorted(joint_controllers - set(controllers_for(layout)))
+        if refused:
+            raise ValueError(f"control.joint: {', '.join(refused)} acts on the quadruped's foot positions; the "
+                             f"{layout.name} takes {', '.join(controllers_for(layout))}")
         return self
 
     @model_validator(mode="after")
