@@ -15,7 +15,7 @@ import numpy as np
 from scipy.stats import binomtest
 
 from legsim.app.plots import campaign as plots
-from legsim.core.config.faults import FAULT_KINDS
+from legsim.core.config.faults import FAULT_KINDS, applicable_kinds, fault_inapplicable
 from legsim.core.errors import LegsimInputError
 from legsim.core.config.fault_draws import draw_fault
 from legsim.core.layout import QUADRUPED, RobotLayout
@@ -25,14 +25,19 @@ CONFIDENCE = 0.95
 FAILED = ("error", "diverged")
 
 
-def parse_kinds(text: str | None, option: str = "--kinds") -> list[str]:
-    """``a,b,...`` of FAULT_KINDS (None: all of them); ``option`` names the flag in the error."""
+def parse_kinds(text: str | None, option: str = "--kinds", cfg=None) -> list[str]:
+    """``a,b,...`` of FAULT_KINDS (None: all of them that act on ``cfg``'s run, every one without
+    a cfg); ``option`` names the flag in the error, a kind that would not act on ``cfg`` is one."""
     if text is None:
-        return list(FAULT_KINDS)
+        return list(FAULT_KINDS) if cfg is None else applicable_kinds(cfg)
     kinds = [k.strip() for k in text.split(",") if k.strip()]
     bad = [k for k in kinds if k not in FAULT_KINDS]
     if bad or not kinds or len(set(kinds)) != len(kinds):
         raise LegsimInputError(f"{option} {text!r}: expected distinct fault kinds from {', '.join(FAULT_KINDS)}")
+    for kind in kinds if cfg is not None else ():
+        why = fault_inapplicable(kind, cfg)
+        if why:
+            raise LegsimInputError(f"{option}: a {kind} fault {why}")
     return kinds
 
 

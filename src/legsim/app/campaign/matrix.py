@@ -20,6 +20,7 @@ from legsim.app.campaign import store
 from legsim.app.campaign.faults import CONFIDENCE, fault_lists, survival_lines, survival_table, worst_line
 from legsim.app.campaign.spec import check_run_count, make_tasks
 from legsim.core.config.base import seed_range
+from legsim.core.layout import layout_of
 from legsim.core.errors import LegsimInputError
 
 CELL_KEYS = ("control.joint", "scenario", "fault.kind")
@@ -45,7 +46,7 @@ def matrix_tasks(bases: list, controllers: list[str], kinds: list[str], n_seeds:
     tasks = []
     for base in bases:
         seeds = list(seed_range(base.seed, n_seeds))
-        faults = fault_lists(kinds, seeds, base.duration_s, base.seed)
+        faults = fault_lists(kinds, seeds, base.duration_s, base.seed, layout_of(base.cfg.robot.source))
         overrides = [{"control.joint": c} for c in controllers for _ in kinds]
         for task in make_tasks(base.table, overrides, seeds, faults * len(controllers)):
             tasks.append(task | {"index": len(tasks), "scenario": base.name, "base": base.table})

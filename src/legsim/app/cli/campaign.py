@@ -24,8 +24,10 @@ from legsim.app.cli.options import (
     robot_sets,
 )
 from legsim.app.scenarios import build_robot_config, read_scenario
+from legsim.core.config import Config
 from legsim.core.config.base import seed_range
 from legsim.core.errors import LegsimInputError
+from legsim.core.layout import layout_of
 
 DEFAULT_TIME_LIMIT_S = 600.0
 MAX_WORKERS_PER_CORE = 4  # more worker processes than this per core only share the cores (and the memory)
@@ -67,7 +69,7 @@ def sweep_command(
     from legsim.app.campaign.spec import make_tasks, sweep_overrides
 
     n_seeds, n_random = _count("--seeds", seeds), None if random is None else _count("--random", random)
-    name, sets, base, _, base_seed = _base(scenario, sets, seed, duration, robot, package_path)
+    name, sets, base, _, base_seed, _ = _base(scenario, sets, seed, duration, robot, package_path)
     overrides = sweep_overrides(grid or [], dist or [], n_random, base_seed)
     tasks = make_tasks(base, overrides, seed_range(base_seed, n_seeds))
     keys = list(overrides[0])
@@ -111,13 +113,15 @@ def _run(folder: Path, spec: dict, backend) -> int:
 
 class CampaignBase(NamedTuple):
     """What every run of a campaign starts from: the scenario's name, the --set overrides (the
-    robot's first), the validated base table, its resolved sim.duration_s [s] and the base seed."""
+    robot's first), the validated base table and its Config, its resolved sim.duration_s [s] and
+    the base seed."""
 
     name: str
     sets: list[str]
     table: dict
     duration_s: float
     seed: int
+    cfg: Config
 
 
 def _base(scenario: str, sets: list[str] | None, seed: str | None, duration: str | None, robot: str | None,
@@ -131,7 +135,7 @@ def _base(scenario: str, sets: list[str] | None, seed: str | None, duration: str
     table = base_table(raw, sets, duration_s)
     cfg = build_robot_config(table)
     first_seed = cfg.sim.seed if seed_n is None else seed_range(seed_n, 1)[0]
-    return CampaignBase(name, sets, table, cfg.sim.duration_s, first_seed)
+    return CampaignBase(name, sets, table, cfg.sim.duration_s, first_seed, cfg)
 
 
 def _spec(kind: str, name: str, base: dict, tasks: list[dict], time_limit: str | None, options: dict, **extra) -> dict:
@@ -184,10 +188,11 @@ def faults_command(
     from legsim.app.campaign.spec import make_tasks
 
     backend = _backend(workers, ray)
-    n_seeds, fault_kinds = _count("--seeds", seeds), parse_kinds(kinds)
-    name, sets, base, duration_s, base_seed = _base(scenario, sets, seed, duration, robot, package_path)
+    n_seeds = _count("--seeds", seeds)
+    name, sets, base, duration_s, base_seed, cfg = _base(scenario, sets, seed, duration, robot, package_path)
+    fault_kinds = parse_kinds(kinds, cfg=cfg)
     seed_list = seed_range(base_seed, n_seeds)
-    faults = fault_lists(fault_kinds, seed_list, duration_s, base_seed)
+    faults = fault_lists(fault_kinds, seed_list, duration_s, base_seed, layout_of(cfg.robot.source))
     tasks = make_tasks(base, [{} for _ in fault_kinds], seed_list, faults)
     options = {"seeds": n_seeds, "kinds": fault_kinds, "set": sets, "duration": duration}
     return start_campaign(out, f"faults-{name}", _spec("faults", name, base, tasks, time_limit, options), backend)
@@ -225,6 +230,7 @@ def matrix_command(
     for scenario in scenario_names:
         try:
             bases.append(_base(scenario, sets, seed, duration, robot, package_path))
+            parse_kinds(faults, "--faults", bases[-1].cfg)  # each kind must act on each scenario's robot
         except LegsimInputError as err:
             raise LegsimInputError(f"--scenarios {scenario}: {err}") from None
     if len({b.name for b in bases}) < len(bases):
@@ -260,7 +266,7 @@ def tune_command(
     if not param:
         raise LegsimInputError("legsim tune needs at least one --param KEY=LOW:HIGH, e.g. control.pid.kp=40:200")
     params, n_trials = [parse_param(p) for p in param], _count("--trials", trials)
-    name, sets, base, _, base_seed = _base(scenario, sets, seed, duration, robot, package_path)
+    name, sets, base, _, base_seed, _ = _base(scenario, sets, seed, duration, robot, package_path)
     _check_params(base, params, base_seed)
     options = {"param": param, "objective": metric, "trials": n_trials, "set": sets, "duration": duration}
     spec = _spec("tune", name, base, [], time_limit, options, objective=metric, direction=direction)

@@ -99,3 +99,26 @@ def check_fault_target(fault: FaultConfig, layout: RobotLayout, where: str) -> N
     if fault.joint is not None and fault.joint not in layout.joint_names:
         raise ValueError(f"{where}.joint = {fault.joint!r}: the {layout.name}'s joints are "
                          f"{', '.join(layout.joint_names)}")
+
+
+def fault_inapplicable(kind: str, cfg) -> str | None:
+    """Why a fault of ``kind`` would not act on the run ``cfg`` (a Config), or None when it does:
+    each kind needs the model it acts on."""
+    b = cfg.buses
+    command_buses = b.enabled and (b.joint_state.enabled or b.command.enabled)
+    any_bus = b.enabled and (b.imu.enabled or b.joint_state.enabled or b.command.enabled)
+    if kind == "can_loss" and not command_buses:
+        return ("acts on the joint-state and command buses, which are off (buses.enabled, "
+                "buses.joint_state.enabled, buses.command.enabled)")
+    if kind == "bus_delay_spike" and not any_bus:
+        return "acts on the buses, which are all off (buses.enabled, buses.<name>.enabled)"
+    if kind == "imu_failure" and cfg.estimation.estimator == "ground_truth":
+        return 'acts on the IMU the estimator reads; estimation.estimator = "ground_truth" reads none'
+    if kind == "overheating" and not cfg.actuator.thermal.enabled:
+        return "acts on the winding temperature: actuator.thermal.enabled is false"
+    return None
+
+
+def applicable_kinds(cfg) -> list[str]:
+    """The fault kinds that act on the run ``cfg``, in FAULT_KINDS order."""
+    return [kind for kind in FAULT_KINDS if fault_inapplicable(kind, cfg) is None]

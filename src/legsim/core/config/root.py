@@ -21,7 +21,7 @@ from legsim.core.config.contact import ContactConfig
 from legsim.core.config.control import ControlConfig, controllers_for, per_kind_values
 from legsim.core.config.estimation import EstimationConfig, check_estimator_rate
 from legsim.core.config.fault_draws import random_faults
-from legsim.core.config.faults import FaultConfig, RandomFaultsConfig, check_fault_target
+from legsim.core.config.faults import FaultConfig, RandomFaultsConfig, check_fault_target, fault_inapplicable
 from legsim.core.config.gait import CommandConfig, GaitConfig
 from legsim.core.config.monitor import CondMonitorConfig
 from legsim.core.config.motor import MotorConfig
@@ -74,6 +74,13 @@ class Config(Section):
                 raise ValueError(per_kind_message(layout, key, values))
         for i, fault in enumerate(self.faults):
             check_fault_target(fault, layout, f"faults[{i}]")
+            why = fault_inapplicable(fault.kind, self)
+            if why:
+                raise ValueError(f"faults[{i}]: a {fault.kind} fault {why}")
+        for kind in self.faults_random.kinds if self.faults_random.per_minute > 0 else ():
+            why = fault_inapplicable(kind, self)
+            if why:
+                raise ValueError(f"faults_random.kinds: a {kind} fault {why}")
         joint_controllers = {self.control.joint}
         if self.control.joint == "hybrid":
             joint_controllers |= {self.control.hybrid.walking, self.control.hybrid.standing}
