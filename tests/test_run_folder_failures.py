@@ -269,3 +269,32 @@ def test_a_damaged_campaign_result_is_one_line_on_resume(damage, capsys, tmp_pat
     last = err.strip().splitlines()[-1]
     assert code == 2 and out == "" and "Traceback" not in err
     assert last.startswith(f"legsim: error: {folder / 'parts' / '0123abcd.parquet'}: a damaged result")
+
+
+@pytest.mark.parametrize("scenario, planner", [("default", "legsim.task.quadruped.locomotion.QuadrupedPlanner"),
+                                               ("biped", "legsim.task.biped.locomotion.BipedPlanner")])
+def test_an_exception_in_the_loop_keeps_what_was_recorded(scenario, planner, monkeypatch, capsys, tmp_path):
+    """A bug inside the loop (here: the planner raising at t ≥ 0.6 s) ends the run with status
+    error, the columns recorded up to then in timeseries.parquet, the traceback in error.txt and
+    one line on stderr; the same for both robots (the biped's own loop used to lose its data)."""
+    import importlib
+
+    module_name, class_name = planner.rsplit(".", 1)
+    cls = getattr(importlib.import_module(module_name), class_name)
+    update = cls.update
+
+    def failing(self, view):
+        if view.time_s >= 0.6:
+            raise RuntimeError("planner bug")
+        return update(self, view)
+
+    monkeypatch.setattr(cls, "update", failing)
+    code, _, err = legsim_inline(["run", scenario, "--duration", "1", "--out", str(tmp_path)], capsys)
+    folder = next(tmp_path.iterdir())
+    assert code == 1 and (folder / "status").read_text().strip() == "error"
+    assert "RuntimeError: planner bug" in err and "Traceback" not in err and str(folder / "error.txt") in err
+    assert "RuntimeError: planner bug" in (folder / "error.txt").read_text()
+    t = pq.read_table(folder / "timeseries.parquet").column("time_s").to_numpy()
+    assert t[0] == 0.0 and 0.55 <= t[-1] <= 0.6
+    summary = json.loads((folder / "summary.json").read_text())
+    assert summary["status"] == "error" and summary["robot"] == load_config(scenario, [], None, 1.0)[1].robot.source
