@@ -2,7 +2,7 @@
 stiction, solved implicitly with an active set.
 
 MuJoCo's soft contacts are mass-normalised and have one friction coefficient, so foot-ground
-contact is our own layer (see DESIGN.md). Each step the plant hands over, per contact point i
+contact is our own layer (docs/architecture.md). Each step the plant hands over, per contact point i
 (n points, local frame rows t1, t2, n with n the outward ground normal):
 
 - ``depth`` δ_i: penetration of the foot into the ground at the start of the step [m],
