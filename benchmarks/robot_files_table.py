@@ -1,4 +1,4 @@
-"""The README's table of the pybullet wheel's quadruped files: for each, `legsim check-model FILE`
+"""docs/robots.md's table of the pybullet wheel's quadruped files: for each, `legsim check-model FILE`
 (exit code, IK kind) and `legsim run --robot FILE --duration 8 --set command.vx=0.3` (status,
 mean speed against the ramped command, roll and pitch max), seed 0, the default scenario with
 every realism model on; files legsim cannot walk get the first words of their one-line error.

@@ -1,5 +1,5 @@
-"""What the seeds' own parameter sets cost against legsim's defaults: the README's "Seed parameter
-sets" table. Per case, the closed loop over seeds 0..N-1 at the scenario's duration (falls; means
+"""What the seeds' own parameter sets cost against legsim's defaults: the table of
+docs/seeds.md. Per case, the closed loop over seeds 0..N-1 at the scenario's duration (falls; means
 of energy, torque and voltage saturation, joint tracking RMSE, roll and pitch RMS) and the
 joint-loop margins of `legsim analyze joint` (hip and knee; the quadruped's knee also with the
 buses' 3 control steps of delay, `--delay-steps 3`):

@@ -198,7 +198,7 @@ def test_same_bandwidth_pid_is_the_integer_order_loop_at_the_same_crossover_and_
 def test_seed_001_fopid_overshoots_less_than_the_pid_of_the_same_bandwidth(seed_tuning):
     """Seed 001 §2/§4: a 0.2 rad hip step, FOPID (tuned for PM ≥ 65° with a flat phase at the seed's
     ω_c = 28 rad/s) against the integer PID of the same bandwidth; the seed claims 9 % vs 32 %
-    overshoot and 210 ms vs 480 ms settling (2 %). Measured (printed for the README): the FOPID
+    overshoot and 210 ms vs 480 ms settling (2 %). Measured (printed for docs/control.md): the FOPID
     overshoots less and settles sooner on the nominal hip, and its worst overshoot over the joint
     inertia × 0.5 … 3 (the seed's > 300 % inertia change of a swinging leg) stays below the
     PID's worst: the flat phase keeps the damping when the loop gain changes."""

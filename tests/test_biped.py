@@ -118,6 +118,6 @@ def _pushed(force_n: float):
 
 def test_survives_a_10_N_push_and_falls_at_25_N():
     """Lateral push for 0.1 s at 3 s while walking: 10 N (1 N·s) is survived, 25 N (2.5 N·s) is not
-    (threshold between 12.5 and 15 N: README)."""
+    (threshold between 12.5 and 15 N: docs/biped.md)."""
     assert _pushed(10.0).status == "ok"
     assert _pushed(25.0).status == "fell"

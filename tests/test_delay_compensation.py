@@ -176,7 +176,7 @@ def test_predict_trots_the_default_buses_but_chatters():
 
 
 def test_the_study_command_writes_its_table(tmp_path, capsys):
-    """`legsim study delay-compensation` (the README's table): one row per compensation in
+    """`legsim study delay-compensation` (docs/control.md's table): one row per compensation in
     study.md, study.json holding the delays the margins were taken at; bad input: one line, exit 2."""
     code, out, _ = legsim_inline(["study", "delay-compensation", "--seeds", "1", "--duration", "1",
                                   "--out", str(tmp_path)], capsys)

@@ -2,7 +2,7 @@
 try them: each serial 4 × 3 file passes `legsim check-model` with its legs found by geometry
 (numbered joint names, a y-up trunk, flipped axes), the closed-linkage Minitaur family is refused
 in one line, and two of the files that failed before (mini_cheetah, laikago.urdf) trot in closed
-loop. benchmarks/robot_files_table.py measures all of them for the README."""
+loop. benchmarks/robot_files_table.py measures all of them for docs/robots.md."""
 
 import json
 from pathlib import Path

@@ -7,7 +7,7 @@ import pytest
 from legsim.app.scenarios import load_config
 from legsim.sim.loop import run
 
-PUSH_SURVIVED_N, PUSH_FELL_N = 100.0, 150.0  # lateral pushes of 0.1 s at t = 3 s (README: threshold)
+PUSH_SURVIVED_N, PUSH_FELL_N = 100.0, 150.0  # lateral pushes of 0.1 s at t = 3 s (docs/realism.md: threshold)
 
 
 def simulate(scenario: str, *sets: str, duration_s: float | None = None):

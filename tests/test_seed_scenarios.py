@@ -1,4 +1,4 @@
-"""The seeds' own parameter sets as built-in scenarios (README, "Seed parameter sets"): each loads
+"""The seeds' own parameter sets as built-in scenarios (docs/seeds.md): each loads
 with the seed's values, and seed 000's robot — 5 ms driver lag, R 2.3 Ω motor — trots on the
 scenario's re-tuned gains."""
 

@@ -88,7 +88,7 @@ def _step(margins: dict) -> str:
 
 
 def markdown_table(result: dict) -> str:
-    """The table of :func:`table_rows` as GitHub markdown (study.md, the README's table)."""
+    """The table of :func:`table_rows` as GitHub markdown (study.md, docs/control.md's table)."""
     lines = ["| " + " | ".join(HEADER) + " |", "|" + " --- |" * len(HEADER)]
     lines += ["| " + " | ".join(row) + " |" for row in table_rows(result)]
     return "\n".join(lines) + "\n"

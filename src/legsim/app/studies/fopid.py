@@ -114,7 +114,7 @@ def _cost_us(sets: list[str]) -> float:
 
 
 def table_rows(result: dict) -> list[list[str]]:
-    """(section, case, metric columns...) rows of the printed/README table."""
+    """(section, case, metric columns...) rows of the printed table (docs/biped.md)."""
     rows = []
     for name in ("pid", "fopid"):
         h = result["hip_step"][name]
@@ -143,7 +143,7 @@ def _walk_cells(w: dict) -> list[str]:
 
 
 def markdown_table(result: dict) -> str:
-    """The table of :func:`table_rows` as GitHub markdown (study.md, the README's table)."""
+    """The table of :func:`table_rows` as GitHub markdown (study.md, docs/biped.md's table)."""
     lines = ["| " + " | ".join(HEADER) + " |", "|" + " --- |" * len(HEADER)]
     lines += ["| " + " | ".join(cell.replace("|", "/") for cell in row) + " |" for row in table_rows(result)]
     return "\n".join(lines) + "\n"
