@@ -37,17 +37,22 @@ def test_bad_input_is_one_line_and_exit_2(argv, word, tmp_path, capsys):
     assert not any(tmp_path.iterdir())
 
 
-def test_run_folder_has_the_biped_plots_and_report(tmp_path, capsys):
-    """legsim run biped: the run folder gets plots/{zmp,stability,torso}.png (the quadruped's plots
-    and replay draw signals the biped loop does not log) and report.md with each plot and no replay
-    link; the printed table carries the ZMP rows, equal to summary.json's values."""
-    code, out, _ = legsim(["run", "biped", "--duration", "1.5", "--out", str(tmp_path)], capsys)
+# every robot's plots (app/plots/run.py, app/plots/geometry.py) and the biped walker's own (app/plots/biped.py)
+BIPED_PLOTS = {"trunk", "attitude", "joints", "joint_error", "feet", "feet_3d", "support", "motors", "zmp", "stability",
+               "torso"}
+
+
+def test_run_folder_has_the_plots_the_replay_and_the_report(tmp_path, capsys):
+    """legsim run biped: the run folder gets every robot's plots and the biped's own
+    (zmp, stability, torso), replay.html and report.md with each plot and the replay link; the
+    printed table carries the ZMP rows, equal to summary.json's values."""
+    code, out, _ = legsim(["run", "biped", "--duration", "2", "--out", str(tmp_path)], capsys)
     assert code == 0
     folder = next(tmp_path.iterdir())
-    assert sorted(p.name for p in (folder / "plots").iterdir()) == ["stability.png", "torso.png", "zmp.png"]
-    assert not (folder / "replay.html").exists()
+    assert {p.stem for p in (folder / "plots").glob("*.png")} == BIPED_PLOTS
+    assert (folder / "replay.html").stat().st_size > 1e6  # plotly.js and the frames inlined
     report = (folder / "report.md").read_text()
-    assert all(f"(plots/{name}.png)" in report for name in ("zmp", "stability", "torso"))
-    assert "replay.html" not in report
+    assert all(f"(plots/{name}.png)" in report for name in BIPED_PLOTS)
+    assert "[3D replay](replay.html)" in report and "the ZMP's stability margin" in report
     summary = json.loads((folder / "summary.json").read_text())
     assert f"{100 * summary['zmp_inside_fraction']:.2f}" in out and "ZMP inside support polygon" in out

@@ -7,8 +7,10 @@ import re
 import pytest
 
 from legsim.app.cli import main as cli
+from legsim.app.output.tracked_joints import tracked_joints
 from legsim.app.studies.compare import COLUMNS, parse_controllers
 from legsim.core.errors import LegsimInputError
+from legsim.core.layout import BIPED, QUADRUPED
 
 SHORT = "1.5"  # [s]: long enough (calibration 0.5 s, ramp 1 s) to cover the 0.05 m the cost of transport needs
 
@@ -84,3 +86,15 @@ def test_bad_set_is_reported_before_anything_runs(capsys, tmp_path):
 def test_parse_controllers_lists_the_allowed_names():
     with pytest.raises(LegsimInputError, match="allowed: pid, smc, task_smc, adrc, fopid, hybrid"):
         parse_controllers("pd")
+
+
+def test_biped_comparison_has_the_overlays_of_its_own_joints(tmp_path, capsys):
+    """The overlays are drawn for every robot: the biped's joints.png follows its first leg's hip
+    pitch and knee (app/output/tracked_joints.py), as the quadruped's FL_hip and FL_knee."""
+    assert tracked_joints(BIPED) == ("L_hip_pitch", "L_knee") and tracked_joints(QUADRUPED) == ("FL_hip", "FL_knee")
+    code, _, err = call(["compare", "biped", "--controllers", "pid,fopid", "--duration", "0.5", "--out", str(tmp_path)],
+                        capsys)  # fmt: skip
+    assert code == 0, err
+    folder = next(p for p in tmp_path.iterdir() if not p.name.startswith("."))
+    for name in ("plots/motion.png", "plots/joints.png", "pid/replay.html", "fopid/report.md"):
+        assert (folder / name).stat().st_size > 0, name

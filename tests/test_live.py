@@ -90,7 +90,7 @@ def test_gait_switch_acts_on_the_running_loop():
 
     from legsim.app.views.live import Change, LiveSession
     from legsim.app.scenarios import load_config
-    from legsim.core.layout import LEGS
+    from legsim.core.layout import JOINT_NAMES, LEGS
     from legsim.physics.render.poses import PoseProbe
     from legsim.app.output.geometry import robot_model
     from legsim.sim.loop import run
@@ -98,7 +98,7 @@ def test_gait_switch_acts_on_the_running_loop():
     _, cfg = load_config("default", [], None, 2.0)
     server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
     try:
-        probe = PoseProbe(robot_model(cfg)[2])
+        probe = PoseProbe(robot_model(cfg)[2], JOINT_NAMES)
         session = LiveSession(server, cfg, probe, rate=1.0, echo=lambda *a, **k: None)
         session.changes.put(Change("gait", {"gait": "stand"}))
         outcome = run(cfg, np.random.default_rng(0), None, session)

@@ -18,6 +18,7 @@ from legsim.app.cli import main as cli
 from legsim.app.output.geometry import robot_model
 from legsim.app.scenarios import load_config
 from legsim.core.config.robot_file import RobotFileConfig
+from legsim.core.layout import JOINT_NAMES
 from legsim.physics.model.file_check import read_robot_file
 from legsim.physics.model.import_file import balanced_moments
 from legsim.physics.render.poses import PoseProbe
@@ -289,7 +290,7 @@ def test_replay_and_video_draw_the_imported_robot_itself():
     _, _, model = robot_model(cfg)
     assert (model.nbody, model.ngeom, model.njnt) == (rig.plant.model.nbody, rig.plant.model.ngeom, rig.plant.model.njnt)
     qpos = rig.qpos0
-    probe = PoseProbe(model)
+    probe = PoseProbe(model, JOINT_NAMES)
     probe.at(np.concatenate([qpos[:7], qpos[rig.plant.qpos_idx]]))
     data = mujoco.MjData(rig.plant.model)
     data.qpos[:] = qpos

@@ -103,6 +103,7 @@ WRITER_FAILURES = [
     ("summary", "default", [(rundir, "summary_json")], "summary.json", "RuntimeError", None),
     ("biped-plots", "biped", [(rundir, "write_biped_plots")], "biped plots/*.png", "RuntimeError", None),
     ("biped-plot", "biped", [(biped_plots, "_zmp")], "biped plots/*.png", "RuntimeError", None),
+    ("biped-replay", "biped", [(views, "write_replay")], "replay.html", "RuntimeError", None),
 ]  # fmt: skip
 REAL_WRITER = {plots_geometry: (views, "write_geometry_plots"), biped_plots: (rundir, "write_biped_plots")}
 
@@ -239,8 +240,9 @@ DAMAGED_RUNS = [
     ("summary-missing", lambda f: (f / "summary.json").unlink(), "no summary.json"),
     ("config-malformed", lambda f: (f / "config.toml").write_text("[sim\nseed = "), "malformed TOML"),
     ("config-missing", lambda f: (f / "config.toml").unlink(), "no config.toml"),
-    ("config-of-a-biped", lambda f: (f / "config.toml").write_text(to_toml(load_config("biped", [], None, None)[1])),
-     "quadruped runs only"),
+    ("config-of-another-robot",  # a quadruped's time series under the biped's config: not the biped's joints
+     lambda f: (f / "config.toml").write_text(to_toml(load_config("biped", [], None, None)[1])),
+     "lacks 64 column(s) a run logs, e.g. L_hip_yaw_q_rad"),
 ]  # fmt: skip
 
 

@@ -16,10 +16,11 @@ from legsim.app.views.video import RenderingUnavailable, frame_count, render_vid
 DURATION_S, FPS, WIDTH, HEIGHT = 0.5, 20, 320, 240
 
 
-@pytest.fixture(scope="module")
-def short_run(tmp_path_factory) -> Path:
+@pytest.fixture(scope="module", params=["stand", "biped"])
+def short_run(request, tmp_path_factory) -> Path:
+    """A standing quadruped's run, and the biped's (in its double support before the first step)."""
     out = tmp_path_factory.mktemp("video")
-    done = legsim_process("run", "stand", "--duration", str(DURATION_S), "--out", str(out), cwd=out)
+    done = legsim_process("run", request.param, "--duration", str(DURATION_S), "--out", str(out), cwd=out)
     assert done.returncode == 0, done.stderr
     return Path(done.stdout.strip().splitlines()[-1])
 
@@ -44,7 +45,7 @@ def test_video_frames_size_and_arrows(short_run):
     assert tuple(meta["size"]) == (WIDTH, HEIGHT)
     frames = [np.frombuffer(f, np.uint8).reshape(HEIGHT, WIDTH, 3).astype(int) for f in reader]
     red = (frames[-1][..., 0] > 150) & (frames[-1][..., 1] < 80) & (frames[-1][..., 2] < 80)
-    assert red.sum() > 100  # the four standing feet's force arrows (red) are drawn
+    assert red.sum() > 100  # the standing feet's force arrows (red) are drawn
     assert not list(short_run.glob(".video*"))  # no temporary file left behind
 
 

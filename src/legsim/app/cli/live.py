@@ -53,12 +53,13 @@ def live_command(
     from legsim.app.views.live import Change, LiveSession, add_controls, add_ground, set_camera
     from legsim.app.output.geometry import robot_model
     from legsim.app.output.rundir import save_run
+    from legsim.core.layout import layout_of
     from legsim.physics.render.poses import PoseProbe
     from legsim.sim.loop import run
 
     server = viser.ViserServer(host="127.0.0.1", port=port_n, verbose=False)
     _, terrain, model = robot_model(cfg)
-    session = LiveSession(server, cfg, PoseProbe(model), rate_x)
+    session = LiveSession(server, cfg, PoseProbe(model, layout_of(cfg.robot.source).joint_names), rate_x)
     add_ground(server, terrain)
     set_camera(server, cfg)
     add_controls(server, session, cfg)

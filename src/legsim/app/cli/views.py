@@ -19,10 +19,10 @@ def replay_command(run: RunArg, open_browser: Annotated[bool, typer.Option("--op
                    help="Open the page in a browser when a display is available.")] = True) -> int:
     """Rebuild RUN/replay.html from the run's config and time series; open it; print its path."""
     from legsim.app.output.geometry import run_geometry
-    from legsim.app.output.run_folder import read_quadruped_run
+    from legsim.app.output.run_folder import read_drawable_run
     from legsim.app.views.replay import write_replay
 
-    cfg, columns = read_quadruped_run(run)
+    cfg, columns = read_drawable_run(run)
     geo = run_geometry(columns, cfg)
     tmp = run / ".replay.html.tmp"
     try:
@@ -59,9 +59,9 @@ def video_command(
     for option, value, top in (("--width", width_px, 3840), ("--height", height_px, 2160)):
         if not (16 <= value <= top and value % 2 == 0):
             raise LegsimInputError(f"{option} {value}: expected an even number of pixels in [16, {top}]")
-    from legsim.app.output.run_folder import read_quadruped_run
+    from legsim.app.output.run_folder import read_drawable_run
 
-    read_quadruped_run(run)
+    read_drawable_run(run)
     target = out or run / "video.mp4"
     if target.suffix.lower() != ".mp4" or not target.parent.is_dir():
         raise LegsimInputError(f"--out {str(target)!r}: expected a .mp4 file in an existing folder")

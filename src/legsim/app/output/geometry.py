@@ -1,29 +1,67 @@
-"""What the replay, the stability plots and the report derive from a run's time series: the robot's
-poses (recomputed by MuJoCo from the logged base pose and joint angles), the whole-robot COM, the
-support polygon of the feet in contact, the COM projection's margin against it and the ZMP."""
+"""What the replay, the stability plots and the report derive from a run's time series, for any
+robot layout (core/layout.py): the robot's poses (recomputed by MuJoCo from the logged base pose
+and joint angles), the whole-robot COM, the support polygon, the stability indicator's margin
+against it and the ZMP.
+
+The stability indicator depends on the feet (``stability_indicator``):
+
+- point feet (the quadruped): the COM ground projection on the support polygon of the feet in
+  contact, the hull of the feet (static stability); the ZMP is the centre of pressure of the
+  feet's vertical forces (task/support.py).
+- flat soles (the biped: several contact points per foot): the measured ZMP (the run's centre of
+  pressure, ``zmp_w_*``) inside the support polygon of the loaded soles, the hull of their
+  contact points (a sole's corners, recomputed at the logged pose: the sites the recorder read);
+  its margin is the run's ``support_margin_m`` (sim/recorder.py).
+"""
 
 from dataclasses import dataclass
 
 import numpy as np
 
 from legsim.core.config import Config
-from legsim.core.layout import JOINT_NAMES, LEGS
+from legsim.core.layout import RobotLayout, layout_of
 from legsim.physics.contact.layer import ContactParams
 from legsim.physics.render.poses import RunPoses, run_poses
 from legsim.physics.terrain.surfaces import Terrain, make_terrain
-from legsim.robots.quadruped import QuadrupedDescription
+from legsim.sim.metrics import INSIDE_MARGIN_M
+from legsim.sim.recorder import LOADED_FOOT_N
 from legsim.sim.robots.registry import build_robot
-from legsim.task.support import is_stable, support_series
+from legsim.task.support import STABLE_TOLERANCE_M, convex_hull, is_stable, support_series
 
 AXES = "xyz"
 
 
 @dataclass(frozen=True)
+class StabilityIndicator:
+    """Whose ground point the indicator judges against the support polygon: ``point`` "com" or
+    "zmp", ``name`` as the page writes it; stable where its margin ≥ ``stable_from_m`` [m]; the
+    words for where the point is when stable (``on``) and when not (``off``) the polygon."""
+
+    point: str
+    name: str
+    stable_from_m: float
+    on: str
+    off: str
+
+
+COM_ON_POLYGON = StabilityIndicator("com", "COM projection", -STABLE_TOLERANCE_M, "on", "outside")
+ZMP_IN_POLYGON = StabilityIndicator("zmp", "ZMP (COP)", INSIDE_MARGIN_M, "inside", "at the edge of or outside")
+
+
+def stability_indicator(layout: RobotLayout) -> StabilityIndicator:
+    """The ZMP's margin for flat soles (several contact points per foot), the COM projection's for
+    point feet (issue 16 revisits the quadruped's)."""
+    return ZMP_IN_POLYGON if layout.points_per_foot > 1 else COM_ON_POLYGON
+
+
+@dataclass(frozen=True)
 class RunGeometry:
-    """Per logged row n (finite rows only): ``t`` (n,) [s], ``poses`` (RunPoses), ``foot_pos_w``
-    (n, 4, 3) [m], ``foot_force_w`` (n, 4, 3) [N], ``in_contact`` (n, 4) bool, ``hulls`` support
-    polygon per row (h, 2) [m], ``margin_m`` (n,), ``stable`` (n,) bool, ``zmp_xy`` (n, 2) [m],
-    ``joint_power_W`` (n, 12) τ·q̇ (> 0: the motor drives the joint, < 0: it brakes/regenerates)."""
+    """Per logged row n (finite rows only), for f feet and j joints of ``layout``: ``t`` (n,) [s],
+    ``poses`` (RunPoses, with the contact points' positions), ``foot_pos_w`` (n, f, 3) [m],
+    ``foot_force_w`` (n, f, 3) [N], ``in_contact`` (n, f) bool, ``hulls`` support polygon per row
+    (h, 2) [m], ``margin_m`` (n,) the indicator's margin, ``stable`` (n,) bool, ``zmp_xy`` (n, 2)
+    [m], ``joint_power_W`` (n, j) τ·q̇ (> 0: the motor drives the joint, < 0: it brakes/regenerates);
+    ``desc`` the robot's description (``total_mass`` [kg])."""
 
     t: np.ndarray
     poses: RunPoses
@@ -36,52 +74,78 @@ class RunGeometry:
     zmp_xy: np.ndarray
     joint_power_W: np.ndarray
     terrain: Terrain
-    desc: QuadrupedDescription
+    desc: object
+    layout: RobotLayout
+    indicator: StabilityIndicator
 
 
-def geometry_columns() -> list[str]:
+def geometry_columns(layout: RobotLayout) -> list[str]:
     """The time-series columns that run_geometry, the replay (app/views/replay.py) and the video
-    (app/views/video.py) read from a quadruped run's timeseries.parquet."""
-    per_joint = [f"{j}_{signal}" for j in JOINT_NAMES for signal in ("q_rad", "qd_radps", "tau_Nm", "qref_rad")]
-    per_leg = [f"{leg}_{signal}" for leg in LEGS for signal in ("contact", "foot_force_n_N", *(
+    (app/views/video.py) read from a run's timeseries.parquet."""
+    per_joint = [f"{j}_{signal}" for j in layout.joint_names for signal in ("q_rad", "qd_radps", "tau_Nm", "qref_rad")]
+    per_leg = [f"{leg}_{signal}" for leg in layout.legs for signal in ("contact", "foot_force_n_N", *(
         f"foot_{kind}_w_{a}_{unit}" for kind, unit in (("pos", "m"), ("force", "N")) for a in AXES))]
+    balance = ["zmp_w_x_m", "zmp_w_y_m", "support_margin_m"] if stability_indicator(layout) is ZMP_IN_POLYGON else []
     return ["time_s", *(f"base_pos_w_{a}_m" for a in AXES), *(f"base_quat_q{c}" for c in "wxyz"),
-            "base_roll_rad", "base_pitch_rad", *per_joint, *per_leg]
+            "base_roll_rad", "base_pitch_rad", *per_joint, *per_leg, *balance]
 
 
 def run_geometry(columns: dict[str, np.ndarray], cfg: Config) -> RunGeometry:
     """Derive the RunGeometry of a run's columns (as in timeseries.parquet) under its config.
     Rows whose base pose or joint angles are not finite (a diverged run's tail) are left out."""
-    keep, qpos = qpos_rows(columns)
-    desc, terrain, model = robot_model(cfg)
-    poses = run_poses(model, qpos)
-    feet = np.stack([np.column_stack([columns[f"{leg}_foot_pos_w_{a}_m"] for a in AXES]) for leg in LEGS], 1)[keep]
-    forces = np.stack([np.column_stack([columns[f"{leg}_foot_force_w_{a}_N"] for a in AXES]) for leg in LEGS], 1)
+    layout = layout_of(cfg.robot.source)
+    legs, indicator = layout.legs, stability_indicator(layout)
+    keep, qpos = qpos_rows(columns, layout.joint_names)
+    robot, terrain, model = robot_model(cfg)
+    poses = run_poses(model, qpos, layout.joint_names, tuple(robot.contact_sites))
+    feet = np.stack([np.column_stack([columns[f"{leg}_foot_pos_w_{a}_m"] for a in AXES]) for leg in legs], 1)[keep]
+    forces = np.stack([np.column_stack([columns[f"{leg}_foot_force_w_{a}_N"] for a in AXES]) for leg in legs], 1)
     forces = np.nan_to_num(forces[keep])
-    contact = np.column_stack([columns[f"{leg}_contact"] for leg in LEGS])[keep] > 0
-    hulls, margins, zmp = support_series(feet[..., :2], contact, forces[..., 2], poses.com_w[:, :2])
-    power = np.column_stack([columns[f"{j}_tau_Nm"] * columns[f"{j}_qd_radps"] for j in JOINT_NAMES])[keep]
+    contact = np.column_stack([columns[f"{leg}_contact"] for leg in legs])[keep] > 0
+    if indicator is ZMP_IN_POLYGON:
+        hulls, margins, zmp, stable = _zmp_support(columns, keep, layout, poses.point_pos_w, forces)
+    else:
+        hulls, margins, zmp = support_series(feet[..., :2], contact, forces[..., 2], poses.com_w[:, :2])
+        stable = is_stable(margins)
+    power = np.column_stack([columns[f"{j}_tau_Nm"] * columns[f"{j}_qd_radps"] for j in layout.joint_names])[keep]
     return RunGeometry(
-        np.asarray(columns["time_s"])[keep], poses, feet, forces, contact, hulls, margins, is_stable(margins), zmp,
-        np.nan_to_num(power), terrain, desc,
+        np.asarray(columns["time_s"])[keep], poses, feet, forces, contact, hulls, margins, stable, zmp,
+        np.nan_to_num(power), terrain, robot.description, layout, indicator,
     )  # fmt: skip
 
 
+def _zmp_support(columns: dict[str, np.ndarray], keep: np.ndarray, layout: RobotLayout, point_pos_w: np.ndarray,
+                 foot_force_w: np.ndarray) -> tuple[list[np.ndarray], np.ndarray, np.ndarray, np.ndarray]:
+    """(hull per row, the logged ZMP margin (n,) [m], the logged ZMP (n, 2) [m], stable (n,)) of
+    flat soles: the polygon of the contact points (n, p, 3) of the feet loaded above LOADED_FOOT_N,
+    as the recorder's; stable where the ZMP is at least INSIDE_MARGIN_M (sim/metrics.py) inside it."""
+    loaded = layout.points_of((foot_force_w[..., 2] > LOADED_FOOT_N).T).T  # (n, p)
+    hulls = [convex_hull(points[on, :2]) for points, on in zip(point_pos_w, loaded)]
+    margins = np.asarray(columns["support_margin_m"], dtype=float)[keep]
+    zmp = np.column_stack([columns["zmp_w_x_m"], columns["zmp_w_y_m"]])[keep]
+    return hulls, margins, zmp, margins >= ZMP_IN_POLYGON.stable_from_m
+
+
 def robot_model(cfg: Config):
-    """(description, terrain, compiled MjModel) of the run's robot on its terrain: the same model
-    the run stepped (robot.source: built-in or imported, sim/robots/registry.py)."""
+    """(Robot, terrain, compiled MjModel) of the run's robot on its terrain: the same model the
+    run stepped (robot.source: built-in or imported, sim/robots/registry.py)."""
+    robot, terrain = run_robot(cfg)
+    return robot, terrain, robot.spec.compile()
+
+
+def run_robot(cfg: Config):
+    """(Robot, terrain) of a run's config: its layout, motors and MjSpec (sim/robots/robot.py)."""
     terrain = make_terrain(cfg.terrain, ContactParams(**cfg.contact.model_dump()))
-    robot = build_robot(cfg, terrain)
-    return robot.description, terrain, robot.spec.compile()
+    return build_robot(cfg, terrain), terrain
 
 
-def qpos_rows(columns: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """(keep (rows,) bool: rows with a finite pose, qpos (kept, 19): base position [m], unit
-    quaternion (w, x, y, z), joint angles [rad] in JOINT_NAMES order) of a run's columns."""
+def qpos_rows(columns: dict[str, np.ndarray], joint_names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """(keep (rows,) bool: rows with a finite pose, qpos (kept, 7 + n_joints): base position [m],
+    unit quaternion (w, x, y, z), joint angles [rad] in ``joint_names`` order) of a run's columns."""
     qpos = np.column_stack(
         [columns[f"base_pos_w_{a}_m"] for a in AXES]
         + [columns[f"base_quat_q{c}"] for c in "wxyz"]
-        + [columns[f"{j}_q_rad"] for j in JOINT_NAMES]
+        + [columns[f"{j}_q_rad"] for j in joint_names]
     )
     keep = np.all(np.isfinite(qpos), axis=1)
     qpos = qpos[keep]

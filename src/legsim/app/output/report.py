@@ -12,7 +12,7 @@ PLOT_CAPTIONS = {
     "joint_error": "Joint tracking error q_ref − q, with each joint's RMSE",
     "feet": "Foot normal forces with the contact phases shaded (stick / slip, planned stance); friction use",
     "feet_3d": "3D foot trajectories (dots where the foot is in contact)",
-    "support": "COM ground projection and ZMP against the support polygon; the COM's stability margin",
+    "support": "COM ground projection and ZMP against the support polygon; the {judged}'s stability margin",
     "motors": "Motor voltage, current and torque against their limits; torque-speed operating points",
     "zmp": "Biped: measured ZMP and COM against their references, single support shaded",
     "stability": "Biped: the ZMP's margin inside the support polygon, and the feet's vertical loads",
@@ -20,9 +20,10 @@ PLOT_CAPTIONS = {
 }
 
 
-def write_report(folder: Path, summary: dict, title: str, replay: bool = True) -> Path:
+def write_report(folder: Path, summary: dict, title: str, replay: bool = True, judged: str = "COM") -> Path:
     """Write ``folder/report.md`` referencing every ``folder/plots/*.png`` (and replay.html when
-    ``replay``); returns its path."""
+    ``replay``); ``judged``: the point whose margin the stability indicator takes, "COM" or "ZMP"
+    (app/output/geometry.py). Returns its path."""
     lines = [f"# {title}", ""]
     if replay:
         lines += ["[3D replay](replay.html) (opens offline in a browser)", ""]
@@ -32,7 +33,7 @@ def write_report(folder: Path, summary: dict, title: str, replay: bool = True) -
                                                                      if p.stem in PLOT_CAPTIONS else 99, p.stem))
     lines += ["", "## Plots", ""]
     for plot in plots:
-        caption = PLOT_CAPTIONS.get(plot.stem, plot.stem)
+        caption = PLOT_CAPTIONS.get(plot.stem, plot.stem).format(judged=judged)
         lines += [f"### {caption}", "", f"![{caption}](plots/{plot.name})", ""]
     path = folder / "report.md"
     path.write_text("\n".join(lines), encoding="utf-8")

@@ -7,6 +7,7 @@ from legsim.app.output.geometry import geometry_columns, qpos_rows
 from legsim.app.output.views import read_run
 from legsim.app.scenarios import load_config
 from legsim.core.errors import LegsimInputError
+from legsim.core.layout import layout_of
 
 
 def run_config(run: Path):
@@ -19,17 +20,13 @@ def run_config(run: Path):
     return load_config(str(run / "config.toml"), [], None, None)[1]
 
 
-def read_quadruped_run(run: Path):
-    """(Config, columns) of a quadruped run folder that the replay and the video can draw; a
-    LegsimInputError when it is none (not a run folder, a file of it unreadable, a biped run,
-    no finite row)."""
+def read_drawable_run(run: Path):
+    """(Config, columns) of a run folder that the replay and the video can draw (any robot); a
+    LegsimInputError when it is none (not a run folder, a file of it unreadable or without the
+    columns of its robot's layout, no finite row)."""
     cfg = run_config(run)
-    from legsim.core.layout import QUADRUPED, layout_of
-
-    if layout_of(cfg.robot.source) is not QUADRUPED:
-        raise LegsimInputError(f"RUN {str(run)!r}: a {cfg.robot.source} run; the replay and the video draw "
-                               "quadruped runs only (see its plots/ and report.md)")  # fmt: skip
-    columns, _ = read_run(run, geometry_columns())
-    if not qpos_rows(columns)[0].any():
+    layout = layout_of(cfg.robot.source)
+    columns, _ = read_run(run, geometry_columns(layout))
+    if not qpos_rows(columns, layout.joint_names)[0].any():
         raise LegsimInputError(f"RUN {str(run)!r}: the time series has no finite rows to replay")
     return cfg, columns

@@ -1,6 +1,6 @@
 """The run folder ``<out>/<scenario>-<UTC timestamp>/``: config.toml, summary.json,
-timeseries.parquet, plots/*.png, report.md (and replay.html for the quadruped loop's runs), status
-(and error.txt when the simulation or a writer raised).
+timeseries.parquet, plots/*.png (the biped's own beside every robot's), report.md, replay.html,
+status (and error.txt when the simulation or a writer raised).
 
 It is filled in a hidden temporary sibling and renamed into place only when complete, so a run
 folder that exists is whole. A writer that raises (a plot, the replay, the report) costs only its
@@ -23,13 +23,14 @@ import pyarrow.parquet as pq
 from legsim.app.plots.biped import write_biped_plots
 from legsim.app.plots.run import write_plots
 from legsim.app.output.processes import owner_alive, owner_tag
+from legsim.app.output.geometry import stability_indicator
 from legsim.app.output.report import write_report
 from legsim.app.output.views import folder_title, write_views
 from legsim.app.output.write_steps import ERROR_FILE, StepFailure, WriteSteps, failure_text
 from legsim.core.config import Config
 from legsim.core.config.io import to_toml
 from legsim.sim.loop import RunOutcome
-from legsim.core.layout import QUADRUPED, layout_of
+from legsim.core.layout import BIPED, layout_of
 
 # publish's temporary folders: .<name>.<pid>-<start>-<host>-<hex>.tmp (older legsim wrote .<name>.<pid>-<hex>.tmp)
 TEMPORARY = re.compile(r"^\..+\.(?P<pid>\d+)-(?:(?P<start>\d+)-(?P<host>[0-9a-f]{8})-)?[0-9a-f]{8}\.tmp$")
@@ -114,20 +115,21 @@ def fill_run_folder(
 ) -> None:
     """Write a run's files into an existing ``folder``: the data first (config.toml,
     timeseries.parquet), then the plots, the replay and the report (app/output/views.py), then
-    summary.json, error.txt and status. Each writer is a step of ``steps``: one that raises is
-    recorded there and in the folder (status ``error``, its traceback in error.txt, the step in
-    summary.json's ``write_failures``), and the others still run."""
+    summary.json, error.txt and status: the same files for every robot, the biped's own plots
+    beside. Each writer is a step of ``steps``: one that raises is recorded there and in the folder
+    (status ``error``, its traceback in error.txt, the step in summary.json's ``write_failures``),
+    and the others still run."""
     steps.run("config.toml", lambda: (folder / "config.toml").write_text(to_toml(cfg), encoding="utf-8"))
-    replay = False
     if outcome.columns and len(outcome.columns["time_s"]):
         steps.run("timeseries.parquet", write_timeseries, folder / "timeseries.parquet", outcome.columns)
-        if layout_of(cfg.robot.source) is QUADRUPED:  # plots and replay draw the quadruped loop's signals
-            steps.run("plots/*.png", write_plots, folder / "plots", outcome.columns, cfg)
-            replay = write_views(steps, folder, outcome.columns, cfg)
-        else:  # the biped: its plots and the report
+        steps.run("plots/*.png", write_plots, folder / "plots", outcome.columns, cfg)
+        layout = layout_of(cfg.robot.source)
+        if layout is BIPED:  # the walker's own: ZMP and COM against their references, torso
             steps.run("biped plots/*.png", write_biped_plots, folder / "plots", outcome.columns, cfg)
+        replay = write_views(steps, folder, outcome.columns, cfg)
         title = f"legsim run {folder_title(folder)}"
-        steps.run("report.md", write_report, folder, failed_summary(outcome, steps.failures), title, replay)
+        steps.run("report.md", write_report, folder, failed_summary(outcome, steps.failures), title, replay,
+                  stability_indicator(layout).point.upper())
     _write_summary(folder / "summary.json", outcome, steps)
     if traceback_text is not None or steps.failures:
         (folder / ERROR_FILE).write_text(failure_text(steps.failures, traceback_text), encoding="utf-8")

@@ -1,5 +1,6 @@
 """Overlay plots of a controller comparison: one colour per controller on a shared time axis."""
 
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -8,14 +9,14 @@ from matplotlib.figure import Figure
 
 DPI = 100
 FIGSIZE = (11, 8)  # [in]
-TRACKED_JOINTS = ("FL_hip", "FL_knee")
 
 
-def write_overlay_plots(folder: Path, runs: dict[str, dict[str, np.ndarray]]) -> list[Path]:
-    """runs: controller name -> recorded columns. Writes motion.png and joints.png."""
+def write_overlay_plots(folder: Path, runs: dict[str, dict[str, np.ndarray]], joints: tuple[str, ...]) -> list[Path]:
+    """runs: controller name -> recorded columns; joints: those joints.png follows (the robot's,
+    app/output/tracked_joints.py). Writes motion.png and joints.png."""
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
-    for name, draw in (("motion", _motion), ("joints", _joints)):
+    for name, draw in (("motion", _motion), ("joints", partial(_joints, joints=joints))):
         fig = Figure(figsize=FIGSIZE)
         FigureCanvasAgg(fig)
         draw(fig, {k: v for k, v in runs.items() if v and len(v["time_s"])})
@@ -46,10 +47,10 @@ def _motion(fig: Figure, runs: dict) -> None:
     fig.suptitle("trunk motion by controller")
 
 
-def _joints(fig: Figure, runs: dict) -> None:
-    """Tracking error and torque command of the front-left hip and knee."""
-    axes = fig.subplots(2, len(TRACKED_JOINTS), sharex=True, squeeze=False)
-    for col, joint in enumerate(TRACKED_JOINTS):
+def _joints(fig: Figure, runs: dict, joints: tuple[str, ...]) -> None:
+    """Tracking error and torque command of ``joints`` (the first leg's hip pitch and knee)."""
+    axes = fig.subplots(2, len(joints), sharex=True, squeeze=False)
+    for col, joint in enumerate(joints):
         for controller, c in runs.items():
             axes[0, col].plot(c["time_s"], c[f"{joint}_qref_rad"] - c[f"{joint}_q_rad"], lw=0.7, label=controller)
             axes[1, col].plot(c["time_s"], c[f"{joint}_tau_cmd_Nm"], lw=0.7, label=controller)

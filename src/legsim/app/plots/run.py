@@ -1,5 +1,6 @@
-"""PNG plots of a run: trunk height and motion vs command, attitude, joint tracking, foot forces
-with contact state and friction use, motor voltage, current and torque against their limits.
+"""PNG plots of a run of any robot (its layout, core/layout.py, gives the joints and feet): trunk
+height and motion vs command, attitude, joint tracking, foot forces with contact state and
+friction use, motor voltage, current and torque against their limits.
 
 Figures are drawn on matplotlib's Agg canvas directly (no pyplot, no interactive backend).
 Non-finite samples (a diverged run) are drawn as gaps."""
@@ -12,15 +13,16 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
+from legsim.app.output.geometry import run_robot
 from legsim.core.config import Config
-from legsim.core.layout import JOINT_KINDS, JOINT_NAMES, LEGS
+from legsim.core.layout import QUADRUPED, RobotLayout, layout_of
 from legsim.physics.contact.layer import SLIP, STICK
 
 DPI = 100
 FIGSIZE = (11, 8)  # [in]
 SLIP_COLOUR = "tab:orange"
 MODE_SHADES = ((STICK, "tab:green", "stick"), (SLIP, SLIP_COLOUR, "slip"))  # (mode, colour, label)
-KIND_COLOURS = dict(zip(JOINT_KINDS, ("tab:blue", "tab:orange", "tab:green")))  # abad, hip, knee
+KIND_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")  # by joint kind, in order
 VOLTAGE_LIMIT = dict(color="r", ls="--", lw=1)  # line styles of the motor limits
 CURRENT_LIMIT = dict(color="m", ls=":", lw=1.3)
 PID_LIMIT = dict(color="k", ls="-.", lw=1)
@@ -28,6 +30,7 @@ MIN_NORMAL_FOR_FRICTION_N = 5.0  # [N] friction utilisation is drawn only where 
 SHADE_TOP = 0.86  # contact-mode shading fills the axes up to here; the planned-stance bar above it
 STANCE_BAR = (0.90, 0.98)  # [axes fraction] planned-stance bar
 MARGINS = dict(left=0.08, right=0.98, bottom=0.07, top=0.95, hspace=0.25)  # [figure fraction]
+LEGEND_ROW_KINDS = 3  # motors.png: up to this many joint kinds share the legend's row with the limits
 LEGEND_RIGHT = 0.83  # right edge of the axes where legends sit outside, on the right
 
 
@@ -78,8 +81,9 @@ def _trunk(fig: Figure, s: Signals, cfg: Config) -> None:
     track = fig.add_subplot(grid[3])
     x, y = s["base_pos_w_x_m"], s["base_pos_w_y_m"]
     height.plot(s.t, s["base_height_m"], label="trunk centre")
-    body_height = cfg.gait.body_height
-    height.axhline(body_height, color="k", ls="--", lw=1, label=f"command {body_height:g} m")
+    if layout_of(cfg.robot.source) is QUADRUPED:  # the biped's walker commands its COM's height (zmp.png), not the trunk's
+        body_height = cfg.gait.body_height
+        height.axhline(body_height, color="k", ls="--", lw=1, label=f"command {body_height:g} m")
     _label(height, "height above ground [m]")
     yaw = s["base_yaw_rad"]
     vx_w, vy_w = s["base_vel_w_x_mps"], s["base_vel_w_y_mps"]
@@ -110,9 +114,21 @@ def _attitude(fig: Figure, s: Signals, cfg: Config) -> None:
     _label(yaw, "yaw [deg]", xlabel=True)
 
 
+def joint_grid(fig: Figure, layout: RobotLayout, hspace: float) -> tuple[np.ndarray, list[str]]:
+    """One axes per joint: (axes (rows, columns), the joint of each in axes.flat order). A row per
+    leg and a column per joint kind, or a row per kind and a column per leg when the legs are
+    fewer than the kinds (the biped's two legs of six joints: left and right side by side)."""
+    legs, kinds = layout.legs, layout.joint_kinds
+    by_kind = len(legs) < len(kinds)
+    shape = (len(kinds), len(legs)) if by_kind else (len(legs), len(kinds))
+    joints = [f"{leg}_{kind}" for kind in kinds for leg in legs] if by_kind else list(layout.joint_names)
+    margins = MARGINS | dict(hspace=hspace) | (dict(hspace=hspace + 0.25, left=0.1) if by_kind else {})
+    return fig.subplots(*shape, sharex=True, gridspec_kw=margins), joints
+
+
 def _joints(fig: Figure, s: Signals, cfg: Config) -> None:
-    axes = fig.subplots(len(LEGS), len(JOINT_KINDS), sharex=True, gridspec_kw=MARGINS | dict(hspace=0.35))
-    for ax, joint in zip(axes.flat, JOINT_NAMES):
+    axes, joints = joint_grid(fig, layout_of(cfg.robot.source), hspace=0.35)
+    for ax, joint in zip(axes.flat, joints):
         ax.plot(s.t, s[f"{joint}_q_rad"], label="q")
         ax.plot(s.t, s[f"{joint}_qref_rad"], "--", label="q_ref")
         ax.set_title(joint, fontsize="small")
@@ -126,9 +142,10 @@ def _joints(fig: Figure, s: Signals, cfg: Config) -> None:
 
 def _feet(fig: Figure, s: Signals, cfg: Config) -> None:
     """Per foot: normal force with contact mode and planned stance; friction utilisation |F_t|/F_n."""
-    axes = fig.subplots(len(LEGS), 2, sharex=True, gridspec_kw=MARGINS | dict(top=0.92, wspace=0.2))
+    legs = layout_of(cfg.robot.source).legs
+    axes = fig.subplots(len(legs), 2, sharex=True, gridspec_kw=MARGINS | dict(top=0.92, wspace=0.2))
     mu_s, mu_d = cfg.contact.mu_static, cfg.contact.mu_dynamic
-    for (force_ax, friction_ax), leg in zip(axes, LEGS):
+    for (force_ax, friction_ax), leg in zip(axes, legs):
         normal = s[f"{leg}_foot_force_n_N"]
         force_sq = sum(s[f"{leg}_foot_force_w_{a}_N"] ** 2 for a in "xyz")
         mode = s[f"{leg}_contact"]
@@ -182,14 +199,19 @@ def _shade_modes(ax, t: np.ndarray, mode: np.ndarray) -> None:
 
 
 def _motors(fig: Figure, s: Signals, cfg: Config) -> None:
-    """Voltage, current and delivered torque of the 12 motors over time (coloured by joint kind)
+    """Voltage, current and delivered torque of every motor over time (coloured by joint kind)
     against their limits, and every joint's operating points in the torque-speed plane with the
-    motor's voltage- and current-limited boundary. Line styles: VOLTAGE_LIMIT for the supply,
-    CURRENT_LIMIT for ±I_max and the peak torque Kt·N·I_max, PID_LIMIT for a set PID torque limit."""
-    m, gear = cfg.motor, cfg.robot.gear_ratio
+    motor's voltage- and current-limited boundary (the robot's own motor, sim/robots/). Line styles:
+    VOLTAGE_LIMIT for the supply, CURRENT_LIMIT for ±I_max and the peak torque Kt·N·I_max, PID_LIMIT
+    for a set PID torque limit."""
+    layout = layout_of(cfg.robot.source)
+    m = run_robot(cfg)[0].motor(cfg)
+    gear, colours = m.gear_ratio, dict(zip(layout.joint_kinds, KIND_COLOURS))
+    kind_of = dict(zip(layout.joint_names, layout.joint_kinds * len(layout.legs)))
     peak_torque = m.kt * gear * m.current_limit
     pid_limit = cfg.control.torque_limit
-    margins = MARGINS | dict(top=0.92, wspace=0.22, hspace=0.3)
+    one_row = len(colours) <= LEGEND_ROW_KINDS  # the legend: kinds and limits in one row, else a row each
+    margins = MARGINS | dict(top=0.92 if one_row else 0.88, wspace=0.22, hspace=0.3)
     grid = fig.add_gridspec(3, 2, width_ratios=(1.6, 1), **margins)
     volts = fig.add_subplot(grid[0, 0])
     amps = fig.add_subplot(grid[1, 0], sharex=volts)
@@ -201,8 +223,8 @@ def _motors(fig: Figure, s: Signals, cfg: Config) -> None:
         ("current_A", amps, m.current_limit, CURRENT_LIMIT, "current [A]"),
         ("tau_Nm", torque, torque_limit, torque_style, "delivered torque [N·m]"),
     ):
-        for joint in JOINT_NAMES:
-            ax.plot(s.t, s[f"{joint}_{signal}"], lw=0.6, alpha=0.8, color=KIND_COLOURS[joint.split("_")[1]])
+        for joint in layout.joint_names:
+            ax.plot(s.t, s[f"{joint}_{signal}"], lw=0.6, alpha=0.8, color=colours[kind_of[joint]])
         for bound in (limit, -limit):
             ax.axhline(bound, **style)
         ax.set_ylabel(ylabel)
@@ -210,8 +232,8 @@ def _motors(fig: Figure, s: Signals, cfg: Config) -> None:
     torque.set_xlabel("time [s]")
 
     speeds, torques = [], []
-    for kind, colour in KIND_COLOURS.items():
-        joints = [j for j in JOINT_NAMES if j.endswith(f"_{kind}")]
+    for kind, colour in colours.items():
+        joints = [f"{leg}_{kind}" for leg in layout.legs]
         speeds.append(np.concatenate([s[f"{j}_qd_radps"] for j in joints]))
         torques.append(np.concatenate([s[f"{j}_tau_Nm"] for j in joints]))
         plane.plot(speeds[-1], torques[-1], ".", ms=1.5, alpha=0.5, color=colour)
@@ -231,14 +253,14 @@ def _motors(fig: Figure, s: Signals, cfg: Config) -> None:
     plane.set_title("torque–speed operating points, all joints", fontsize="small")
     plane.grid(alpha=0.3)
 
-    handles = [Line2D([], [], color=c, lw=2, label=kind) for kind, c in KIND_COLOURS.items()]
+    handles = [Line2D([], [], color=c, lw=2, label=kind) for kind, c in colours.items()]
     voltage_label = f"supply ±{m.supply_voltage:g} V; τ = Kt·N·(±V − Ke·N·q̇)/R"
     current_label = f"±{m.current_limit:g} A; ±Kt·N·I_max = ±{peak_torque:.3g} N·m"
     handles += [Line2D([], [], label=voltage_label, **VOLTAGE_LIMIT)]
     handles += [Line2D([], [], label=current_label, **CURRENT_LIMIT)]
     if pid_limit is not None:
         handles += [Line2D([], [], label=f"control.torque_limit ±{pid_limit:g} N·m", **PID_LIMIT)]
-    fig.legend(handles=handles, loc="upper center", ncols=len(handles), fontsize="small")
+    fig.legend(handles=handles, loc="upper center", ncols=len(handles) if one_row else len(colours), fontsize="small")
 
 
 def _label(ax, ylabel: str, xlabel: bool = False) -> None:

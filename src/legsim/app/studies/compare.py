@@ -11,6 +11,7 @@ import io
 from dataclasses import dataclass
 from pathlib import Path
 
+from legsim.app.output.tracked_joints import tracked_joints
 from legsim.app.plots.compare import write_overlay_plots
 from legsim.app.output.rundir import SavedRun, fill_run_folder, folder_name, publish
 from legsim.app.output.write_steps import ERROR_FILE, WriteSteps, failure_text
@@ -18,7 +19,7 @@ from legsim.core.config import Config
 from legsim.core.config.control import CONTROLLERS
 from legsim.core.errors import LegsimInputError
 from legsim.sim.loop import RunOutcome
-from legsim.core.layout import QUADRUPED, layout_of
+from legsim.core.layout import layout_of
 
 # (column title, summary key, scale, format); scale turns fractions into percent
 COLUMNS = (
@@ -111,9 +112,9 @@ def save_comparison(out_dir: Path, scenario: str, runs: list[ControllerRun]) -> 
             run_steps = WriteSteps(prefix=f"{run.controller}/")
             fill_run_folder(folder / run.controller, run.cfg, run.outcome, run.traceback, run_steps)
             steps.failures += run_steps.failures
-        if layout_of(runs[0].cfg.robot.source) is QUADRUPED:  # the overlays draw the quadruped loop's signals
-            overlays = {r.controller: r.outcome.columns for r in runs}
-            steps.run("overlay plots/*.png", write_overlay_plots, folder / "plots", overlays)
+        overlays = {r.controller: r.outcome.columns for r in runs}
+        layout = layout_of(runs[0].cfg.robot.source)
+        steps.run("overlay plots/*.png", write_overlay_plots, folder / "plots", overlays, tracked_joints(layout))
         if steps.failures:
             (folder / ERROR_FILE).write_text(failure_text(steps.failures), encoding="utf-8")
 

@@ -1,11 +1,12 @@
-"""``replay.html``: one self-contained page that replays a run in 3D (plotly.js inlined, the run's
-data inlined as JSON; no network request, no server).
+"""``replay.html``: one self-contained page that replays a run of any robot in 3D (plotly.js
+inlined, the run's data inlined as JSON; no network request, no server).
 
-The page (app/replay_page.html, app/replay_page.js) draws the robot's geoms moved by the logged
+The page (app/views/replay_page.html, replay_page.js) draws the robot's geoms moved by the logged
 poses, the terrain, foot forces as arrows, the support polygon, the COM ground projection, the
 ZMP, per-joint power coloured by sign, and time-series plots with a cursor; it exposes
 ``window.legsimReplay`` = {ready, duration_s, time_s, setTime(t)} and the stability indicator
-``#stability[data-stable]``."""
+``#stability[data-stable]`` (the COM projection's for the quadruped, the ZMP's for the biped:
+app/output/geometry.py)."""
 
 import json
 from importlib.resources import files
@@ -15,9 +16,10 @@ import numpy as np
 
 from legsim.app.views.meshes import geom_mesh
 from legsim.app.output.geometry import RunGeometry
+from legsim.app.output.tracked_joints import tracked_joints
 from legsim.core.config import Config
 from legsim.core.constants import GRAVITY
-from legsim.core.layout import JOINT_NAMES, LEGS
+from legsim.core.layout import RobotLayout
 from legsim.physics.terrain.surfaces import PlaneTerrain, StairsTerrain
 
 FRAME_RATE_HZ = 50.0  # replay frames per simulated second
@@ -27,7 +29,9 @@ ARROW_M_PER_WEIGHT = 0.3  # [m] arrow length of a force equal to the robot's wei
 TERRAIN_MARGIN_M = 1.0  # [m] ground drawn this far around the trunk's track
 TERRAIN_MAX_SAMPLES = 160  # per axis, height fields
 RISER_EPS_M = 1e-3  # [m] stairs: samples this far either side of each riser
-POLYGON_LIFT_M = 0.004  # [m] support polygon drawn this far above the ground (no z-fighting)
+POLYGON_LIFT_M = 0.004  # [m] support polygon, COM and ZMP drawn this far above the ground (no z-fighting)
+FOLLOW_HALF_M = {"quadruped": 0.9, "biped": 0.5}  # [m] by layout: half the width of the ground the following camera shows
+SOLE_LIFT_M = 0.012  # [m] the same for flat soles: above the tops of the biped's 1 cm sole boxes, not hidden in them
 DECIMALS = 4
 PAGE = files("legsim.app.views")
 
@@ -63,15 +67,26 @@ def replay_data(geo: RunGeometry, columns: dict[str, np.ndarray], cfg: Config) -
         "frame_dt_s": stride * log_dt,
         "frame_t": _r(t[frames]),
         "geoms": [_geom(s.kind, s.size, s.rgba) for s in geo.poses.shapes],
-        "frames": [_frame(geo, i, weight) for i in frames],
+        "frames": [_frame(geo, i, SOLE_LIFT_M if geo.layout.points_per_foot > 1 else POLYGON_LIFT_M) for i in frames],
         "terrain": _terrain_grid(geo),
         "series": _series(geo, columns, cfg),
-        "joint_names": list(JOINT_NAMES),
-        "legs": list(LEGS),
+        "joint_names": list(geo.layout.joint_names),
+        "legs": list(geo.layout.legs),
+        "tracked_joints": list(tracked_joints(geo.layout)),
+        "follow_half_m": FOLLOW_HALF_M[geo.layout.name],
+        "power_columns": power_columns(geo.layout),
+        "stability": {key: getattr(geo.indicator, key) for key in ("point", "name", "on", "off")},
         "power_scale_W": float(max(np.percentile(np.abs(geo.joint_power_W), 99), 1.0)),
         "arrow_m_per_N": ARROW_M_PER_WEIGHT / weight,
         "weight_N": weight,
     }
+
+
+def power_columns(layout: RobotLayout) -> int:
+    """Columns of the joint power panel: 4 (the quadruped's 12 joints in 3 rows), or half a leg's
+    joints when it has more than 4 (the biped: a row of hip joints, a row of knee and ankle)."""
+    kinds = len(layout.joint_kinds)
+    return 4 if kinds <= 4 else -(-kinds // 2)
 
 
 def _geom(kind: str, size: np.ndarray, rgba: np.ndarray) -> dict:
@@ -80,14 +95,15 @@ def _geom(kind: str, size: np.ndarray, rgba: np.ndarray) -> dict:
     return {"v": _r(vertices.reshape(-1)), "f": faces.reshape(-1).tolist(), "color": f"rgb({r},{g},{b})"}
 
 
-def _frame(geo: RunGeometry, i: int, weight: float) -> dict:
-    """Row i: pose (g·12: position, then the row-major rotation of each geom), feet (4·3), force
-    (4·3), contact (4), polygon (h·3), com (3, z on the ground), zmp (3 or null), joints (12·3),
-    power (12), stable, margin."""
+def _frame(geo: RunGeometry, i: int, lift_m: float) -> dict:
+    """Row i: pose (g·12: position, then the row-major rotation of each geom), feet (f·3), force
+    (f·3), contact (f), polygon (h·3), com (3, z on the ground), zmp (3 or null), joints (j·3),
+    power (j), stable, margin (the stability indicator's); the polygon, COM and ZMP ``lift_m`` [m]
+    above the ground."""
     poses = geo.poses
     pose = np.concatenate([poses.geom_pos_w[i], poses.geom_rot_w[i].reshape(-1, 9)], axis=1)
     hull = geo.hulls[i]
-    hull_z = geo.terrain.height(hull) + POLYGON_LIFT_M if len(hull) else np.zeros(0)
+    hull_z = geo.terrain.height(hull) + lift_m if len(hull) else np.zeros(0)
     com = poses.com_w[i]
     zmp = geo.zmp_xy[i]
     margin = geo.margin_m[i]
@@ -97,8 +113,8 @@ def _frame(geo: RunGeometry, i: int, weight: float) -> dict:
         "force": _r(geo.foot_force_w[i].reshape(-1), 2),
         "contact": geo.in_contact[i].astype(int).tolist(),
         "polygon": _r(np.column_stack([hull, hull_z]).reshape(-1)),
-        "com": _r([com[0], com[1], geo.terrain.height_at(com[0], com[1]) + POLYGON_LIFT_M]),
-        "zmp": None if not np.all(np.isfinite(zmp)) else _r([*zmp, geo.terrain.height_at(*zmp) + POLYGON_LIFT_M]),
+        "com": _r([com[0], com[1], geo.terrain.height_at(com[0], com[1]) + lift_m]),
+        "zmp": None if not np.all(np.isfinite(zmp)) else _r([*zmp, geo.terrain.height_at(*zmp) + lift_m]),
         "joints": _r(poses.joint_pos_w[i].reshape(-1)),
         "power": _r(geo.joint_power_W[i], 2),
         "stable": bool(geo.stable[i]),
@@ -132,7 +148,7 @@ def terrain_grid(terrain, low: np.ndarray, high: np.ndarray) -> tuple[np.ndarray
 
 def _series(geo: RunGeometry, columns: dict[str, np.ndarray], cfg: Config) -> dict:
     """Time-series plots' data: joint q and q_ref [rad], roll and pitch [deg], foot normal forces
-    [N], total joint power consumed and regenerated [W], stability margin [cm]."""
+    [N], total joint power consumed and regenerated [W], the stability indicator's margin [cm]."""
     stride = max(1, round(1.0 / (SERIES_RATE_HZ * cfg.sim.log_dt)))
     keep = np.flatnonzero(np.isin(np.asarray(columns["time_s"]), geo.t))[::stride]
     rows = np.arange(len(geo.t))[::stride]
@@ -140,11 +156,11 @@ def _series(geo: RunGeometry, columns: dict[str, np.ndarray], cfg: Config) -> di
     power = geo.joint_power_W[rows]
     return {
         "t": _r(geo.t[rows]),
-        "q": {j: pick(f"{j}_q_rad") for j in JOINT_NAMES},
-        "qref": {j: pick(f"{j}_qref_rad") for j in JOINT_NAMES},
+        "q": {j: pick(f"{j}_q_rad") for j in geo.layout.joint_names},
+        "qref": {j: pick(f"{j}_qref_rad") for j in geo.layout.joint_names},
         "roll_deg": _r(np.rad2deg(np.nan_to_num(np.asarray(columns["base_roll_rad"])[keep]))),
         "pitch_deg": _r(np.rad2deg(np.nan_to_num(np.asarray(columns["base_pitch_rad"])[keep]))),
-        "force_n": {leg: pick(f"{leg}_foot_force_n_N") for leg in LEGS},
+        "force_n": {leg: pick(f"{leg}_foot_force_n_N") for leg in geo.layout.legs},
         "power_in_W": _r(np.maximum(power, 0).sum(axis=1), 1),
         "power_out_W": _r(np.minimum(power, 0).sum(axis=1), 1),
         "margin_cm": _r(np.clip(np.nan_to_num(100 * geo.margin_m[rows], neginf=-100.0), -100, 100), 2),

@@ -6,8 +6,10 @@
   const slider = document.getElementById("slider"), clock = document.getElementById("clock");
   const playButton = document.getElementById("play"), speedSelect = document.getElementById("speed");
   const followBox = document.getElementById("follow"), stability = document.getElementById("stability");
-  const FOLLOW_HALF_M = 0.9, Z_LOW_M = -0.1, Z_HIGH_M = 0.7;
-  const nFrames = D.frames.length;
+  const FOLLOW_HALF_M = D.follow_half_m, Z_LOW_M = -0.1, Z_HIGH_M = 0.7;
+  const nFrames = D.frames.length, nFeet = D.legs.length, nJoints = D.joint_names.length;
+  const zmpJudged = D.stability.point === "zmp";  // the indicator judges the ZMP (the biped), else the COM
+  const judged = D.stability.point.toUpperCase();
   const replay = { ready: false, duration_s: D.duration_s, time_s: 0, frame: 0, setTime: setTime,
     frame_times_s: D.frame_t.map(function (t) { return t - D.t0_s; }) };
   window.legsimReplay = replay;
@@ -77,7 +79,7 @@
       marks.x.push(p[0]); marks.y.push(p[1]); marks.z.push(p[2]);
       marks.color.push(color); marks.size.push(size); marks.symbol.push(symbol); marks.text.push(text);
     };
-    for (let l = 0; l < 4; l++) {
+    for (let l = 0; l < nFeet; l++) {
       const p = frame.feet.slice(3 * l, 3 * l + 3), F = frame.force.slice(3 * l, 3 * l + 3);
       const s = D.arrow_m_per_N, e = [p[0] + s * F[0], p[1] + s * F[1], p[2] + s * F[2]];
       const magnitude = Math.hypot(F[0], F[1], F[2]);
@@ -90,9 +92,9 @@
     const outline = { type: "scatter3d", mode: "lines", hoverinfo: "skip", name: "support outline",
       x: px.concat(px.slice(0, 1)), y: py.concat(py.slice(0, 1)), z: pz.concat(pz.slice(0, 1)),
       line: { color: "rgb(20,120,40)", width: 4 } };
-    mark(frame.com, frame.stable ? "black" : "rgb(200,0,0)", 11, "diamond", "COM ground projection");
-    if (frame.zmp) mark(frame.zmp, "magenta", 9, "x", "ZMP");
-    for (let n = 0; n < 12; n++) {
+    mark(frame.com, frame.stable || zmpJudged ? "black" : "rgb(200,0,0)", 11, "diamond", "COM ground projection");
+    if (frame.zmp) mark(frame.zmp, frame.stable || !zmpJudged ? "magenta" : "rgb(200,0,0)", 9, "x", "ZMP");
+    for (let n = 0; n < nJoints; n++) {
       const p = frame.power[n];
       mark(frame.joints.slice(3 * n, 3 * n + 3), p >= 0 ? RED : BLUE,
         6 + 10 * Math.min(1, Math.sqrt(Math.abs(p) / D.power_scale_W)), "circle", D.joint_names[n] + " " + p.toFixed(1) + " W");
@@ -128,7 +130,7 @@
       traces.push(Object.assign({ type: "scatter", mode: "lines", x: t, y: y, name: name, xaxis: "x", yaxis: axis,
         line: { width: 1 } }, style || {}));
     };
-    ["FL_hip", "FL_knee"].forEach(function (j, n) {
+    D.tracked_joints.forEach(function (j, n) {
       const c = n ? "rgb(44,160,44)" : "rgb(255,127,14)";
       line(S.q[j], j + " q", "y", { line: { width: 1, color: c } });
       line(S.qref[j], j + " q_ref", "y", { line: { width: 1, color: c, dash: "dash" } });
@@ -137,9 +139,9 @@
     D.legs.forEach(function (leg) { line(S.force_n[leg], leg + " F_n", "y3"); });
     line(S.power_in_W, "consumed Σ max(τq̇, 0)", "y4", { line: { width: 1, color: "rgb(220,50,40)" } });
     line(S.power_out_W, "regenerated Σ min(τq̇, 0)", "y4", { line: { width: 1, color: "rgb(40,90,220)" } });
-    line(S.margin_cm, "COM margin", "y5", { line: { width: 1, color: "black" } });
+    line(S.margin_cm, judged + " margin", "y5", { line: { width: 1, color: "black" } });
     const rows = [["joint tracking [rad]", [0.82, 1.0]], ["attitude [deg]", [0.62, 0.78]],
-      ["foot F_n [N]", [0.42, 0.58]], ["joint power [W]", [0.22, 0.38]], ["COM margin [cm]", [0.0, 0.18]]];
+      ["foot F_n [N]", [0.42, 0.58]], ["joint power [W]", [0.22, 0.38]], [judged + " margin [cm]", [0.0, 0.18]]];
     const layout = { margin: { l: 55, r: 10, t: 10, b: 30 }, showlegend: true,
       legend: { font: { size: 9 }, orientation: "h", y: -0.08 }, xaxis: { title: "time [s]", anchor: "y5" },
       shapes: [cursor(0)] };
@@ -155,6 +157,7 @@
       line: { color: "rgb(80,80,80)", width: 1.5 } };
   }
 
+  document.getElementById("power").style.gridTemplateColumns = "repeat(" + D.power_columns + ", 1fr)";
   const powerBars = D.joint_names.map(function (name) {
     const row = document.createElement("div");
     row.className = "pw";
@@ -167,8 +170,9 @@
     const stable = frame.stable;
     stability.dataset.stable = stable ? "true" : "false";
     const m = frame.margin_m === null ? "no support" : "margin " + (100 * frame.margin_m).toFixed(1) + " cm";
-    stability.textContent = (stable ? "stable: COM projection on the support polygon (" :
-      "UNSTABLE: COM projection outside the support polygon (") + m + ")";
+    const where = stable ? D.stability.on : D.stability.off;
+    stability.textContent = (stable ? "stable: " : "UNSTABLE: ") + D.stability.name + " " + where +
+      " the support polygon (" + m + ")";
     frame.power.forEach(function (p, n) {
       const bar = powerBars[n].children[1];
       bar.style.width = (60 * Math.min(1, Math.abs(p) / D.power_scale_W)).toFixed(0) + "px";
@@ -219,8 +223,10 @@
   followBox.addEventListener("change", function () { setTime(replay.time_s); });
 
   document.querySelector(".legend").textContent = "arrows: foot forces (robot weight = " +
-    (D.arrow_m_per_N * D.weight_N).toFixed(2) + " m) · green: support polygon of the feet in contact · " +
-    "diamond: COM ground projection (red when unstable) · magenta cross: ZMP (centre of pressure) · " +
+    (D.arrow_m_per_N * D.weight_N).toFixed(2) + " m) · green: support polygon of the " +
+    (zmpJudged ? "loaded soles" : "feet in contact") + " · " +
+    "diamond: COM ground projection" + (zmpJudged ? "" : " (red when unstable)") + " · magenta cross: ZMP " +
+    "(centre of pressure" + (zmpJudged ? "; red when unstable" : "") + ") · " +
     "joint dots and bars: power τ·q̇, red = consuming, blue = regenerating, size ∝ |P|";
   const first = D.frames[0], series = seriesFigure();
   replay.timing = { start_ms: performance.now() };

@@ -61,22 +61,23 @@ def _child(run: Path, out: Path, fps: float, width: int, height: int) -> None:
     from legsim.app.output.run_folder import run_config
     from legsim.app.output.views import read_run
     from legsim.core.constants import GRAVITY
-    from legsim.core.layout import LEGS
+    from legsim.core.layout import layout_of
     from legsim.physics.render.offscreen import render_frames
 
     cfg = run_config(run)
+    layout = layout_of(cfg.robot.source)
     columns, _ = read_run(run)
-    keep, qpos = qpos_rows(columns)
+    keep, qpos = qpos_rows(columns, layout.joint_names)
     t = np.asarray(columns["time_s"])[keep]
     times = t[0] + np.arange(frame_count(t[-1] - t[0], fps)) / fps
     rows = np.clip(np.searchsorted(t, times + 1e-9, side="right") - 1, 0, len(t) - 1)
-    axes = "xyz"
-    feet = np.stack([[columns[f"{leg}_foot_pos_w_{a}_m"] for a in axes] for leg in LEGS]).transpose(2, 0, 1)[keep]
-    forces = np.stack([[columns[f"{leg}_foot_force_w_{a}_N"] for a in axes] for leg in LEGS]).transpose(2, 0, 1)[keep]
-    desc, _, model = robot_model(cfg)
-    m_per_N = ARROW_PER_WEIGHT_M / (desc.total_mass * GRAVITY)
+    feet, forces = (np.stack([[columns[f"{leg}_foot_{kind}_w_{a}_{unit}"] for a in "xyz"] for leg in layout.legs])
+                    .transpose(2, 0, 1)[keep] for kind, unit in (("pos", "m"), ("force", "N")))  # (rows, feet, 3)
+    robot, _, model = robot_model(cfg)
+    m_per_N = ARROW_PER_WEIGHT_M / (robot.total_mass * GRAVITY)
     try:
-        frames = render_frames(model, qpos[rows], feet[rows], np.nan_to_num(forces[rows]), m_per_N, width, height)
+        frames = render_frames(model, layout.joint_names, qpos[rows], feet[rows], np.nan_to_num(forces[rows]), m_per_N,
+                               width, height)
         first = next(frames)
     except Exception as err:  # no GL context: the parent tries the next backend
         print(f"{type(err).__name__}: {' '.join(str(err).split())}", file=sys.stderr)

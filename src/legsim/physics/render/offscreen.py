@@ -10,8 +10,6 @@ from typing import Iterator
 import mujoco
 import numpy as np
 
-from legsim.core.layout import JOINT_NAMES
-
 ARROW_RGBA = np.array([0.9, 0.15, 0.1, 1.0], dtype=np.float32)
 ARROW_WIDTH_M = 0.025  # wider than a shank: a standing leg's arrow runs up along it
 MIN_ARROW_N = 1.0  # [N] smaller forces get no arrow
@@ -20,19 +18,19 @@ CAMERA = dict(distance=1.6, azimuth=135.0, elevation=-20.0)  # [m], [deg], [deg]
 
 
 def render_frames(
-    model: mujoco.MjModel, qpos: np.ndarray, feet_w: np.ndarray, forces_w: np.ndarray,
+    model: mujoco.MjModel, joint_names: tuple[str, ...], qpos: np.ndarray, feet_w: np.ndarray, forces_w: np.ndarray,
     arrow_m_per_N: float, width: int, height: int,
 ) -> Iterator[np.ndarray]:
     """Yield one (height, width, 3) uint8 image of the run's compiled ``model`` (its offscreen
-    buffer is resized) per row of qpos (n, 19): base position [m],
-    quaternion (w, x, y, z), joint angles [rad]; feet_w (n, 4, 3) [m] and forces_w (n, 4, 3) [N]
-    are drawn as arrows from each foot. Raises mujoco.FatalError (or the GL backend's error) when
-    no offscreen context can be made."""  # fmt: skip
+    buffer is resized) per row of qpos (n, 7 + n_joints): base position [m], quaternion (w, x, y,
+    z), joint angles [rad] in ``joint_names`` order (the robot's layout); feet_w (n, n_feet, 3) [m]
+    and forces_w (n, n_feet, 3) [N] are drawn as arrows from each foot. Raises mujoco.FatalError
+    (or the GL backend's error) when no offscreen context can be made."""  # fmt: skip
     model.vis.global_.offwidth, model.vis.global_.offheight = max(width, 640), max(height, 480)
     model.vis.headlight.ambient[:] = HEADLIGHT["ambient"]
     model.vis.headlight.diffuse[:] = HEADLIGHT["diffuse"]
     data = mujoco.MjData(model)
-    joints = model.jnt_qposadr[[model.joint(j).id for j in JOINT_NAMES]]
+    joints = model.jnt_qposadr[[model.joint(j).id for j in joint_names]]
     camera = mujoco.MjvCamera()
     camera.type = mujoco.mjtCamera.mjCAMERA_FREE
     camera.distance, camera.azimuth, camera.elevation = CAMERA["distance"], CAMERA["azimuth"], CAMERA["elevation"]
