@@ -81,7 +81,7 @@ def _trunk(fig: Figure, s: Signals, cfg: Config) -> None:
     track = fig.add_subplot(grid[3])
     x, y = s["base_pos_w_x_m"], s["base_pos_w_y_m"]
     height.plot(s.t, s["base_height_m"], label="trunk centre")
-    if layout_of(cfg.robot.source) is QUADRUPED:  # the biped's walker commands its COM's height (zmp.png), not the trunk's
+    if layout_of(cfg.robot.source) is QUADRUPED:  # the biped's walker commands its COM height, not the trunk's
         body_height = cfg.gait.body_height
         height.axhline(body_height, color="k", ls="--", lw=1, label=f"command {body_height:g} m")
     _label(height, "height above ground [m]")
@@ -122,7 +122,7 @@ def joint_grid(fig: Figure, layout: RobotLayout, hspace: float) -> tuple[np.ndar
     by_kind = len(legs) < len(kinds)
     shape = (len(kinds), len(legs)) if by_kind else (len(legs), len(kinds))
     joints = [f"{leg}_{kind}" for kind in kinds for leg in legs] if by_kind else list(layout.joint_names)
-    margins = MARGINS | dict(hspace=hspace) | (dict(hspace=hspace + 0.25, left=0.1) if by_kind else {})
+    margins = MARGINS | (dict(hspace=hspace + 0.25, left=0.1) if by_kind else dict(hspace=hspace))
     return fig.subplots(*shape, sharex=True, gridspec_kw=margins), joints
 
 
