@@ -218,11 +218,11 @@ def test_slider_moves_robot_and_stability_matches_data(page, run_folder, case):
 
 RED, BLUE = "rgb(220,40,30)", "rgb(40,90,220)"  # the page's colours: joint power > 0 (consuming), < 0
 BAR_RED, BAR_BLUE = "rgb(220, 50, 40)", "rgb(40, 90, 220)"  # the side bars' (as the browser writes styles)
-POLYGON_COLOUR = "rgb(90,200,110)"  # the support polygon's faces
 ARROW_M_PER_WEIGHT = 0.3  # [m] docs/run-folder.md's arrow length of a force equal to the robot's weight
 CLEAR_FORCE_N = 5.0  # [N] frames tested have each foot in contact pushing harder than this
 CLEAR_POWER_W = 0.5  # [W] joint powers this far from 0 have a sign the test checks
 DRAWN_M = 1e-4  # [m] the page's coordinates are rounded to 4 decimals
+POLYGON_COLOUR = "rgb(90,200,110)"  # the support polygon's faces
 
 
 def logged_rows(run: Path) -> dict[str, np.ndarray]:
