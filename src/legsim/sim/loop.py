@@ -87,22 +87,7 @@ def run(
             status, message = loop.run(progress)
         except Exception as err:  # a bug, not bad input: keep what was recorded and say what happened
             status, message, trace = "error", " ".join(f"{type(err).__name__}: {err}".split()), traceback.format_exc()
-    wall_s = time.perf_counter() - wall_start
-    loop.collect_totals(loop.steps_done)
-    columns = loop.recorder.columns()
-    summary = summarize(columns, loop.acc, total_mass=loop.rig.robot.total_mass, status=status,
-                        fell_at_s=loop.fell_at_s, seed=cfg.sim.seed, wall_s=wall_s, compile_s=compiling.seconds)
-    if status in ("diverged", "error"):
-        summary["error"] = message
-    summary["robot"] = cfg.robot.source
-    summary["controller"] = cfg.control.joint
-    summary["estimator"] = cfg.estimation.estimator
-    summary["safety_events"] = loop.safety_events()
-    summary["faults"] = loop.faults.summary(loop.fell_at_s, loop.steps_done * loop.dt)
-    summary["recovered"] = all(f["recovered"] is not False for f in summary["faults"])
-    summary["events"] = loop.events
-    summary["bus_messages"] = loop.robot.bus_counts()
-    return RunOutcome(status, message, columns, summary, trace)
+    return loop.outcome(status, message, time.perf_counter() - wall_start, compiling.seconds, trace)
 
 
 class Loop:
@@ -239,9 +224,17 @@ class Loop:
         """Step to the end, a fall, a stop request or a divergence, calling progress(t [s]) every
         PROGRESS_EVERY_S when given. Returns (status, message): ("ok", None) at the end, ("ok",
         "stopped at …"), ("fell", …) or ("diverged", …)."""
+        return self.advance(self.n_steps * self.dt, progress) or ("ok", None)
+
+    def advance(self, until_s: float, progress: ProgressCallback | None = None) -> tuple[str, str | None] | None:
+        """Step on until the simulation time reaches until_s [s] (outside code drives the loop in
+        pieces: a Gymnasium step, a bridge frame); None while the run goes on, else its end
+        (status, message) as ``run`` returns it, the end of the duration included."""
         progress_every = max(1, round(PROGRESS_EVERY_S / self.dt))
+        stop_k = min(self.n_steps, int(np.ceil(until_s / self.dt - 1e-9)))
         try:
-            for k in range(self.n_steps):
+            while self.steps_done < stop_k:
+                k = self.steps_done
                 if self._step(k):
                     return "fell", f"fell at t = {self.fell_at_s:.3f} s"
                 if progress is not None and (k + 1) % progress_every == 0:
@@ -250,8 +243,31 @@ class Loop:
                     return "ok", f"stopped at t = {(k + 1) * self.dt:.3f} s"
         except SimulationDiverged as err:
             return "diverged", str(err)
+        if self.steps_done < self.n_steps:
+            return None
         self._record_final()
         return "ok", None
+
+    def outcome(self, status: str, message: str | None, wall_s: float, compile_s: float = 0.0,
+                trace: str | None = None) -> RunOutcome:
+        """The RunOutcome of the steps done: recorded columns and summary.json's content; wall_s
+        [s] the wall time of the stepping, compile_s [s] numba's compile time within it."""
+        cfg = self.rig.cfg
+        self.collect_totals(self.steps_done)
+        columns = self.recorder.columns()
+        summary = summarize(columns, self.acc, total_mass=self.rig.robot.total_mass, status=status,
+                            fell_at_s=self.fell_at_s, seed=cfg.sim.seed, wall_s=wall_s, compile_s=compile_s)
+        if status in ("diverged", "error"):
+            summary["error"] = message
+        summary["robot"] = cfg.robot.source
+        summary["controller"] = cfg.control.joint
+        summary["estimator"] = cfg.estimation.estimator
+        summary["safety_events"] = self.safety_events()
+        summary["faults"] = self.faults.summary(self.fell_at_s, self.steps_done * self.dt)
+        summary["recovered"] = all(f["recovered"] is not False for f in summary["faults"])
+        summary["events"] = self.events
+        summary["bus_messages"] = self.robot.bus_counts()
+        return RunOutcome(status, message, columns, summary, trace)
 
     def _step(self, k: int) -> bool:
         """One physics step; True if the robot fell."""
