@@ -17,7 +17,7 @@ import pytest
 from hinge import LINK_INERTIA, hinge_spec
 
 from legsim.control.backlash import backlash_offset
-from legsim.physics.actuation.motor import ActuatorExtras, MotorBank, MotorParams
+from legsim.physics.actuation.motor import ActuatorExtras, JointBuffers, MotorBank, MotorParams
 from legsim.physics.actuation.backlash import BacklashParams
 
 DT = 1e-3  # [s]
@@ -44,16 +44,19 @@ class GearedHinge:
         self.bank = MotorBank(MOTOR, 1, DT, ActuatorExtras(backlash=BacklashParams(WIDTH, ROTOR)))
         self.idx = np.zeros(1, dtype=np.int64)
         self.smooth = np.zeros(1)
+        d, idx = self.data, self.idx
+        self.joints = JointBuffers(np.zeros(1), d.qpos, d.qvel, idx, idx, idx, d.ctrl, self.model.dof_armature,
+                                   d.qfrc_passive, d.qfrc_bias, self.smooth)
         self.bank.reset(np.zeros(1), np.zeros(1))
 
     def begin(self) -> None:
-        self.bank.prepare(self.data.qpos, self.idx, self.data.qvel, self.idx, self.model.dof_armature)
+        self.bank.prepare(self.joints)
         mujoco.mj_step1(self.model, self.data)
 
     def finish(self, torque_cmd: float) -> None:
-        d, idx = self.data, self.idx
-        self.bank.drive(np.array([torque_cmd]), d.qvel, idx, d.ctrl, idx, d.qfrc_passive, d.qfrc_bias, self.smooth)
-        mujoco.mj_step2(self.model, d)
+        self.joints.torque_cmd[0] = torque_cmd
+        self.bank.drive(self.joints)
+        mujoco.mj_step2(self.model, self.data)
 
     def step(self, torque_cmd: float) -> None:
         self.begin()
@@ -134,11 +137,11 @@ def test_without_backlash_prepare_changes_nothing():
     rig = GearedHinge()
     bank = MotorBank(MOTOR, 1, DT)
     rig.model.dof_armature[0] = ROTOR
-    bank.prepare(rig.data.qpos, rig.idx, rig.data.qvel, rig.idx, rig.model.dof_armature)
+    bank.prepare(rig.joints)
     assert rig.model.dof_armature[0] == ROTOR
     mujoco.mj_step1(rig.model, rig.data)
-    bank.drive(np.array([0.5]), rig.data.qvel, rig.idx, rig.data.ctrl, rig.idx, rig.data.qfrc_passive,
-               rig.data.qfrc_bias, rig.smooth)
+    rig.joints.torque_cmd[0] = 0.5
+    bank.drive(rig.joints)
     assert rig.data.ctrl[0] == bank.output.motor_torque[0] != 0.0
 
 

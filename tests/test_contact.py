@@ -23,7 +23,7 @@ from scipy.optimize import brentq
 
 from legsim.core.config.contact import ContactConfig
 from legsim.physics.model.build import add_inertial, new_spec
-from legsim.physics.contact.layer import SLIP, STICK, ContactParams
+from legsim.physics.contact.layer import SLIP, STICK, ContactParams, contact_params
 from legsim.physics.plant import Plant
 from legsim.physics.terrain.surfaces import PlaneTerrain
 from legsim.robots.inertia import box_inertia
@@ -38,7 +38,7 @@ CORNERS = [(1, 1), (1, -1), (-1, 1), (-1, -1)]
 
 
 def _params() -> ContactParams:
-    return ContactParams(**MATERIAL.model_dump())
+    return contact_params(MATERIAL)
 
 
 def block_on_slope(slope_deg: float, v_down: float = 0.0) -> tuple[Plant, np.ndarray]:
@@ -46,7 +46,7 @@ def block_on_slope(slope_deg: float, v_down: float = 0.0) -> tuple[Plant, np.nda
     the static penetration m g cos θ / (4k), moving down-slope at v_down [m/s] (negative: up-slope).
     Returns the plant and the up-slope unit vector t."""
     theta = np.deg2rad(slope_deg)
-    terrain = PlaneTerrain(theta, _params())
+    terrain = PlaneTerrain(theta)
     spec = new_spec(DT, terrain)
     body = spec.worldbody.add_body(name="block")
     body.add_freejoint(name="root")
@@ -56,7 +56,7 @@ def block_on_slope(slope_deg: float, v_down: float = 0.0) -> tuple[Plant, np.nda
     for i, (sx, sy) in enumerate(CORNERS):
         names.append(f"corner{i}")
         body.add_site(name=names[-1], pos=[sx * hx, sy * hy, -hz])
-    plant = Plant(spec.compile(), terrain, names, np.zeros(len(names)))
+    plant = Plant(spec.compile(), terrain, names, np.zeros(len(names)), contact=_params())
     settle = BLOCK_MASS * G * np.cos(theta) / (len(names) * MATERIAL.stiffness)
     up_slope = np.array([np.cos(theta), 0.0, np.sin(theta)])
     qpos = np.concatenate([(hz - settle) * terrain.normal_w, terrain.geom_quat()])
@@ -182,13 +182,13 @@ def restitution_closed_form(m: float, k: float, c: float, v0: float, g: float) -
 def drop():
     """A ball (contact point at its centre, radius 5 cm) dropped from rest 0.2 m above the ground.
     Records per step: vertical speed before and after, normal force, penetration."""
-    terrain = PlaneTerrain(0.0, _params())
+    terrain = PlaneTerrain(0.0)
     spec = new_spec(DT, terrain)
     body = spec.worldbody.add_body(name="ball")
     body.add_freejoint(name="root")
     add_inertial(body, LinkMass(BALL_MASS, np.zeros(3), np.full(3, 0.4 * BALL_MASS * BALL_RADIUS**2)))
     body.add_site(name="centre")
-    plant = Plant(spec.compile(), terrain, ["centre"], np.array([BALL_RADIUS]))
+    plant = Plant(spec.compile(), terrain, ["centre"], np.array([BALL_RADIUS]), contact=_params())
     plant.set_state(np.array([0.0, 0.0, BALL_RADIUS + DROP_HEIGHT, 1.0, 0.0, 0.0, 0.0]))
     n = round((np.sqrt(2 * DROP_HEIGHT / G) + 0.1) / DT)  # fall, ≈ 50 ms contact, part of the flight
     v = np.zeros(n + 1)

@@ -5,18 +5,19 @@ import numpy as np
 
 from legsim.core.config import Config
 from legsim.physics.model.build import new_spec
-from legsim.physics.contact.jacobian import point_jacobians
+from legsim.physics.contact.jacobian import BodyTree, point_jacobians
 from legsim.physics.terrain.surfaces import PlaneTerrain
 from legsim.sim.rig import assemble
 
 
 def kernel_jacobians(model, data, points, bodies):
     out = np.zeros((len(points), 3, model.nv))
-    point_jacobians(
-        np.asarray(points, float), np.asarray(bodies, np.int64), data.subtree_com, model.body_rootid.astype(np.int64),
-        model.body_parentid.astype(np.int64), model.body_dofadr.astype(np.int64), model.body_dofnum.astype(np.int64),
-        model.dof_parentid.astype(np.int64), data.cdof, out,
+    tree = BodyTree(
+        data.subtree_com, model.body_rootid.astype(np.int64), model.body_parentid.astype(np.int64),
+        model.body_dofadr.astype(np.int64), model.body_dofnum.astype(np.int64), model.dof_parentid.astype(np.int64),
+        data.cdof,
     )
+    point_jacobians(np.asarray(points, float), np.asarray(bodies, np.int64), tree, out)
     return out
 
 

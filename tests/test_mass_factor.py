@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from legsim.app.scenarios import load_config
-from legsim.physics.contact.layer import solve_contacts
-from legsim.physics.contact.mass_factor import factor_damped, solve_lt
+from legsim.physics.contact.layer import ContactMemory, solve_contacts
+from legsim.physics.contact.mass_factor import MassMetric, factor_damped, solve_lt
 from legsim.sim.rig import assemble
 from legsim.sim.biped_assemble import assemble_biped
 from legsim.sim.biped_loop import BipedLoop
@@ -70,7 +70,7 @@ def dense_factor(model, ld, diag_inv) -> tuple[np.ndarray, np.ndarray]:
 def factor(model, data, damping) -> tuple[np.ndarray, np.ndarray, tuple]:
     layout = tuple(a.astype(np.int64) for a in (model.M_rowadr, model.M_rownnz, model.M_colind))
     ld, diag_inv = np.zeros(model.nC), np.zeros(model.nv)
-    factor_damped(data.M, *layout, damping, DT, ld, diag_inv)
+    factor_damped(MassMetric(data.M, *layout, damping, ld, diag_inv), DT)
     return ld, diag_inv, layout
 
 
@@ -107,7 +107,8 @@ def test_contact_step_delassus_is_the_damped_one():
         loop._step(k)
     rig, plant = loop.rig, loop.rig.plant
     plant.begin_step()
-    plant.motors.drive(loop.torque, *plant._drive_args)
+    plant.joint_buffers.torque_cmd[:] = loop.torque
+    plant.motors.drive(plant.joint_buffers)
     model, data, n = plant.model, plant.data, len(plant.depth)
     assert np.all(plant.depth > 0.0)
     dense = np.zeros((model.nv, model.nv))
@@ -118,9 +119,9 @@ def test_contact_step_delassus_is_the_damped_one():
     v_now = (jac @ data.qvel).reshape(n, 3)
     v_free = v_now + plant.dt * (jac @ np.linalg.solve(damped, smooth)).reshape(n, 3)
     layer = plant.contact
-    mode, offset, slip = layer.mode.copy(), layer.offset.copy(), layer.slip_dir.copy()
+    memory = ContactMemory(*(array.copy() for array in layer.memory))
     expected = np.zeros((n, 3))
-    solve_contacts(plant.depth.copy(), v_now, v_free, W, mode, offset, slip, layer.param_array, plant.dt, expected)
+    solve_contacts(plant.depth.copy(), v_now, v_free, W, memory, layer.params, plant.dt, expected)
     plant._solve_contact()
     np.testing.assert_allclose(plant.contact_force_l, expected, rtol=1e-9, atol=1e-9)
     assert expected[:, 2].sum() == pytest.approx(rig.desc.total_mass * 9.81, rel=0.05)

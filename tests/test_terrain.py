@@ -36,13 +36,13 @@ RNG = np.random.default_rng(7)
 
 
 def _material(name: str) -> ContactParams:
-    return ContactParams(**load_material(name), stick_speed=1e-3)
+    return ContactParams(**{key: float(value) for key, value in load_material(name).items()}, stick_speed=1e-3)
 
 
 # -- geometry -----------------------------------------------------------------------------------
 def test_plane_with_azimuth_matches_closed_form():
     theta, phi = np.deg2rad(10.0), np.deg2rad(37.0)
-    terrain = PlaneTerrain(theta, None, phi)
+    terrain = PlaneTerrain(theta, phi)
     xy = RNG.uniform(-3, 3, size=(50, 2))
     expected_h = np.tan(theta) * (xy[:, 0] * np.cos(phi) + xy[:, 1] * np.sin(phi))
     n = np.array([-np.sin(theta) * np.cos(phi), -np.sin(theta) * np.sin(phi), np.cos(theta)])
@@ -54,7 +54,7 @@ def test_plane_with_azimuth_matches_closed_form():
     # the kernel path (what the contact layer uses) agrees with the plane's fast path
     from legsim.physics.terrain.ground_query import ground_distance
 
-    d, *normal = ground_distance(*terrain.kernel_args, *(on_ground[0] + 0.05 * n))
+    d, *normal = ground_distance(terrain.ground, *(on_ground[0] + 0.05 * n))
     assert d == pytest.approx(0.05, abs=1e-12) and np.allclose(normal, n)
     # the MuJoCo plane geom's +z is the normal
     rotation = np.zeros(9)
@@ -121,7 +121,7 @@ BLOCK_SIZE = np.array([0.2, 0.2, 0.02])  # [m]
 CORNERS = [(1, 1), (1, -1), (-1, 1), (-1, -1)]
 
 
-def _block_on(terrain: PlaneTerrain, k: float, mass: float = BLOCK_MASS) -> Plant:
+def _block_on(terrain: PlaneTerrain, material: ContactParams, mass: float = BLOCK_MASS) -> Plant:
     """A block of ``mass`` [kg] with contact points at its four bottom corners, aligned with the
     plane and resting at the static penetration m g cos θ / (4k)."""
     spec = new_spec(DT, terrain)
@@ -132,8 +132,8 @@ def _block_on(terrain: PlaneTerrain, k: float, mass: float = BLOCK_MASS) -> Plan
     names = [f"corner{i}" for i in range(4)]
     for name, (sx, sy) in zip(names, CORNERS):
         body.add_site(name=name, pos=[sx * hx, sy * hy, -hz])
-    plant = Plant(spec.compile(), terrain, names, np.zeros(4))
-    settle = mass * G * terrain.normal_w[2] / (4 * k)
+    plant = Plant(spec.compile(), terrain, names, np.zeros(4), contact=material)
+    settle = mass * G * terrain.normal_w[2] / (4 * material.stiffness)
     plant.set_state(np.concatenate([(hz - settle) * terrain.normal_w, terrain.geom_quat()]))
     return plant
 
@@ -144,7 +144,7 @@ def test_block_on_slope_with_azimuth_carries_m_g_cos_theta():
     sticks."""
     theta, phi = np.deg2rad(20.0), np.deg2rad(130.0)
     material = _material("concrete")
-    plant = _block_on(PlaneTerrain(theta, material, phi), material.stiffness)
+    plant = _block_on(PlaneTerrain(theta, phi), material)
     for _ in range(1000):
         plant.step()
     normal = plant.contact_force_l[:, 2].sum()
@@ -161,7 +161,7 @@ def test_soft_ground_standing_penetration_is_m_g_over_n_k():
     not shift it); the normal forces carry m g within 1 %."""
     material = _material("soft_ground")
     mass = 12.0
-    plant = _block_on(PlaneTerrain(0.0, material), material.stiffness, mass)
+    plant = _block_on(PlaneTerrain(0.0), material, mass)
     for _ in range(1500):
         plant.step()
     expected = mass * G / (4 * material.stiffness)
@@ -172,18 +172,17 @@ def test_soft_ground_standing_penetration_is_m_g_over_n_k():
 def test_stiffness_ramp_closed_form():
     """F_s(δ) = k s(δ/δt) δ, tangent stiffness k (s + u s'), damping c s; k and c beyond δt."""
     material = _material("soft_ground")
-    params = material.as_array()
     k, c, ramp = material.stiffness, material.damping, material.transition_depth
     depth = np.array([-1e-3, 0.0, 0.25e-3, 0.5e-3, 1e-3, 3e-3])
     u = np.clip(depth / ramp, 0, 1)
     s = u * u * (3 - 2 * u)
-    spring, k_tangent, damping = _normal_law(depth, params)
+    spring, k_tangent, damping = _normal_law(depth, material)
     np.testing.assert_allclose(spring, k * s * np.maximum(depth, 0), atol=1e-12)
     np.testing.assert_allclose(k_tangent, k * (s + u * 6 * u * (1 - u)), atol=1e-9)
     np.testing.assert_allclose(damping, c * s, atol=1e-12)
     # inside the ramp the tangent stiffness is dF_s/dδ (central difference)
     h = 1e-8
-    numeric = (_normal_law(depth[2:4] + h, params)[0] - _normal_law(depth[2:4] - h, params)[0]) / (2 * h)
+    numeric = (_normal_law(depth[2:4] + h, material)[0] - _normal_law(depth[2:4] - h, material)[0]) / (2 * h)
     np.testing.assert_allclose(numeric, k_tangent[2:4], rtol=1e-6)
 
 
@@ -255,7 +254,7 @@ def _ray_heights(terrain, xy: np.ndarray) -> np.ndarray:
 
 
 def test_mujoco_plane_matches():
-    terrain = PlaneTerrain(np.deg2rad(10.0), None, np.deg2rad(-60.0))
+    terrain = PlaneTerrain(np.deg2rad(10.0), np.deg2rad(-60.0))
     xy = RNG.uniform(-2, 2, size=(20, 2))
     np.testing.assert_allclose(_ray_heights(terrain, xy), terrain.height(xy), atol=1e-9)
 

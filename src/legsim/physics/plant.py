@@ -20,21 +20,25 @@ import mujoco
 import numpy as np
 
 from legsim.core.errors import SimulationDiverged
+from legsim.core.kernel_args import bind
 from legsim.core.state import RobotState
-from legsim.physics.actuation.motor import ActuatorExtras, MotorBank, MotorOutput, MotorParams
-from legsim.physics.contact.layer import ContactLayer
-from legsim.physics.contact.solve import contact_step
+from legsim.physics.actuation.motor import ActuatorExtras, JointBuffers, MotorBank, MotorOutput, MotorParams
+from legsim.physics.contact.jacobian import BodyTree
+from legsim.physics.contact.layer import ContactLayer, ContactParams
+from legsim.physics.contact.mass_factor import MassMetric
+from legsim.physics.contact.solve import ContactForces, ContactGeometry, ContactPoints, ContactStep, contact_step
 from legsim.physics.actuation.joint_friction import FrictionParams, JointFriction
 from legsim.physics.model.mujoco_log import route_mujoco_warnings
-from legsim.physics.sensing import sense
+from legsim.physics.sensing import Sensing, sense
 from legsim.physics.terrain.surfaces import Terrain
 
 DIVERGENCE_HINT = "reduce sim.physics_dt, the gains or the contact stiffness"
 
 
 class Plant:
-    """MuJoCo model + contact layer at named sites on the terrain's material + DC motors on
-    named joints."""
+    """MuJoCo model + contact layer at named sites on the terrain, with the contact law
+    ``contact`` (physics.contact.layer.contact_params of the config; needed when there are contact
+    sites) + DC motors on named joints."""
 
     def __init__(
         self,
@@ -46,6 +50,7 @@ class Plant:
         motor: MotorParams | None = None,
         actuator: ActuatorExtras = ActuatorExtras(),
         friction: FrictionParams | None = None,
+        contact: ContactParams | None = None,
     ):
         route_mujoco_warnings()
         self.model, self.data = model, mujoco.MjData(model)
@@ -55,7 +60,7 @@ class Plant:
         self.site_ids = np.array([model.site(s).id for s in contact_sites], dtype=np.int64)
         self.site_body = model.site_bodyid[self.site_ids].astype(np.int64)
         self.radius = np.asarray(contact_radius, dtype=float)
-        self.contact = ContactLayer(terrain.material, n)
+        self.contact = ContactLayer(contact, n)
         self.floating = model.njnt > 0 and model.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
         self.qpos_idx = np.array([model.jnt_qposadr[model.joint(j).id] for j in joints], dtype=np.int64)
         self.dof_idx = np.array([model.jnt_dofadr[model.joint(j).id] for j in joints], dtype=np.int64)
@@ -110,10 +115,10 @@ class Plant:
         if self.friction is not None:
             self.friction.update()
         if self.geared:
-            self.motors.prepare(*self._prepare_args)
+            self._prepare()
         mujoco.mj_step1(self.model, self.data)
         self.state.time_s = float(self.data.time)
-        self.touching, bad_qvel, bad_qpos = sense(*self._sense_args)
+        self.touching, bad_qvel, bad_qpos = self._sense()
         if bad_qvel >= 0 or bad_qpos >= 0:
             raise SimulationDiverged(self.state.time_s, self._describe_bad(bad_qvel, bad_qpos), DIVERGENCE_HINT)
 
@@ -131,7 +136,8 @@ class Plant:
         d = self.data
         # the last row of _rhs: passive - bias + actuation, the generalized force without contact
         if self.motors is not None:
-            energy, saturated = self.motors.drive(torque_cmd, *self._drive_args)
+            self.joint_buffers.torque_cmd[:] = torque_cmd
+            energy, saturated = self._drive()
             self.energy_J += energy
             self.saturated_samples += saturated
         else:
@@ -168,28 +174,34 @@ class Plant:
 
     # -- internals -----------------------------------------------------------------------------
     def _bind_kernel_arguments(self) -> None:
-        """The kernels' array arguments, gathered once: MuJoCo's buffers and ours never move, and
-        looking them up every step costs more than the kernels' own work."""
-        m, d, s, layer = self.model, self.data, self.state, self.contact
-        kinematics = (
-            d.subtree_com, m.body_rootid.astype(np.int64), m.body_parentid.astype(np.int64),
-            m.body_dofadr.astype(np.int64), m.body_dofnum.astype(np.int64), m.dof_parentid.astype(np.int64), d.cdof,
+        """The kernels' arguments, gathered once and bound (core.kernel_args.bind): MuJoCo's
+        buffers and ours never move, and looking them up every step costs more than the kernels'
+        own work."""
+        m, d, layer = self.model, self.data, self.contact
+        index = lambda a: a.astype(np.int64)  # noqa: E731 - MuJoCo's int32 model arrays as the kernels take them
+        tree = BodyTree(d.subtree_com, index(m.body_rootid), index(m.body_parentid), index(m.body_dofadr),
+                        index(m.body_dofnum), index(m.dof_parentid), d.cdof)
+        geometry = ContactGeometry(self.frames, self.point_w, self.depth, self.state.foot_jac_w, self._jac_l)
+        self._sense = bind(sense, Sensing(
+            d.qpos, d.qvel, d.qfrc_bias, d.site_xpos, self.floating, self.qpos_idx, self.dof_idx,
+            ContactPoints(self.site_ids, self.site_body, self.radius), self.terrain.ground, tree, geometry,
+            layer.mode, self.contact_force_w, self.state.arrays(),
+        ))
+        self.joint_buffers = JointBuffers(
+            np.zeros(len(self.dof_idx)), d.qpos, d.qvel, self.qpos_idx, self.dof_idx, self.actuator_ids, d.ctrl,
+            m.dof_armature, d.qfrc_passive, d.qfrc_bias, self._rhs[-1],
         )
-        self._sense_args = (
-            self.floating, d.qpos, d.qvel, d.qfrc_bias, d.site_xpos, self.qpos_idx, self.dof_idx, self.site_ids,
-            self.radius, *self.terrain.kernel_args, self.frames, self.site_body, kinematics, layer.mode,
-            self.contact_force_w, self.point_w, self.depth, self._jac_l, s.q, s.qd, s.base_pos_w, s.base_quat, s.base_rpy,
-            s.base_linvel_w, s.base_angvel_b, s.bias, s.foot_pos_w, s.foot_jac_w, s.foot_contact, s.foot_force_w,
-        )
-        self._drive_args = (d.qvel, self.dof_idx, d.ctrl, self.actuator_ids, d.qfrc_passive, d.qfrc_bias, self._rhs[-1])
-        self._prepare_args = (d.qpos, self.qpos_idx, d.qvel, self.dof_idx, m.dof_armature)
-        metric = (d.M, *(index.astype(np.int64) for index in (m.M_rowadr, m.M_rownnz, m.M_colind)), m.dof_damping,
-                  np.zeros(m.nC), np.zeros(m.nv))  # M, its layout, D and the factor's scratch (mass_factor)
-        self._contact_args = (
-            metric, self._jac_l, self._rhs[-1], d.qvel, self.depth, self.frames, layer.mode, layer.offset, layer.slip_dir,
-            layer.param_array, self.dt, self.contact_force_l, self.contact_force_w, d.qfrc_applied,
-            self.tangential_speed,
-        )
+        if self.motors is not None:
+            self._drive = self.motors.bound_drive(self.joint_buffers)
+        if self.geared:
+            self._prepare = self.motors.bound_prepare(self.joint_buffers)
+        metric = MassMetric(d.M, index(m.M_rowadr), index(m.M_rownnz), index(m.M_colind), m.dof_damping,
+                            np.zeros(m.nC), np.zeros(m.nv))
+        forces = ContactForces(self.contact_force_l, self.contact_force_w, d.qfrc_applied, self.tangential_speed)
+        law = layer.params if layer.params is not None else ContactParams(*(0.0,) * 8)  # no contact points
+        self._contact_step = bind(contact_step, ContactStep(
+            metric, geometry, self._rhs[-1], d.qvel, layer.memory, law, self.dt, forces,
+        ))
 
     def _solve_contact(self) -> None:
         """Contact forces into qfrc_applied (which holds nothing else)."""
@@ -198,7 +210,7 @@ class Plant:
             for array in (self.contact_force_l, self.contact_force_w, self.tangential_speed, self.data.qfrc_applied):
                 array[:] = 0.0
             return
-        self.slip_m += contact_step(*self._contact_args)
+        self.slip_m += self._contact_step()
 
     def _describe_bad(self, bad_qvel: int, bad_qpos: int) -> str:
         """Name the quantity that blew up: 'qvel of FL_knee = nan' (or of the free root joint)."""

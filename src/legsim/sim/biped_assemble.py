@@ -12,7 +12,7 @@ from legsim.core.constants import GRAVITY
 from legsim.physics.actuation.motor import MotorParams
 from legsim.physics.actuation.params import actuator_extras, friction_params
 from legsim.physics.model.build_biped import build_biped_spec
-from legsim.physics.contact.layer import ContactParams
+from legsim.physics.contact.layer import contact_params
 from legsim.physics.plant import Plant
 from legsim.physics.terrain.surfaces import make_terrain
 from legsim.robots.biped import BipedDescription, describe_biped
@@ -43,11 +43,11 @@ def biped_motor(cfg: Config) -> MotorParams:
 
 def assemble_biped(cfg: Config) -> BipedRig:
     desc = describe_biped(cfg.biped)
-    terrain = make_terrain(cfg.terrain, ContactParams(**cfg.contact.model_dump()))
+    terrain = make_terrain(cfg.terrain)
     model = build_biped_spec(desc, cfg.sim.physics_dt, terrain).compile()
     plant = Plant(model, terrain, CONTACT_SITES, np.full(len(CONTACT_SITES), desc.contact_radius),
                   list(BIPED_JOINT_NAMES), biped_motor(cfg), actuator_extras(cfg.actuator, desc.armature),
-                  friction_params(cfg.actuator))
+                  friction_params(cfg.actuator), contact=contact_params(cfg.contact))
     slope = np.arctan2(-terrain.normal_w[0], terrain.normal_w[2])  # plane rising along +x
     ground = terrain.height_at
     qpos, com_offset = _standing_qpos(cfg, desc, plant, ground, slope)

@@ -10,7 +10,7 @@ from legsim.core.constants import GRAVITY
 from legsim.core.layout import JOINT_NAMES, LEGS
 from legsim.physics.actuation.motor import MotorParams
 from legsim.physics.actuation.params import actuator_extras, friction_params
-from legsim.physics.contact.layer import ContactParams
+from legsim.physics.contact.layer import contact_params
 from legsim.physics.model.cache import ModelCache
 from legsim.physics.plant import Plant
 from legsim.physics.terrain.surfaces import make_terrain
@@ -37,7 +37,7 @@ class Rig:
 def assemble(cfg: Config, models: ModelCache | None = None) -> Rig:
     """Build model, plant, planner and joint controller for ``cfg``; with ``models`` (a campaign
     worker's cache) the MuJoCo model is compiled once per robot, terrain and physics step."""
-    terrain = make_terrain(cfg.terrain, ContactParams(**cfg.contact.model_dump()))
+    terrain = make_terrain(cfg.terrain)
     desc, spec = build_robot(cfg, terrain)  # robot.source: sim/robots/registry.py
     model = spec.compile() if models is None else models.get(model_key(cfg), spec.compile)
     plant = Plant(
@@ -49,6 +49,7 @@ def assemble(cfg: Config, models: ModelCache | None = None) -> Rig:
         motor_params(cfg),
         actuator_extras(cfg.actuator, desc.armature),
         friction_params(cfg.actuator),
+        contact=contact_params(cfg.contact),
     )
     planner = make_planner(cfg, desc, terrain.height if cfg.terrain.perception else None)
     joint_model = measure_joint_model(cfg, desc, plant, planner)

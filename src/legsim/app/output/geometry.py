@@ -8,7 +8,6 @@ import numpy as np
 
 from legsim.core.config import Config
 from legsim.core.layout import JOINT_NAMES, LEGS
-from legsim.physics.contact.layer import ContactParams
 from legsim.physics.render.poses import RunPoses, run_poses
 from legsim.physics.terrain.surfaces import Terrain, make_terrain
 from legsim.robots.quadruped import QuadrupedDescription
@@ -70,7 +69,7 @@ def run_geometry(columns: dict[str, np.ndarray], cfg: Config) -> RunGeometry:
 def robot_model(cfg: Config):
     """(description, terrain, compiled MjModel) of the run's robot on its terrain: the same model
     the run stepped (robot.source: built-in or imported, sim/robots/registry.py)."""
-    terrain = make_terrain(cfg.terrain, ContactParams(**cfg.contact.model_dump()))
+    terrain = make_terrain(cfg.terrain)
     desc, spec = build_robot(cfg, terrain)
     return desc, terrain, spec.compile()
 

@@ -18,12 +18,14 @@ gear ratio; no gear losses.
 
 from dataclasses import dataclass
 from math import exp
+from typing import Callable, NamedTuple
 
 import numpy as np
 from numba import njit
 
+from legsim.core.kernel_args import bind
 from legsim.physics.actuation.backlash import BacklashParams, engage_or_separate
-from legsim.physics.actuation.hysteresis import NO_HYSTERESIS, HysteresisParams, torque_current
+from legsim.physics.actuation.hysteresis import NO_HYSTERESIS, HysteresisParams, PlayTable, torque_current
 from legsim.physics.actuation.thermal import ThermalParams, thermal_step, winding_resistance
 
 # entries of the parameter array the kernels get
@@ -40,6 +42,40 @@ N_STATE = 10
 # rows of the float output array and of the flag array
 OUT_TORQUE, OUT_VOLTAGE, OUT_CURRENT, OUT_POWER, OUT_MOTOR_TORQUE, OUT_CURRENT_CMD = range(6)
 FLAG_SATURATED, FLAG_OVERHEATED = range(2)
+
+
+class MotorArrays(NamedTuple):
+    """A MotorBank's arrays as its kernels take them: p (N_PARAMS,) parameters (entries named by
+    the module constants), state (N_STATE, n) and out (6, n) (rows named by the constants), flags
+    (2, n) bool, onsets (n,) overheat onsets, hyst the PlayTable, plays (n, K) its play states [A]."""
+
+    p: np.ndarray
+    state: np.ndarray
+    out: np.ndarray
+    flags: np.ndarray
+    onsets: np.ndarray
+    hyst: PlayTable
+    plays: np.ndarray
+
+
+class JointBuffers(NamedTuple):
+    """MuJoCo's buffers at the motors' n joints, for ``drive`` and ``prepare``: torque_cmd (n,) the
+    command of this step [N·m] (the plant's own copy); qpos (nq,), qvel (nv,), qpos_idx, dof_idx,
+    actuator_ids (n,) the joints' addresses; ctrl (nu,) written with the joint torques; armature
+    (nv,) model.dof_armature (backlash: J_m when engaged); passive, bias (nv,) qfrc_passive and
+    qfrc_bias; smooth (nv,) written with passive − bias + actuation [N, N·m]."""
+
+    torque_cmd: np.ndarray
+    qpos: np.ndarray
+    qvel: np.ndarray
+    qpos_idx: np.ndarray
+    dof_idx: np.ndarray
+    actuator_ids: np.ndarray
+    ctrl: np.ndarray
+    armature: np.ndarray
+    passive: np.ndarray
+    bias: np.ndarray
+    smooth: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -123,6 +159,7 @@ class MotorBank:
             o[OUT_TORQUE], o[OUT_VOLTAGE], o[OUT_CURRENT], f[FLAG_SATURATED], o[OUT_POWER], o[OUT_MOTOR_TORQUE],
             o[OUT_CURRENT_CMD], s[TEMPERATURE], f[FLAG_OVERHEATED],
         )
+        self.arrays = MotorArrays(self._params, s, o, f, self.overheat_onsets, self._hysteresis, self.plays_a)
         self.reset()
 
     def reset(self, link_angle: np.ndarray | None = None, link_speed: np.ndarray | None = None) -> None:
@@ -153,35 +190,38 @@ class MotorBank:
     def apply_voltage(self, voltage: np.ndarray, joint_speed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Advance the motors one step with the driver bypassed; voltage, joint_speed: (n,) ->
         (motor torque [N·m], mean current [A]), views into ``output``."""
-        _apply_voltage(np.asarray(voltage, float), np.asarray(joint_speed, float), self._params, self._state,
-                       self._out, self._flags, self.overheat_onsets, self._hysteresis, self.plays_a)
+        _apply_voltage(np.asarray(voltage, float), np.asarray(joint_speed, float), self.arrays)
         return self.output.motor_torque, self.output.current
 
     def step(self, torque_cmd: np.ndarray, joint_speed: np.ndarray) -> MotorOutput:
         """Driver and motor for one step: torque command (n,) [N·m] at joint (rotor) speed (n,)
         [rad/s]; no transmission, so ``torque`` = ``motor_torque``. The returned MotorOutput is
         reused (overwritten) by the next call."""
-        _bank_step(np.asarray(torque_cmd, float), np.asarray(joint_speed, float), self._params, self._state,
-                   self._out, self._flags, self.overheat_onsets, self._hysteresis, self.plays_a)
+        _bank_step(np.asarray(torque_cmd, float), np.asarray(joint_speed, float), self.arrays)
         return self.output
 
-    def prepare(self, qpos, qpos_idx, qvel, dof_idx, armature) -> None:
+    def prepare(self, joints: JointBuffers) -> None:
         """Backlash only (else nothing): before mj_step1, decide each gear's mode for the coming
-        step from qpos (nq,) and qvel (nv,) at the joints' ``qpos_idx``, ``dof_idx`` (n,), and set
-        the joints' armature (MuJoCo's dof_armature, (nv,)): J_m when engaged, 0 when free."""
+        step from the joints' qpos and qvel, and set their armature: J_m when engaged, 0 when free."""
         if self.extras.backlash is not None:
-            _prepare(qpos, qpos_idx, qvel, dof_idx, armature, self._params, self._state)
+            _prepare(self.arrays, joints)
 
-    def drive(self, torque_cmd, qvel, dof_idx, ctrl, actuator_ids, passive, bias, smooth) -> tuple[float, int]:
-        """One step for joints at ``dof_idx`` of MuJoCo's qvel (nv,): writes the joint torques into
-        ``ctrl`` and smooth = passive - bias + actuation (the generalized force without contact,
-        (nv,)). Returns the electrical energy drawn over the step [J] (regeneration not credited)
+    def drive(self, joints: JointBuffers) -> tuple[float, int]:
+        """One step on joints.torque_cmd at the joints' qvel: writes the joint torques into
+        joints.ctrl and joints.smooth = passive - bias + actuation (the generalized force without
+        contact). Returns the electrical energy drawn over the step [J] (regeneration not credited)
         and the number of motors whose voltage saturated. Outputs are in ``self.output``."""
-        energy, saturated = _drive(
-            torque_cmd, qvel, dof_idx, ctrl, actuator_ids, passive, bias, smooth, self._params, self._state,
-            self._out, self._flags, self.overheat_onsets, self._hysteresis, self.plays_a,
-        )
+        energy, saturated = _drive(self.arrays, joints)
         return energy, int(saturated)
+
+    def bound_drive(self, joints: JointBuffers) -> Callable[[], tuple[float, int]]:
+        """``drive(joints)`` compiled once for these buffers (core.kernel_args.bind), for the plant's
+        every step: returns (energy [J], saturated count as a numpy integer)."""
+        return bind(_drive, self.arrays, joints)
+
+    def bound_prepare(self, joints: JointBuffers) -> Callable[[], None]:
+        """``prepare(joints)`` compiled once for these buffers; only for a bank with backlash."""
+        return bind(_prepare, self.arrays, joints)
 
 
 def _parameter_array(params: MotorParams, extras: ActuatorExtras, dt: float) -> np.ndarray:
@@ -208,24 +248,25 @@ def _parameter_array(params: MotorParams, extras: ActuatorExtras, dt: float) -> 
 
 
 @njit(cache=True)
-def _drive(
-    torque_cmd, qvel, dof_idx, ctrl, actuator_ids, passive, bias, smooth, p, state, out, flags, onsets, hyst, plays,
-):
-    """Driver, motor and gear for the joints at ``dof_idx``; writes the outputs, ctrl
-    (joint torques) and smooth = passive - bias + actuation (nv,). hyst: the PlayTable, plays (n, K)
-    its states. Returns (energy drawn [J], saturated count)."""
-    smooth[:] = passive - bias
+def _drive(bank, joints):
+    """Driver, motor and gear (MotorArrays bank) for the joints (JointBuffers) at joints.dof_idx;
+    writes the outputs, joints.ctrl (joint torques) and joints.smooth = passive - bias + actuation
+    (nv,). Returns (energy drawn [J], saturated count)."""
+    p, state, out, flags = bank.p, bank.state, bank.out, bank.flags
+    torque_cmd, qvel, dof_idx, ctrl, actuator_ids, smooth = (
+        joints.torque_cmd, joints.qvel, joints.dof_idx, joints.ctrl, joints.actuator_ids, joints.smooth,
+    )
+    smooth[:] = joints.passive - joints.bias
     backlash = p[BACKLASH_ON] > 0.0
     energy = 0.0
     for j in range(torque_cmd.shape[0]):
         dof = dof_idx[j]
         speed = state[ROTOR_SPEED, j] if backlash else qvel[dof]
-        _motor(j, _driver(j, torque_cmd[j], speed, p, state, out, flags), speed, p, state, out, flags, onsets,
-               hyst, plays[j])
+        _motor(j, _driver(j, torque_cmd[j], speed, bank), speed, bank)
         torque = out[OUT_MOTOR_TORQUE, j]
         applied = torque
         if backlash:
-            torque, applied = _gear(j, torque, p, state)
+            torque, applied = _gear(j, torque, bank)
         out[OUT_TORQUE, j] = torque
         ctrl[actuator_ids[j]] = applied
         smooth[dof] += applied
@@ -234,11 +275,12 @@ def _drive(
 
 
 @njit(cache=True, inline="always")
-def _gear(j, motor_torque, p, state):
+def _gear(j, motor_torque, bank):
     """Torques [N·m] through gear j over this step: (the motor's, applied to the joint): the motor
     torque when engaged, zero when free (the rotor then turns under the motor torque alone); the
     applied one adds an engagement's impulse (the rotor's momentum meeting the link, an inertial
     torque like the armature's, so not counted as the motor's)."""
+    p, state = bank.p, bank.state
     if state[GEAR_SIDE, j] != 0.0:
         torque = motor_torque
         applied = motor_torque + state[IMPULSE, j]
@@ -252,8 +294,10 @@ def _gear(j, motor_torque, p, state):
 
 
 @njit(cache=True)
-def _prepare(qpos, qpos_idx, qvel, dof_idx, armature, p, state):
+def _prepare(bank, joints):
     """Gear modes for the coming step and the joints' armature (J_m engaged, 0 free)."""
+    p, state = bank.p, bank.state
+    qpos, qvel, qpos_idx, dof_idx, armature = joints.qpos, joints.qvel, joints.qpos_idx, joints.dof_idx, joints.armature
     for j in range(dof_idx.shape[0]):
         link_speed = qvel[dof_idx[j]]
         state[GEAR_SIDE, j], state[ROTOR_ANGLE, j], state[ROTOR_SPEED, j], state[IMPULSE, j] = engage_or_separate(
@@ -265,24 +309,24 @@ def _prepare(qpos, qpos_idx, qvel, dof_idx, armature, p, state):
 
 
 @njit(cache=True)
-def _bank_step(torque_cmd, speed, p, state, out, flags, onsets, hyst, plays):
+def _bank_step(torque_cmd, speed, bank):
     for j in range(torque_cmd.shape[0]):
-        _motor(j, _driver(j, torque_cmd[j], speed[j], p, state, out, flags), speed[j], p, state, out, flags, onsets,
-               hyst, plays[j])
-        out[OUT_TORQUE, j] = out[OUT_MOTOR_TORQUE, j]
+        _motor(j, _driver(j, torque_cmd[j], speed[j], bank), speed[j], bank)
+        bank.out[OUT_TORQUE, j] = bank.out[OUT_MOTOR_TORQUE, j]
 
 
 @njit(cache=True)
-def _apply_voltage(voltage, speed, p, state, out, flags, onsets, hyst, plays):
+def _apply_voltage(voltage, speed, bank):
     for j in range(voltage.shape[0]):
-        _motor(j, voltage[j], speed[j], p, state, out, flags, onsets, hyst, plays[j])
-        out[OUT_TORQUE, j] = out[OUT_MOTOR_TORQUE, j]
+        _motor(j, voltage[j], speed[j], bank)
+        bank.out[OUT_TORQUE, j] = bank.out[OUT_MOTOR_TORQUE, j]
 
 
 @njit(cache=True, inline="always")
-def _driver(j, torque_cmd, speed, p, state, out, flags):
+def _driver(j, torque_cmd, speed, bank):
     """Voltage [V] for motor j: current command clip(τ/(Kt N), ±I_max), lagged if on, then
     V = R0·i + Ke N ω clipped to ±V_max; writes the current command and the saturation flag."""
+    p, state, out, flags = bank.p, bank.state, bank.out, bank.flags
     current = min(max(torque_cmd / p[TORQUE_PER_AMP], -p[I_MAX]), p[I_MAX])
     if p[LAG_ON] > 0.0:
         lagged = state[LAGGED, j]
@@ -295,10 +339,11 @@ def _driver(j, torque_cmd, speed, p, state, out, flags):
 
 
 @njit(cache=True, inline="always")
-def _motor(j, voltage, speed, p, state, out, flags, onsets, hyst, plays):
+def _motor(j, voltage, speed, bank):
     """Exact zero-order-hold step of L di/dt = V - R i - Ke N ω for motor j, then hysteresis
-    (PlayTable hyst, the motor's play states plays (K,) [A]), torque, power and winding
-    temperature; writes state and outputs."""
+    (the PlayTable bank.hyst, the motor's play states bank.plays[j] (K,) [A]), torque, power and
+    winding temperature; writes state and outputs."""
+    p, state, out, flags = bank.p, bank.state, bank.out, bank.flags
     thermal = p[THERMAL_ON] > 0.0
     resistance, decay, mean_weight = p[R0], p[DECAY], p[MEAN_WEIGHT]
     if thermal:
@@ -309,7 +354,7 @@ def _motor(j, voltage, speed, p, state, out, flags, onsets, hyst, plays):
     steady = (voltage - p[EMF_PER_RAD] * speed) / resistance
     mean = steady + (state[CURRENT, j] - steady) * mean_weight
     state[CURRENT, j] = steady + (state[CURRENT, j] - steady) * decay
-    magnetising = torque_current(hyst, mean, plays)
+    magnetising = torque_current(bank.hyst, mean, bank.plays[j])
     out[OUT_VOLTAGE, j], out[OUT_CURRENT, j], out[OUT_POWER, j] = voltage, mean, voltage * mean
     out[OUT_MOTOR_TORQUE, j] = state[TORQUE_SCALE, j] * p[TORQUE_PER_AMP] * magnetising
     if thermal:
@@ -318,5 +363,5 @@ def _motor(j, voltage, speed, p, state, out, flags, onsets, hyst, plays):
         state[TEMPERATURE, j] = temp
         hot = temp > p[T_WARN]
         if hot and not flags[FLAG_OVERHEATED, j]:
-            onsets[j] += 1
+            bank.onsets[j] += 1
         flags[FLAG_OVERHEATED, j] = hot

@@ -9,15 +9,31 @@ which is what mj_jac computes; doing it in one numba kernel for all contact poin
 Python -> C round trip per point every physics step.
 """
 
+from typing import NamedTuple
+
+import numpy as np
 from numba import njit
 
 
+class BodyTree(NamedTuple):
+    """MuJoCo's kinematic tree as the Jacobian needs it, named as in MjData / MjModel:
+    subtree_com (nbody, 3) [m] and cdof (nv, 6) (data, refreshed by mj_step1), body_rootid,
+    body_parentid, body_dofadr, body_dofnum (nbody,) and dof_parentid (nv,) (model, int64)."""
+
+    subtree_com: np.ndarray
+    body_rootid: np.ndarray
+    body_parentid: np.ndarray
+    body_dofadr: np.ndarray
+    body_dofnum: np.ndarray
+    dof_parentid: np.ndarray
+    cdof: np.ndarray
+
+
 @njit(cache=True)
-def point_jacobians(
-    points, bodies, subtree_com, body_rootid, body_parentid, body_dofadr, body_dofnum, dof_parentid, cdof, out
-):
-    """points: (n, 3) world [m]; bodies: (n,) body ids; MuJoCo arrays as named;
+def point_jacobians(points, bodies, tree, out):
+    """points: (n, 3) world [m]; bodies: (n,) body ids; tree: BodyTree;
     out: (n, 3, nv) written with the translational Jacobians (columns off the chain are zero)."""
+    subtree_com, body_rootid, body_parentid, body_dofadr, body_dofnum, dof_parentid, cdof = tree
     out[:] = 0.0
     for i in range(points.shape[0]):
         body = bodies[i]

@@ -36,24 +36,30 @@ separated / stick / slip until forces and end velocities satisfy their mode:
   step when it is below ``stick_speed``; a contact that lands faster than that lands sliding.
 
 The solve is a numba kernel (small dense systems, scalar loops) because it runs every physics step.
+
+The law's parameters are one :class:`ContactParams` for every point, built from the config in one
+place (:func:`contact_params`) and owned by the plant; the kernels read them by name. Parameters
+that vary per point (a material per terrain patch) would give the kernels a ContactParams of
+(n,) arrays instead of floats, each read as ``law.stiffness[i]``.
 """
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
+from legsim.core.config.contact import ContactConfig
 from legsim.physics.contact.small_linalg import lu_solve
 
-NONE, STICK, SLIP = 0, 1, 2
+NONE, STICK, SLIP = 0, 1, 2  # ContactMemory.mode
 MAX_ACTIVE_SET_ITERATIONS = 12
 
 
-@dataclass(frozen=True)
-class ContactParams:
+class ContactParams(NamedTuple):
     """Contact material: stiffness [N/m], damping [N·s/m], friction coefficients [-],
     stiction anchor spring [N/m] and damper [N·s/m], re-stick speed [m/s], depth over which the
-    normal stiffness ramps in [m] (0: full stiffness at first contact)."""
+    normal stiffness ramps in [m] (0: full stiffness at first contact). Floats (the kernels take it
+    as it is)."""
 
     stiffness: float
     damping: float
@@ -64,20 +70,21 @@ class ContactParams:
     stick_speed: float
     transition_depth: float = 0.0
 
-    def as_array(self) -> np.ndarray:
-        """(8,) in field order, for the kernel."""
-        return np.array(
-            [
-                self.stiffness,
-                self.damping,
-                self.mu_static,
-                self.mu_dynamic,
-                self.tangential_stiffness,
-                self.tangential_damping,
-                self.stick_speed,
-                self.transition_depth,
-            ]
-        )
+
+def contact_params(cfg: ContactConfig) -> ContactParams:
+    """The config's ``contact`` table (filled from the terrain's material pack) as the law's
+    parameters: the one place the config becomes the contact law."""
+    return ContactParams(**{name: float(value) for name, value in cfg.model_dump().items()})
+
+
+class ContactMemory(NamedTuple):
+    """What the contact layer remembers between steps, per point (n points): mode (n,) NONE / STICK
+    / SLIP, offset (n, 2) the tangential slide since sticking in (t1, t2) [m], slip_dir (n, 2) the
+    unit sliding direction in (t1, t2)."""
+
+    mode: np.ndarray
+    offset: np.ndarray
+    slip_dir: np.ndarray
 
 
 class ContactLayer:
@@ -85,42 +92,40 @@ class ContactLayer:
 
     def __init__(self, params: ContactParams | None, n_points: int):
         if params is None and n_points > 0:
-            raise ValueError("contact points need a ground material (terrain.material)")
+            raise ValueError("contact points need a contact law (Plant's contact=contact_params(cfg.contact))")
         self.params = params
-        self.mode = np.zeros(n_points, dtype=np.int64)  # NONE / STICK / SLIP
-        self.offset = np.zeros((n_points, 2))  # tangential slide since sticking, (t1, t2) [m]
-        self.slip_dir = np.zeros((n_points, 2))  # unit sliding direction in (t1, t2)
-        self.param_array = params.as_array() if params is not None else np.zeros(8)
+        self.memory = ContactMemory(np.zeros(n_points, dtype=np.int64), np.zeros((n_points, 2)), np.zeros((n_points, 2)))
+        self.mode, self.offset, self.slip_dir = self.memory
 
     def reset(self) -> None:
         self.mode[:] = NONE
 
 
 @njit(cache=True)
-def solve_contacts(depth, v_now, v_free, W, mode, offset, slip_dir, params, dt, force):
+def solve_contacts(depth, v_now, v_free, W, memory, law, dt, force):
     """Contact forces for one step of n points; writes ``force`` (n, 3) local [N] (t1, t2, n) and
-    updates the state arrays ``mode`` (n,), ``offset`` (n, 2), ``slip_dir`` (n, 2) in place.
+    updates ``memory`` (ContactMemory of the n points) in place.
 
     depth: (n,) penetration [m]; v_now, v_free: (n, 3) local velocities now and at the end of the
     step without contact force [m/s]; W: (3n, 3n) local Delassus operator [1/kg];
-    params: ContactParams.as_array(); dt: step [s]."""
-    stick_speed = params[6]
+    law: ContactParams; dt: step [s]."""
+    mode, offset = memory.mode, memory.offset
     n = depth.shape[0]
     for i in range(n):
         speed = np.hypot(v_now[i, 0], v_now[i, 1])
         if depth[i] <= 0.0:
             mode[i] = NONE
         elif mode[i] != STICK:  # landing, or sliding: stick again once slow, else slide along v
-            _activate(i, speed, v_now, mode, offset, slip_dir, stick_speed)
-    spring, k_normal, c_normal = _normal_law(depth, params)
-    gain = _implicit_gains(W, params, k_normal, c_normal, dt, n)
+            _activate(i, speed, v_now, memory, law.stick_speed)
+    spring, k_normal, c_normal = _normal_law(depth, law)
+    gain = _implicit_gains(W, law, k_normal, c_normal, dt, n)
     v_end = np.empty((n, 3))
     for _ in range(MAX_ACTIVE_SET_ITERATIONS):
-        _solve_linear(spring, offset, v_free, W, gain, mode, slip_dir, params, dt, force)
+        _solve_linear(spring, v_free, W, gain, memory, law, dt, force)
         _end_velocity(v_free, W, force, dt, v_end)
-        if not _switch_modes(force, v_end, depth, spring, gain, offset, mode, slip_dir, params):
+        if not _switch_modes(force, v_end, depth, spring, gain, memory, law):
             break
-    _project(force, mode, params[2])
+    _project(force, mode, law.mu_static)
     _end_velocity(v_free, W, force, dt, v_end)
     for i in range(n):
         if mode[i] == STICK:
@@ -140,9 +145,10 @@ def _end_velocity(v_free, W, force, dt, v_end):
 
 
 @njit(cache=True)
-def _activate(i, speed, velocity, mode, offset, slip_dir, stick_speed):
+def _activate(i, speed, velocity, memory, stick_speed):
     """Bring contact i into play: sticking (from zero offset) if it barely slides, else sliding
     along its tangential velocity."""
+    mode, offset, slip_dir = memory
     if speed < stick_speed:
         mode[i] = STICK
         offset[i] = 0.0
@@ -152,12 +158,13 @@ def _activate(i, speed, velocity, mode, offset, slip_dir, stick_speed):
 
 
 @njit(cache=True)
-def _normal_law(depth, params):
+def _normal_law(depth, law):
     """Per point: spring force F_s(δ) [N], tangent stiffness dF_s/dδ [N/m] and damping c(δ)
-    [N·s/m] of the normal law with its stiffness ramp over params[7] = δt (module doc)."""
+    [N·s/m] of the normal law (ContactParams) with its stiffness ramp over law.transition_depth
+    = δt (module doc)."""
     n = depth.shape[0]
     spring, k_normal, c_normal = np.empty(n), np.empty(n), np.empty(n)
-    k, c, ramp = params[0], params[1], params[7]
+    k, c, ramp = law.stiffness, law.damping, law.transition_depth
     for i in range(n):
         delta = max(depth[i], 0.0)
         if ramp > 0.0 and delta < ramp:
@@ -170,15 +177,15 @@ def _normal_law(depth, params):
 
 
 @njit(cache=True)
-def _implicit_gains(W, params, k_normal, c_normal, dt, n):
+def _implicit_gains(W, law, k_normal, c_normal, dt, n):
     """(3n,) gains d = θ k h + c per row (k, c: the normal law's tangent stiffness and damping
     for normal rows, the anchor spring's for tangential rows), θ from the resolved-oscillation
     test (Gershgorin)."""
     gain = np.empty(3 * n)
     for r in range(3 * n):
         normal = r % 3 == 2
-        stiffness = k_normal[r // 3] if normal else params[4]
-        damping = c_normal[r // 3] if normal else params[5]
+        stiffness = k_normal[r // 3] if normal else law.tangential_stiffness
+        damping = c_normal[r // 3] if normal else law.tangential_damping
         omega_h_sq = dt * dt * stiffness * np.sum(np.abs(W[r]))
         theta = min(max(0.5 * (1.0 - 2.0 / max(omega_h_sq, 1e-12)), 0.0), 0.5)
         gain[r] = theta * stiffness * dt + damping
@@ -186,9 +193,10 @@ def _implicit_gains(W, params, k_normal, c_normal, dt, n):
 
 
 @njit(cache=True)
-def _solve_linear(spring, offset, v_free, W, gain, mode, slip_dir, params, dt, force):
+def _solve_linear(spring, v_free, W, gain, memory, law, dt, force):
     """Solve the linear system of the current modes (spring: (n,) F_s(δ) [N]); writes ``force``
     (n, 3)."""
+    mode, offset, slip_dir = memory
     n = spring.shape[0]
     A = np.eye(3 * n)
     b = np.zeros(3 * n)
@@ -203,15 +211,16 @@ def _solve_linear(spring, offset, v_free, W, gain, mode, slip_dir, params, dt, f
             r = rows[a]
             if mode[i] == STICK:
                 A[r] += dt * gain[r] * W[r]
-                b[r] = -params[4] * offset[i, a] - gain[r] * v_free[i, a]
+                b[r] = -law.tangential_stiffness * offset[i, a] - gain[r] * v_free[i, a]
             else:
-                A[r, normal] = params[3] * slip_dir[i, a]
+                A[r, normal] = law.mu_dynamic * slip_dir[i, a]
     force[:] = lu_solve(A, b).reshape(n, 3)
 
 
 @njit(cache=True)
-def _switch_modes(force, v_end, depth, spring, gain, offset, mode, slip_dir, params):
+def _switch_modes(force, v_end, depth, spring, gain, memory, law):
     """Move contacts whose force or end velocity violates their mode; True if any changed."""
+    mode, offset, slip_dir = memory
     changed = False
     for i in range(depth.shape[0]):
         normal, tangential = force[i, 2], np.hypot(force[i, 0], force[i, 1])
@@ -221,9 +230,9 @@ def _switch_modes(force, v_end, depth, spring, gain, offset, mode, slip_dir, par
         elif mode[i] == NONE:
             if depth[i] > 0.0 and spring[i] - gain[3 * i + 2] * v_end[i, 2] > 0.0:
                 speed = np.hypot(v_end[i, 0], v_end[i, 1])
-                _activate(i, speed, v_end, mode, offset, slip_dir, params[6])
+                _activate(i, speed, v_end, memory, law.stick_speed)
                 changed = True
-        elif mode[i] == STICK and tangential > params[2] * normal:
+        elif mode[i] == STICK and tangential > law.mu_static * normal:
             mode[i] = SLIP
             slip_dir[i, 0], slip_dir[i, 1] = -force[i, 0] / tangential, -force[i, 1] / tangential
             changed = True

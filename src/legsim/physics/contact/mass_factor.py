@@ -19,14 +19,30 @@ contact solve replaces four MuJoCo calls (factor, solve, and saving and restorin
 of M, which mj_step2 still needs) by ~1 µs of work on the biped.
 """
 
+from typing import NamedTuple
+
+import numpy as np
 from numba import njit
 
 
+class MassMetric(NamedTuple):
+    """M + h·D on MuJoCo's sparse layout and the scratch of its factor: mass (nC,) MuJoCo's data.M;
+    rowadr, rownnz, colind (nv,) / (nC,) model.M_rowadr, M_rownnz, M_colind (int64); damping (nv,)
+    model.dof_damping [N·m·s/rad]; ld (nC,) and diag_inv (nv,), written by ``factor_damped``."""
+
+    mass: np.ndarray
+    rowadr: np.ndarray
+    rownnz: np.ndarray
+    colind: np.ndarray
+    damping: np.ndarray
+    ld: np.ndarray
+    diag_inv: np.ndarray
+
+
 @njit(cache=True)
-def factor_damped(mass, rowadr, rownnz, colind, damping, dt, ld, diag_inv):
-    """ld ← L of M + dt·D in M's layout, diag_inv (nv,) ← 1/d. mass: MuJoCo's data.M (nC,);
-    rowadr, rownnz, colind: model.M_rowadr, M_rownnz, M_colind; damping: dof_damping (nv,)
-    [N·m·s/rad]; dt [s]."""
+def factor_damped(metric, dt):
+    """metric.ld ← L of M + dt·D in M's layout, metric.diag_inv (nv,) ← 1/d (MassMetric); dt [s]."""
+    mass, rowadr, rownnz, colind, damping, ld, diag_inv = metric
     nv = rowadr.shape[0]
     ld[:] = mass
     for i in range(nv):

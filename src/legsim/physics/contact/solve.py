@@ -12,36 +12,83 @@ W = J_l M̃⁻¹ J_lᵀ, v_now = J_l q̇ and v_free = v_now + h J_l M̃⁻¹ f; 
 F and the generalized force J_lᵀ F.
 """
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
-from legsim.physics.contact.layer import solve_contacts
-from legsim.physics.terrain.ground_query import ground_distance
-from legsim.physics.contact.jacobian import point_jacobians
-from legsim.physics.contact.mass_factor import factor_damped, solve_lt
+from legsim.physics.contact.layer import ContactMemory, ContactParams, solve_contacts
+from legsim.physics.terrain.ground_query import GroundQuery, ground_distance
+from legsim.physics.contact.jacobian import BodyTree, point_jacobians
+from legsim.physics.contact.mass_factor import MassMetric, factor_damped, solve_lt
+
+
+class ContactPoints(NamedTuple):
+    """The n contact spheres: site_ids (n,) MuJoCo sites at their centres, bodies (n,) the bodies
+    that carry them, radius (n,) [m]."""
+
+    site_ids: np.ndarray
+    bodies: np.ndarray
+    radius: np.ndarray
+
+
+class ContactGeometry(NamedTuple):
+    """The geometry of the n points at the start of a step, written by :func:`contact_geometry`:
+    frames (n, 3, 3) rows t1, t2, n; point (n, 3) contact points, world [m]; depth (n,)
+    penetration [m]; jac_w (n, 3, nv) translational Jacobians, world; jac_l (3n, nv) the same in
+    the contact frames."""
+
+    frames: np.ndarray
+    point: np.ndarray
+    depth: np.ndarray
+    jac_w: np.ndarray
+    jac_l: np.ndarray
+
+
+class ContactForces(NamedTuple):
+    """What a contact step writes: force_l, force_w (n, 3) on the robot, contact frames and world
+    [N]; qfrc (nv,) their generalized force J_lᵀ F [N, N·m]; slide_speed (n,) tangential speed of
+    the points in contact [m/s]."""
+
+    force_l: np.ndarray
+    force_w: np.ndarray
+    qfrc: np.ndarray
+    slide_speed: np.ndarray
+
+
+class ContactStep(NamedTuple):
+    """Everything :func:`contact_step` reads and writes: metric (MassMetric of M + h·D), geometry
+    (ContactGeometry, this step's), smooth (nv,) f = passive − bias + actuation [N, N·m], qvel (nv,)
+    MuJoCo's velocities, memory (the layer's ContactMemory), law (ContactParams), dt [s] and the
+    outputs ``forces`` (ContactForces)."""
+
+    metric: MassMetric
+    geometry: ContactGeometry
+    smooth: np.ndarray
+    qvel: np.ndarray
+    memory: ContactMemory
+    law: ContactParams
+    dt: float
+    forces: ContactForces
 
 
 @njit(cache=True)
-def contact_geometry(
-    site_xpos, site_ids, radius, ground_kind, ground_geom, ground_grid, frames, bodies, kinematics, point, depth,
-    jac_w, jac_l,
-):
-    """site_xpos: (nsite, 3) MuJoCo site positions; site_ids: (n,) sites at the sphere centres;
-    radius: (n,) [m]; ground_kind, ground_geom, ground_grid: the terrain's ``kernel_args``;
-    bodies: (n,) body ids;
-    kinematics: (subtree_com, body_rootid, body_parentid, body_dofadr, body_dofnum, dof_parentid, cdof).
-    Writes frames (n, 3, 3) (rows t1, t2, n), point (n, 3), depth (n,), jac_w (n, 3, nv),
-    jac_l (3n, nv); returns whether any point penetrates."""
+def contact_geometry(site_xpos, points, ground, tree, geometry):
+    """site_xpos: (nsite, 3) MuJoCo site positions; points: ContactPoints; ground: the terrain's
+    GroundQuery; tree: BodyTree. Writes ``geometry`` (ContactGeometry); returns whether any point
+    penetrates."""
+    site_ids, radius = points.site_ids, points.radius
+    frames, point, depth, jac_w, jac_l = geometry
     n = site_ids.shape[0]
     touching = False
     for i in range(n):
         center = site_xpos[site_ids[i]]
-        distance, nx, ny, nz = ground_distance(ground_kind, ground_geom, ground_grid, center[0], center[1], center[2])
+        distance, nx, ny, nz = ground_distance(ground, center[0], center[1], center[2])
         depth[i] = radius[i] - distance
         point[i, 0], point[i, 1], point[i, 2] = center[0] - radius[i] * nx, center[1] - radius[i] * ny, center[2] - radius[i] * nz
         contact_frame(nx, ny, nz, frames[i])
         touching |= depth[i] > 0.0
-    point_jacobians(point, bodies, *kinematics, jac_w)
+    point_jacobians(point, points.bodies, tree, jac_w)
     nv = jac_w.shape[2]
     for i in range(n):  # jac_l block i = frames[i] @ jac_w[i], as loops (no BLAS call overhead)
         for a in range(3):
@@ -53,22 +100,19 @@ def contact_geometry(
 
 
 @njit(cache=True)
-def contact_step(
-    metric, jac_l, smooth, qvel, depth, frames, mode, offset, slip_dir, params, dt, force_l, force_w, qfrc,
-    slide_speed,
-):
-    """metric: (data.M, M_rowadr, M_rownnz, M_colind, dof_damping, ld scratch (nM,), d⁻¹ scratch
-    (nv,)) of :mod:`legsim.physics.contact.mass_factor`; jac_l: (3n, nv) contact Jacobians in the contact
-    frames; smooth: (nv,) f = passive − bias + actuation; mode, offset, slip_dir: the contact
-    layer's state. Writes force_l, force_w (n, 3) [N], qfrc (nv,) = J_lᵀ F [N, N·m] and
-    slide_speed (n,) tangential speed of points in contact [m/s]; returns the distance slid
-    during the step, Σ slide_speed·h [m].
+def contact_step(step):
+    """One contact solve on ``step`` (ContactStep): writes step.forces and step.memory; returns
+    the distance slid during the step, Σ slide_speed·h [m].
 
     Only penetrating points take part in the solve (a point above the ground cannot push this
     step), so a trot solves two contacts, not four. With M̃ = M + h·D = Lᵀ d L and Y = L⁻ᵀ[J_lᵀ | f]:
     W = Yᵀ d⁻¹ Y over the active rows and J_l M̃⁻¹ f = Yᵀ d⁻¹ y_f."""
-    mass, rowadr, rownnz, colind, damping, ld, diag_inv = metric
-    factor_damped(mass, rowadr, rownnz, colind, damping, dt, ld, diag_inv)
+    metric, dt, qvel, smooth = step.metric, step.dt, step.qvel, step.smooth
+    jac_l, depth, frames = step.geometry.jac_l, step.geometry.depth, step.geometry.frames
+    mode, offset, slip_dir = step.memory
+    force_l, force_w, qfrc, slide_speed = step.forces
+    ld, rowadr, rownnz, colind, diag_inv = metric.ld, metric.rowadr, metric.rownnz, metric.colind, metric.diag_inv
+    factor_damped(metric, dt)
     n, nv = depth.shape[0], jac_l.shape[1]
     active = np.flatnonzero(depth > 0.0)
     m = active.shape[0]
@@ -88,11 +132,11 @@ def contact_step(
             delassus[r, c] = delassus[c, r] = _dot(reduced[r], scaled[c], nv)
         v_now[r // 3, r % 3] = _dot(jac_l[rows[r]], qvel, nv)
         v_free[r // 3, r % 3] = v_now[r // 3, r % 3] + dt * _dot(scaled[r], reduced[3 * m], nv)
-    sub_mode, sub_offset, sub_slip = mode[active], offset[active], slip_dir[active]
+    sub = ContactMemory(mode[active], offset[active], slip_dir[active])
     sub_force = np.zeros((m, 3))
-    solve_contacts(depth[active], v_now, v_free, delassus, sub_mode, sub_offset, sub_slip, params, dt, sub_force)
+    solve_contacts(depth[active], v_now, v_free, delassus, sub, step.law, dt, sub_force)
     mode[:], force_l[:] = 0, 0.0
-    mode[active], offset[active], slip_dir[active], force_l[active] = sub_mode, sub_offset, sub_slip, sub_force
+    mode[active], offset[active], slip_dir[active], force_l[active] = sub.mode, sub.offset, sub.slip_dir, sub_force
     for c in range(nv):
         total = 0.0
         for r in range(3 * m):

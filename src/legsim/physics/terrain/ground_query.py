@@ -1,7 +1,7 @@
 """Compiled ground queries behind every terrain kind: the signed distance of a point from the
 ground and the outward unit normal there, in one call per contact point per physics step.
 
-A terrain hands the kernels (kind, geom, grid):
+A terrain hands the kernels a :class:`GroundQuery` (kind, geom, grid):
 
 - PLANE: geom = (nx, ny, nz, offset): the plane n·p = offset; distance n·p − offset (exact).
 - STAIRS: geom = (rise, run, count, start_x): ``count`` steps of ``rise`` up along +x, the first
@@ -14,17 +14,30 @@ A terrain hands the kernels (kind, geom, grid):
 ``grid`` is a (1, 1) placeholder for the analytic kinds. Heights: ``ground_height``.
 """
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
 from legsim.physics.terrain.heightfield import grid_height_normal
 
-PLANE, STAIRS, GRID = 0, 1, 2
+PLANE, STAIRS, GRID = 0, 1, 2  # GroundQuery.kind
+
+
+class GroundQuery(NamedTuple):
+    """The ground as the kernels query it: kind (PLANE, STAIRS or GRID), geom (4,) its parameters
+    and grid (ny, nx) the heights [m] of a GRID ((1, 1) placeholder otherwise); see the module
+    docstring."""
+
+    kind: int
+    geom: np.ndarray
+    grid: np.ndarray
 
 
 @njit(cache=True)
-def ground_distance(kind, geom, grid, px, py, pz):
+def ground_distance(ground, px, py, pz):
     """Point (px, py, pz) world [m] -> (signed distance above the ground [m], nx, ny, nz)."""
+    kind, geom, grid = ground.kind, ground.geom, ground.grid
     if kind == PLANE:
         return geom[0] * px + geom[1] * py + geom[2] * pz - geom[3], geom[0], geom[1], geom[2]
     if kind == STAIRS:
@@ -34,8 +47,9 @@ def ground_distance(kind, geom, grid, px, py, pz):
 
 
 @njit(cache=True)
-def ground_height(kind, geom, grid, x, y):
+def ground_height(ground, x, y):
     """Ground height [m] at (x, y) world [m]."""
+    kind, geom, grid = ground.kind, ground.geom, ground.grid
     if kind == PLANE:
         return (geom[3] - geom[0] * x - geom[1] * y) / geom[2]
     if kind == STAIRS:
@@ -44,19 +58,19 @@ def ground_height(kind, geom, grid, x, y):
 
 
 @njit(cache=True)
-def ground_distances(kind, geom, grid, points, out_distance, out_normal):
+def ground_distances(ground, points, out_distance, out_normal):
     """Vectorised ``ground_distance``: points (n, 3) -> out_distance (n,), out_normal (n, 3)."""
     for k in range(points.shape[0]):
-        d, nx, ny, nz = ground_distance(kind, geom, grid, points[k, 0], points[k, 1], points[k, 2])
+        d, nx, ny, nz = ground_distance(ground, points[k, 0], points[k, 1], points[k, 2])
         out_distance[k] = d
         out_normal[k, 0], out_normal[k, 1], out_normal[k, 2] = nx, ny, nz
 
 
 @njit(cache=True)
-def ground_heights(kind, geom, grid, xy, out):
+def ground_heights(ground, xy, out):
     """Vectorised ``ground_height``: xy (n, 2) -> out (n,)."""
     for k in range(xy.shape[0]):
-        out[k] = ground_height(kind, geom, grid, xy[k, 0], xy[k, 1])
+        out[k] = ground_height(ground, xy[k, 0], xy[k, 1])
 
 
 @njit(cache=True)

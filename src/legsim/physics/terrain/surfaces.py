@@ -1,5 +1,5 @@
 """Terrain behind one interface: height and outward normal at (x, y), signed distance of points,
-the ground material the contact layer uses, the arguments of the compiled ground query
+the arguments of the compiled ground query
 (:mod:`legsim.physics.terrain.ground_query`) and, in :mod:`legsim.physics.terrain.geoms`, the MuJoCo
 geometry that stands for it (trunk/leg collisions and display).
 
@@ -20,11 +20,11 @@ import numpy as np
 
 from legsim.core.config.terrain import TerrainConfig
 from legsim.core.rotations import quat_from_axis_angle
-from legsim.physics.contact.layer import ContactParams
 from legsim.physics.terrain.ground_query import (
     GRID,
     PLANE,
     STAIRS,
+    GroundQuery,
     ground_distances,
     ground_heights,
 )
@@ -34,15 +34,15 @@ NO_GRID = np.zeros((1, 1))
 
 
 class _Queried:
-    """height / normal / signed_distance through the compiled ground query of ``kernel_args``."""
+    """height / normal / signed_distance through the compiled ground query of ``ground``."""
 
-    kernel_args: tuple  # (kind, geom (4,), grid (ny, nx))
+    ground: GroundQuery
 
     def height(self, xy: np.ndarray) -> np.ndarray:
         """xy: (..., 2) world [m] -> (...,) ground height [m]."""
         xy = np.asarray(xy, dtype=float)
         out = np.empty(xy.shape[:-1])
-        ground_heights(*self.kernel_args, xy.reshape(-1, 2), out.reshape(-1))
+        ground_heights(self.ground, xy.reshape(-1, 2), out.reshape(-1))
         return out
 
     def height_at(self, x: float, y: float) -> float:
@@ -63,18 +63,16 @@ class _Queried:
     def _query(self, points_w):
         points = np.asarray(points_w, dtype=float)
         distance, normal = np.empty(points.shape[:-1]), np.empty(points.shape)
-        ground_distances(*self.kernel_args, points.reshape(-1, 3), distance.reshape(-1), normal.reshape(-1, 3))
+        ground_distances(self.ground, points.reshape(-1, 3), distance.reshape(-1), normal.reshape(-1, 3))
         return distance, normal
 
 
 @dataclass(frozen=True)
 class PlaneTerrain(_Queried):
     """Inclined plane through the world origin: ``slope_rad`` θ, rising along ``azimuth_rad`` φ
-    (0: along +x); ``material``: the ground's contact parameters (None where only the geometry
-    matters)."""
+    (0: along +x)."""
 
     slope_rad: float = 0.0
-    material: ContactParams | None = None
     azimuth_rad: float = 0.0
 
     @cached_property
@@ -84,8 +82,8 @@ class PlaneTerrain(_Queried):
         return np.array([-s * np.cos(self.azimuth_rad), -s * np.sin(self.azimuth_rad), c])
 
     @cached_property
-    def kernel_args(self) -> tuple:
-        return PLANE, np.append(self.normal_w, 0.0), NO_GRID
+    def ground(self) -> GroundQuery:
+        return GroundQuery(PLANE, np.append(self.normal_w, 0.0), NO_GRID)
 
     def height_at(self, x: float, y: float) -> float:
         """Ground height [m] at one point (x, y) world [m] (scalar fast path of ``height``)."""
@@ -119,12 +117,11 @@ class StairsTerrain(_Queried):
     run: float
     count: int
     start_x: float
-    material: ContactParams | None = None
     normal_w: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]), compare=False)
 
     @cached_property
-    def kernel_args(self) -> tuple:
-        return STAIRS, np.array([self.rise, self.run, float(self.count), self.start_x]), NO_GRID
+    def ground(self) -> GroundQuery:
+        return GroundQuery(STAIRS, np.array([self.rise, self.run, float(self.count), self.start_x]), NO_GRID)
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,12 +134,11 @@ class GridTerrain(_Queried):
     y0: float
     dx: float
     dy: float
-    material: ContactParams | None = None
     normal_w: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]), compare=False)
 
     @cached_property
-    def kernel_args(self) -> tuple:
-        return GRID, np.array([self.x0, self.y0, self.dx, self.dy]), np.ascontiguousarray(self.heights, dtype=float)
+    def ground(self) -> GroundQuery:
+        return GroundQuery(GRID, np.array([self.x0, self.y0, self.dx, self.dy]), np.ascontiguousarray(self.heights, dtype=float))
 
     def sample_points(self) -> tuple[np.ndarray, np.ndarray]:
         """The grid's sample coordinates x (nx,), y (ny,) [m]."""
@@ -162,7 +158,6 @@ def rough_terrain(
     extent_x: tuple[float, float],
     extent_y: tuple[float, float],
     resolution: float,
-    material: ContactParams | None = None,
 ) -> GridTerrain:
     """Fractal rough ground of peak |h| = ``amplitude`` [m] and base ``wavelength`` [m] from ``rng``,
     on a grid of ``resolution`` [m] over ``extent_x`` × ``extent_y`` [m]; flat (h = 0) before
@@ -172,22 +167,23 @@ def rough_terrain(
     y = np.arange(extent_y[0], extent_y[1] + 0.5 * resolution, resolution)
     heights = fractal_heights(rng, x, y, amplitude, wavelength, octaves)
     heights *= smooth_step((x - start_x) / wavelength)[None, :]
-    return GridTerrain(heights, float(x[0]), float(y[0]), resolution, resolution, material)
+    return GridTerrain(heights, float(x[0]), float(y[0]), resolution, resolution)
 
 
-def make_terrain(cfg: TerrainConfig, material: ContactParams | None = None) -> Terrain:
-    """Terrain from the config's ``terrain`` table (core.config_terrain.TerrainConfig), made of
-    ``material`` (the resolved contact parameters). Rough ground draws from its own Generator
-    seeded with ``terrain.rough.seed``, so the ground is the same whatever the run's seed."""
+def make_terrain(cfg: TerrainConfig) -> Terrain:
+    """Terrain from the config's ``terrain`` table (core.config.terrain.TerrainConfig); its material
+    (the contact law) goes to the plant (physics.contact.layer.contact_params). Rough ground draws
+    from its own Generator seeded with ``terrain.rough.seed``, so the ground is the same whatever
+    the run's seed."""
     if cfg.kind == "plane":
-        return PlaneTerrain(float(np.deg2rad(cfg.slope_deg)), material, float(np.deg2rad(cfg.slope_azimuth_deg)))
+        return PlaneTerrain(float(np.deg2rad(cfg.slope_deg)), float(np.deg2rad(cfg.slope_azimuth_deg)))
     if cfg.kind == "stairs":
         s = cfg.stairs
-        return StairsTerrain(s.rise, s.run, s.count, s.start_x, material)
+        return StairsTerrain(s.rise, s.run, s.count, s.start_x)
     if cfg.kind == "rough":
         r = cfg.rough
         rng = np.random.default_rng(r.seed)
         return rough_terrain(
-            rng, r.amplitude, r.wavelength, r.octaves, r.start_x, r.extent_x, r.extent_y, r.resolution, material
+            rng, r.amplitude, r.wavelength, r.octaves, r.start_x, r.extent_x, r.extent_y, r.resolution
         )
     raise ValueError(f"unknown terrain kind {cfg.kind!r}")
