@@ -6,10 +6,13 @@ references and command in force at t, and the actuation and contact forces appli
 [t, t + physics_dt] (for the final row, the step that ended at t).
 """
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
 from legsim.core.layout import JOINT_NAMES, LEGS
+from legsim.core.state import StateArrays
 
 AXES = ("x", "y", "z")
 JOINT_SIGNALS = ("q_rad", "qd_radps", "qref_rad", "tau_cmd_Nm", "tau_Nm", "current_A", "voltage_V")
@@ -72,11 +75,9 @@ class Recorder:
         latest condition number per leg (NaN with the monitor off)."""
         if self.count >= len(self.rows):
             raise IndexError(f"recorder full ({len(self.rows)} rows)")
-        _write_row(
-            self.rows[self.count], time_s, state.base_pos_w, height, state.base_quat, state.base_rpy,
-            state.base_linvel_w, state.base_angvel_b, command, state.q, state.qd, q_ref, tau_cmd, motor.torque,
-            motor.current, motor.voltage, state.foot_pos_w, foot_force_w, normal_w, contact_mode, stance,
-        )
+        joints = JointRow(q_ref, tau_cmd, motor.torque, motor.current, motor.voltage)
+        _write_row(self.rows[self.count], time_s, state.arrays(), height, command, joints,
+                   FootRow(foot_force_w, normal_w, contact_mode, stance))
         _write_robot_side(self.rows[self.count], self.robot_side_start, view.base_rpy, view.base_linvel_w,
                           readings.gyro_b, readings.accel_b, view.q, motor_cmd)
         self.rows[self.count, self.monitor_start : self.monitor_start + len(cond_m)] = cond_m
@@ -88,24 +89,44 @@ class Recorder:
         return {name: used[:, i].copy() for i, name in enumerate(self.names)}
 
 
+class JointRow(NamedTuple):
+    """The joint signals of a row besides q and q̇, (nj,) each: q_ref [rad], tau_cmd [N·m], and the
+    motors' torque [N·m], current [A] and voltage [V]."""
+
+    q_ref: np.ndarray
+    tau_cmd: np.ndarray
+    torque: np.ndarray
+    current: np.ndarray
+    voltage: np.ndarray
+
+
+class FootRow(NamedTuple):
+    """The foot signals of a row besides their positions: force_w (4, 3) [N], normal_w (4, 3) the
+    ground normal under each foot, mode (4,) contact mode, stance (4,) planned support legs."""
+
+    force_w: np.ndarray
+    normal_w: np.ndarray
+    mode: np.ndarray
+    stance: np.ndarray
+
+
 @njit(cache=True)
-def _write_row(
-    row, time_s, base_pos, height, quat, rpy, linvel, angvel, command, q, qd, q_ref, tau_cmd, torque, current,
-    voltage, foot_pos, foot_force, normal, mode, stance,
-):
-    """Fill one row in column_groups() order (compiled: ~20 slice copies per row in Python cost
+def _write_row(row, time_s, state, height, command, joints, feet):
+    """Fill one row in column_groups() order from the truth (StateArrays), the trunk height [m],
+    the command (3,), JointRow and FootRow (compiled: ~20 slice copies per row in Python cost
     more than the rest of a physics step)."""
     row[0] = time_s
-    row[1:4], row[4], row[5:9], row[9:12] = base_pos, height, quat, rpy
-    row[12:15], row[15:18], row[18:21] = linvel, angvel, command
-    n, start = q.shape[0], 21
-    for signal in (q, qd, q_ref, tau_cmd, torque, current, voltage):
+    row[1:4], row[4], row[5:9], row[9:12] = state.base_pos_w, height, state.base_quat, state.base_rpy
+    row[12:15], row[15:18], row[18:21] = state.base_linvel_w, state.base_angvel_b, command
+    n, start = state.q.shape[0], 21
+    for signal in (state.q, state.qd, joints.q_ref, joints.tau_cmd, joints.torque, joints.current, joints.voltage):
         row[start : start + n] = signal
         start += n
+    foot_pos, force, normal = state.foot_pos_w, feet.force_w, feet.normal_w
     for leg in range(foot_pos.shape[0]):
-        row[start : start + 3], row[start + 3 : start + 6] = foot_pos[leg], foot_force[leg]
-        row[start + 6] = foot_force[leg, 0] * normal[leg, 0] + foot_force[leg, 1] * normal[leg, 1] + foot_force[leg, 2] * normal[leg, 2]
-        row[start + 7], row[start + 8] = mode[leg], stance[leg]
+        row[start : start + 3], row[start + 3 : start + 6] = foot_pos[leg], force[leg]
+        row[start + 6] = force[leg, 0] * normal[leg, 0] + force[leg, 1] * normal[leg, 1] + force[leg, 2] * normal[leg, 2]
+        row[start + 7], row[start + 8] = feet.mode[leg], feet.stance[leg]
         start += 9
 
 

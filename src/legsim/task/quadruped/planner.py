@@ -20,7 +20,7 @@ can interpolate between planner ticks (q_ref(t) = q_ref + qd_ref·(t - t_plan)).
 """
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -107,14 +107,14 @@ class TrotPlanner:
             travel_h = np.outer(self._time_to_touchdown(phase), [command[0], command[1]])
             self._perceive(np.asarray(base_pos_w, dtype=float), float(yaw), travel_h)
         feet, stance = np.empty((8, 3)), np.empty(4, dtype=np.bool_)
-        _plan_tick(
-            phase, gait.phase_offset, gait.step_frequency_hz, gait.duty_factor, gait.stance_duration_s,
-            gait.swing_duration_s, self.dt,
-            np.array([command[0], command[1], 0.0]), float(command[2]), np.asarray(v_heading, dtype=float),
-            float(yaw_rate),
-            self.nominal_h, p.raibert_gain, p.max_step_length, p.step_height, self.touchdown_dz, self.touchdown_shift,
-            self.stance, self.stance_pos_h, self.liftoff_h, self.touchdown_h, feet, stance,
-        )
+        clock = GaitClock(phase, gait.phase_offset, gait.step_frequency_hz, gait.duty_factor, gait.stance_duration_s,
+                          gait.swing_duration_s, self.dt)
+        motion = Motion(np.array([command[0], command[1], 0.0]), float(command[2]), np.asarray(v_heading, dtype=float),
+                        float(yaw_rate))
+        placement = Placement(self.nominal_h, p.raibert_gain, p.max_step_length, p.step_height, self.touchdown_dz,
+                              self.touchdown_shift)
+        anchors = LegAnchors(self.stance, self.stance_pos_h, self.liftoff_h, self.touchdown_h)
+        _plan_tick(clock, motion, placement, anchors, feet, stance)
         self.stance, self.tick = stance, self.tick + 1
         q = self.joint_targets(feet)
         if _roll_compensation(feet, q, stance, self.geo.foot_radius):  # the stance feet roll
@@ -163,16 +163,59 @@ class TrotPlanner:
         return np.minimum(np.maximum(q, self._q_lower8), self._q_upper8)
 
 
+class GaitClock(NamedTuple):
+    """The gait at this tick: phase [cycles], phase_offset (4,) per leg [cycles], frequency [Hz],
+    duty (stance fraction) [-], stance_s and swing_s durations [s], dt the planner tick [s]."""
+
+    phase: float
+    phase_offset: np.ndarray
+    frequency: float
+    duty: float
+    stance_s: float
+    swing_s: float
+    dt: float
+
+
+class Motion(NamedTuple):
+    """Commanded and measured trunk motion in the heading frame: v_cmd (3,) [m/s], yaw_rate
+    [rad/s]; v_measured (3,) [m/s], yaw_measured [rad/s]."""
+
+    v_cmd: np.ndarray
+    yaw_rate: float
+    v_measured: np.ndarray
+    yaw_measured: float
+
+
+class Placement(NamedTuple):
+    """Where feet land: nominal (4, 3) footholds [m], raibert_gain [s], max_step [m], step_height
+    [m] (swing apex), touchdown_dz (4,) ground height at each touch-down point relative to the
+    planning plane [m], touchdown_shift (4,) foothold shift along the heading frame's x [m]."""
+
+    nominal: np.ndarray
+    raibert_gain: float
+    max_step: float
+    step_height: float
+    touchdown_dz: np.ndarray
+    touchdown_shift: np.ndarray
+
+
+class LegAnchors(NamedTuple):
+    """The per-leg state, heading frame: stance_prev (4,) bool last tick's support legs;
+    stance_pos, liftoff, touchdown (4, 3) [m] (updated in place)."""
+
+    stance_prev: np.ndarray
+    stance_pos: np.ndarray
+    liftoff: np.ndarray
+    touchdown: np.ndarray
+
+
 @njit(cache=True)
-def _plan_tick(
-    phase, phase_offset, frequency, duty, stance_s, swing_s, dt, v_cmd, yaw_rate, v_measured, yaw_measured,
-    nominal, raibert_gain, max_step, step_height, touchdown_dz, touchdown_shift, stance_prev, stance_pos, liftoff,
-    touchdown, feet, stance,
-):
-    """One planner tick on the per-leg state (stance_pos, liftoff, touchdown (4, 3), updated in
-    place): writes stance (4,) and feet (8, 3), the targets now (rows 0-3) and one tick later.
-    touchdown_dz (4,): ground height at each touch-down point relative to the planning plane [m];
-    touchdown_shift (4,): foothold shift along the heading frame's x [m]."""
+def _plan_tick(clock, motion, placement, anchors, feet, stance):
+    """One planner tick (GaitClock, Motion, Placement) on the per-leg LegAnchors (updated in
+    place): writes stance (4,) and feet (8, 3), the targets now (rows 0-3) and one tick later."""
+    phase, phase_offset, duty, dt = clock.phase, clock.phase_offset, clock.duty, clock.dt
+    v_cmd, yaw_rate = motion.v_cmd, motion.yaw_rate
+    stance_prev, stance_pos, liftoff, touchdown = anchors
     for i in range(4):
         stance[i] = is_stance(leg_phase(phase, phase_offset[i]), duty)
         if stance_prev[i] and not stance[i]:
@@ -180,10 +223,11 @@ def _plan_tick(
         elif stance[i] and not stance_prev[i]:
             stance_pos[i] = touchdown[i]
     touchdown[:] = raibert_touchdown(
-        nominal, v_cmd, yaw_rate, v_measured, yaw_measured, stance_s, raibert_gain, max_step
+        placement.nominal, v_cmd, yaw_rate, motion.v_measured, motion.yaw_measured, clock.stance_s,
+        placement.raibert_gain, placement.max_step,
     )
-    touchdown[:, 0] += touchdown_shift
-    touchdown[:, 2] += touchdown_dz
+    touchdown[:, 0] += placement.touchdown_shift
+    touchdown[:, 2] += placement.touchdown_dz
     for i in range(4):
         if stance[i]:  # moving back under the trunk at the commanded velocity
             feet[i] = stance_pos[i]
@@ -191,9 +235,9 @@ def _plan_tick(
             stance_pos[i] = feet[i + 4]
             continue
         land_vel = -(v_cmd + yaw_velocity(touchdown[i], yaw_rate))  # at rest on the ground on landing
-        for row, ahead in ((i, 0.0), (i + 4, frequency * dt)):
+        for row, ahead in ((i, 0.0), (i + 4, clock.frequency * dt)):
             progress = swing_progress_of(leg_phase(phase, phase_offset[i]) + ahead, duty)
-            feet[row] = swing_point(liftoff[i], touchdown[i], progress, step_height, land_vel, swing_s)
+            feet[row] = swing_point(liftoff[i], touchdown[i], progress, placement.step_height, land_vel, clock.swing_s)
 
 
 @njit(cache=True)
