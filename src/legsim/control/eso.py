@@ -63,6 +63,8 @@ slightly worse (roll 2.5°), so it is not done. A D larger than the true delay c
 mismatch back (D = 2 with the 3-step buses: margins 5.7 dB/40°, but the trot rolls 8.7°).
 """
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 from scipy.linalg import expm
@@ -119,6 +121,17 @@ def _correction_gain(omega0: float, phi: np.ndarray, dt: float) -> np.ndarray:
     return alpha_phi @ np.linalg.solve(observability, np.array([0.0, 0.0, 1.0]))
 
 
+class EsoArrays(NamedTuple):
+    """A LinearEso as its kernels take it: b0 (n,) [1/(kg·m²)], phi (3, 3) Φ, input_gain (3,) Γ,
+    correction_gain (3, n) L_d per channel, z (3, n) the state (updated in place)."""
+
+    b0: np.ndarray
+    phi: np.ndarray
+    input_gain: np.ndarray
+    correction_gain: np.ndarray
+    z: np.ndarray
+
+
 class LinearEso:
     """Third-order LESO per channel (module docstring), standalone: the loop may run one to
     estimate joint velocities for any controller.
@@ -134,6 +147,7 @@ class LinearEso:
         self.phi, self.input_gain = _plant_discretisation(self.dt)
         self.correction_gain = np.stack([_correction_gain(w, self.phi, self.dt) for w in self.omega0], axis=1)
         self.z = np.zeros((3, n))
+        self.arrays = EsoArrays(self.b0, self.phi, self.input_gain, self.correction_gain, self.z)
 
     def reset(self, y0: np.ndarray) -> None:
         """Start at rest at the measured positions y0 (n,) [rad], no disturbance."""
@@ -143,7 +157,7 @@ class LinearEso:
     def update(self, y: np.ndarray, u: np.ndarray) -> None:
         """One sample: y (n,) the position measured now [rad]; u (n,) the input [N·m] that was
         held since the previous update (ZOH)."""
-        _eso_update(y, u, self.b0, self.phi, self.input_gain, self.correction_gain, self.z)
+        _eso_update(y, u, self.arrays)
 
     @property
     def position(self) -> np.ndarray:
@@ -188,6 +202,7 @@ class Ladrc(JointController):
         self.input_delay_steps = int(input_delay_steps)
         self.observer = LinearEso(observer_bandwidth_rad_s, b0, dt, self.n)
         self._gains = np.stack([self.bandwidth_rad_s**2, 2.0 * self.bandwidth_rad_s])  # kp [1/s²], kd [1/s]
+        self._law = LadrcLaw(self._gains[0], self._gains[1], self.torque_limit)
         self._eso_input = np.zeros((self.input_delay_steps + 1, self.n))  # u_(k−1) … u_(k−1−D) [N·m]
         self._started = False
 
@@ -202,8 +217,7 @@ class Ladrc(JointController):
             eso.reset(fb.q)
             self._started = True
         self.error_sq = _ladrc_step(
-            ref.q, ref.qd, ref.qdd, fb.q, tau_ff, self._gains, eso.b0, eso.phi, eso.input_gain,
-            eso.correction_gain, eso.z, self.torque_limit, self._eso_input, self.torque,
+            ref.q, ref.qd, ref.qdd, fb.q, tau_ff, self._law, eso.arrays, self._eso_input, self.torque,
         )
         return self.torque
 
@@ -260,8 +274,18 @@ class Ladrc(JointController):
         }
 
 
+class LadrcLaw(NamedTuple):
+    """The LADRC kernel's gains, (n,) each: kp = ωc² [1/s²], kd = 2ωc [1/s], torque_limit [N·m]."""
+
+    kp: np.ndarray
+    kd: np.ndarray
+    torque_limit: np.ndarray
+
+
 @njit(cache=True)
-def _eso_update(y, u, b0, phi, input_gain, gain, z):
+def _eso_update(y, u, eso):
+    """One ESO sample (EsoArrays eso) on y (n,) [rad] with the held input u (n,) [N·m]."""
+    b0, phi, input_gain, gain, z = eso
     for j in range(z.shape[1]):
         accel = b0[j] * u[j]
         p0 = phi[0, 0] * z[0, j] + phi[0, 1] * z[1, j] + phi[0, 2] * z[2, j] + input_gain[0] * accel
@@ -274,16 +298,18 @@ def _eso_update(y, u, b0, phi, input_gain, gain, z):
 
 
 @njit(cache=True)
-def _ladrc_step(q_ref, qd_ref, qdd_ref, q, tau_ff, gains, b0, phi, input_gain, correction_gain, z,
-                torque_limit, eso_input, torque):
-    """eso_input (D + 1, n): u_(k−1) … u_(k−1−D); the ESO is told the oldest, u_(k−1−D)."""
+def _ladrc_step(q_ref, qd_ref, qdd_ref, q, tau_ff, law, eso, eso_input, torque):
+    """One step on (n,) q_ref, qd_ref, qdd_ref, q, tau_ff with LadrcLaw law and the EsoArrays
+    eso; writes torque (n,). eso_input (D + 1, n): u_(k−1) … u_(k−1−D); the ESO is told the
+    oldest, u_(k−1−D)."""
     delay = eso_input.shape[0] - 1
-    _eso_update(q, eso_input[delay], b0, phi, input_gain, correction_gain, z)
+    _eso_update(q, eso_input[delay], eso)
+    z, b0, torque_limit = eso.z, eso.b0, law.torque_limit
     error_sq = 0.0
     for j in range(q.shape[0]):
         error = q_ref[j] - q[j]
         error_sq += error * error
-        u0 = gains[0, j] * (q_ref[j] - z[0, j]) + gains[1, j] * (qd_ref[j] - z[1, j]) + qdd_ref[j]
+        u0 = law.kp[j] * (q_ref[j] - z[0, j]) + law.kd[j] * (qd_ref[j] - z[1, j]) + qdd_ref[j]
         unsat = (u0 - z[2, j]) / b0[j] + tau_ff[j]
         torque[j] = min(max(unsat, -torque_limit[j]), torque_limit[j])
         for i in range(delay, 0, -1):

@@ -24,11 +24,18 @@ step decays as t^(−μ)); use derivative_on = "measurement" or derivative_filte
 
 import math
 from dataclasses import asdict, dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from legsim.control.base import JointController, JointFeedback, JointReference
+from legsim.control.pid import (
+    ANTI_WINDUP as PID_ANTI_WINDUP,
+    ANTI_WINDUP_BACK_CALCULATION,
+    DERIVATIVE_ON,
+    DERIVATIVE_ON_ERROR,
+)
 from legsim.control.filters import sos_channel_free_response, sos_channel_push
 from legsim.control.fractional import (
     GrunwaldLetnikov,
@@ -38,8 +45,48 @@ from legsim.control.fractional import (
 )
 
 METHODS = ("grunwald_letnikov", "oustaloup")
-ANTI_WINDUP = ("clamping", "back_calculation")
-DERIVATIVE_ON = {"error": 1.0, "measurement": 0.0}  # weight of q_ref in the D operator's input
+ANTI_WINDUP = {name: PID_ANTI_WINDUP[name] for name in ("clamping", "back_calculation")}  # the PID's codes
+# rows of FractionalPid's state (5, n)
+D_FILTERED, WINDUP, INTEGRAL_TERM, D_OPERATOR, I_FREE = range(5)
+
+
+class FopidLaw(NamedTuple):
+    """The FOPID kernels' parameters: kp, ki, kd, torque_limit [N·m] (n,) each; filter_pole a of
+    the D low-pass (0: off); integral_limit [N·m]; anti_windup and derivative_on (control.pid's
+    codes); back_calculation_gain k_b [1/s^λ]."""
+
+    kp: np.ndarray
+    ki: np.ndarray
+    kd: np.ndarray
+    torque_limit: np.ndarray
+    filter_pole: float
+    integral_limit: float
+    anti_windup: int
+    back_calculation_gain: float
+    derivative_on: int
+
+
+class GlOperators(NamedTuple):
+    """The Grünwald-Letnikov D^μ and I^λ as the kernel runs them: coeffs (N,), history (N, n) and
+    head (1,) of each (control.fractional.GrunwaldLetnikov)."""
+
+    d_coeffs: np.ndarray
+    d_history: np.ndarray
+    d_head: np.ndarray
+    i_coeffs: np.ndarray
+    i_history: np.ndarray
+    i_head: np.ndarray
+
+
+class OustaloupOperators(NamedTuple):
+    """The Oustaloup D^μ and I^λ as the kernel runs them: second-order sections and their states,
+    and I^λ's feedthrough (control.fractional.OustaloupOperator)."""
+
+    d_sos: np.ndarray
+    d_state: np.ndarray
+    i_sos: np.ndarray
+    i_state: np.ndarray
+    i_feedthrough: float
 
 
 @dataclass(frozen=True)
@@ -72,7 +119,8 @@ class FopidGains:
         if not 0.0 < self.lam <= 1.5 or not 0.0 < self.mu < 1.5:
             raise ValueError(f"need 0 < lam <= 1.5 and 0 < mu < 1.5, got {self.lam}, {self.mu}")
         if self.method not in METHODS or self.anti_windup not in ANTI_WINDUP or self.derivative_on not in DERIVATIVE_ON:
-            raise ValueError(f"method in {METHODS}, anti_windup in {ANTI_WINDUP}, derivative_on in {tuple(DERIVATIVE_ON)}")
+            raise ValueError(f"method in {METHODS}, anti_windup in {tuple(ANTI_WINDUP)}, derivative_on in "
+                             f"{tuple(DERIVATIVE_ON)}")
 
 
 class FractionalPid(JointController):
@@ -84,15 +132,16 @@ class FractionalPid(JointController):
         self.gains = gains
         self._integral = _operator(gains, -gains.lam, self.dt, self.n)
         self._derivative = _operator(gains, gains.mu, self.dt, self.n)
-        self._kernel, self._operator_args = _fused_kernel(gains.method, self._derivative, self._integral)
-        self._law = np.column_stack(np.broadcast_arrays(
-            gains.kp, gains.ki, gains.kd, self.torque_limit, self._filter_pole(), gains.integral_limit,
-            float(gains.anti_windup == "back_calculation"), gains.back_calculation_gain,
-            DERIVATIVE_ON[gains.derivative_on],
-        )).astype(float)  # (n, 9) per-joint constants of _control_law and the kernels
-        # filtered D term, previous τ − u, integral term; scratch: D^μ e and I^λ's zero-input part
+        self._kernel, self._operators = _fused_kernel(gains.method, self._derivative, self._integral)
+        kp, ki, kd = (np.broadcast_to(np.asarray(k, dtype=float), (self.n,)).copy() for k in (gains.kp, gains.ki, gains.kd))
+        self._law = FopidLaw(
+            kp, ki, kd, self.torque_limit, self._filter_pole(), float(gains.integral_limit),
+            ANTI_WINDUP[gains.anti_windup], float(gains.back_calculation_gain), DERIVATIVE_ON[gains.derivative_on],
+        )
+        # rows D_FILTERED .. I_FREE: filtered D term, previous τ − u, integral term; scratch: D^μ e
+        # and I^λ's zero-input part
         self._state = np.zeros((5, self.n))
-        self.integral_term = self._state[2]
+        self.integral_term = self._state[INTEGRAL_TERM]
 
     def _filter_pole(self) -> float:
         cutoff_hz = self.gains.derivative_filter_hz
@@ -104,8 +153,7 @@ class FractionalPid(JointController):
         self._state[:] = 0.0
 
     def step(self, ref: JointReference, fb: JointFeedback, tau_ff: np.ndarray) -> np.ndarray:
-        self.error_sq = self._kernel(ref.q, fb.q, tau_ff, self._law, self._state, self.torque,
-                                     *self._operator_args)
+        self.error_sq = self._kernel(ref.q, fb.q, tau_ff, self._law, self._state, self.torque, self._operators)
         return self.torque
 
     def frequency_response(self, omega_rad_s: np.ndarray) -> np.ndarray:
@@ -114,7 +162,7 @@ class FractionalPid(JointController):
         omega = np.asarray(omega_rad_s, dtype=float)
         a = self._filter_pole()
         low_pass = (1.0 - a) / (1.0 - a * np.exp(-1j * omega * self.dt))
-        kp, ki, kd = (column[:, None] for column in self._law[:, :3].T)
+        kp, ki, kd = (k[:, None] for k in (self._law.kp, self._law.ki, self._law.kd))
         integral = self._integral.frequency_response(omega)
         return kp + ki * integral + kd * low_pass * self._derivative.frequency_response(omega)
 
@@ -131,42 +179,46 @@ def _operator(gains: FopidGains, alpha: float, dt: float, n: int):
 
 
 def _fused_kernel(method: str, derivative, integral):
-    """The step kernel of the method and the operator arrays it runs on."""
+    """The step kernel of the method and the operators it runs on."""
     if method == "oustaloup":
-        return _step_oustaloup, (derivative.sos, derivative.state, integral.sos, integral.state,
-                                 integral.feedthrough)
-    return _step_grunwald_letnikov, (derivative.coeffs, derivative.history, derivative.head,
-                                     integral.coeffs, integral.history, integral.head)
+        return _step_oustaloup, OustaloupOperators(derivative.sos, derivative.state, integral.sos, integral.state,
+                                                   float(integral.feedthrough))
+    return _step_grunwald_letnikov, GlOperators(derivative.coeffs, derivative.history, derivative.head,
+                                                integral.coeffs, integral.history, integral.head)
 
 
 @njit(cache=True)
-def _step_grunwald_letnikov(q_ref, q, tau_ff, law, state, torque,
-                            d_coeffs, d_history, d_head, i_coeffs, i_history, i_head):
-    newest = gl_advance(d_history, d_head)
-    upcoming = gl_advance(i_history, i_head)  # the oldest row, overwritten by v below
+def _step_grunwald_letnikov(q_ref, q, tau_ff, law, state, torque, ops):
+    """One step on (n,) q_ref, q [rad] and tau_ff [N·m] with FopidLaw law, the state (5, n) and
+    GlOperators ops; writes torque (n,), returns Σ e² [rad²]."""
+    weight = 1.0 if law.derivative_on == DERIVATIVE_ON_ERROR else 0.0  # of q_ref in the D operator's input
+    d_history, i_history = ops.d_history, ops.i_history
+    newest = gl_advance(d_history, ops.d_head)
+    upcoming = gl_advance(i_history, ops.i_head)  # the oldest row, overwritten by v below
     error_sq = 0.0
     for j in range(q.shape[0]):
-        d_history[newest, j] = law[j, 8] * q_ref[j] - q[j]
+        d_history[newest, j] = weight * q_ref[j] - q[j]
         error_sq += (q_ref[j] - q[j]) ** 2
-    gl_sum(d_coeffs, d_history, newest, 0, state[3])
-    gl_sum(i_coeffs, i_history, upcoming, 1, state[4])
+    gl_sum(ops.d_coeffs, d_history, newest, 0, state[D_OPERATOR])
+    gl_sum(ops.i_coeffs, i_history, upcoming, 1, state[I_FREE])
     for j in range(q.shape[0]):
-        i_history[upcoming, j] = _control_law(j, q_ref[j] - q[j], state[3, j], state[4, j],
-                                              i_coeffs[0], tau_ff[j], law, state, torque)
+        i_history[upcoming, j] = _control_law(j, q_ref[j] - q[j], state[D_OPERATOR, j], state[I_FREE, j],
+                                              ops.i_coeffs[0], tau_ff[j], law, state, torque)
     return error_sq
 
 
 @njit(cache=True)
-def _step_oustaloup(q_ref, q, tau_ff, law, state, torque, d_sos, d_state, i_sos, i_state,
-                    i_feedthrough):
+def _step_oustaloup(q_ref, q, tau_ff, law, state, torque, ops):
+    """As _step_grunwald_letnikov with OustaloupOperators ops."""
+    weight = 1.0 if law.derivative_on == DERIVATIVE_ON_ERROR else 0.0
     error_sq = 0.0
     for j in range(q.shape[0]):
         e = q_ref[j] - q[j]
         error_sq += e * e
-        derivative = sos_channel_push(d_sos, d_state, j, law[j, 8] * q_ref[j] - q[j])
-        integral_free = sos_channel_free_response(i_sos, i_state, j)
-        v = _control_law(j, e, derivative, integral_free, i_feedthrough, tau_ff[j], law, state, torque)
-        sos_channel_push(i_sos, i_state, j, v)
+        derivative = sos_channel_push(ops.d_sos, ops.d_state, j, weight * q_ref[j] - q[j])
+        integral_free = sos_channel_free_response(ops.i_sos, ops.i_state, j)
+        v = _control_law(j, e, derivative, integral_free, ops.i_feedthrough, tau_ff[j], law, state, torque)
+        sos_channel_push(ops.i_sos, ops.i_state, j, v)
     return error_sq
 
 
@@ -185,10 +237,12 @@ def _pushes_out(value, push, limit):
 def _control_law(j, e, derivative, integral_free, integral_gain, tau_ff, law, state, torque):
     """Joint j's law, with I^λ v = integral_free + integral_gain·v: updates state[:, j] (filtered D
     term, τ − u, clipped integral term), writes torque[j], returns the integral operator's input v."""
-    kp, ki, kd, torque_limit, a, integral_limit, back_calc, k_b = law[j, :8]
-    state[0, j] = a * state[0, j] + (1.0 - a) * derivative
-    rest = kp * e + kd * state[0, j] + tau_ff
-    v = e + k_b / ki * state[1, j] if back_calc and ki != 0.0 else e
+    kp, ki, kd, torque_limit = law.kp[j], law.ki[j], law.kd[j], law.torque_limit[j]
+    a, integral_limit, k_b = law.filter_pole, law.integral_limit, law.back_calculation_gain
+    back_calc = law.anti_windup == ANTI_WINDUP_BACK_CALCULATION
+    state[D_FILTERED, j] = a * state[D_FILTERED, j] + (1.0 - a) * derivative
+    rest = kp * e + kd * state[D_FILTERED, j] + tau_ff
+    v = e + k_b / ki * state[WINDUP, j] if back_calc and ki != 0.0 else e
     if _pushes_out(ki * integral_free, ki * v, integral_limit):
         v = 0.0
     term = _clip(ki * (integral_free + integral_gain * v), integral_limit)
@@ -196,6 +250,6 @@ def _control_law(j, e, derivative, integral_free, integral_gain, tau_ff, law, st
         v = 0.0
         term = _clip(ki * integral_free, integral_limit)
     torque[j] = _clip(rest + term, torque_limit)
-    state[1, j] = torque[j] - (rest + term)
-    state[2, j] = term
+    state[WINDUP, j] = torque[j] - (rest + term)
+    state[INTEGRAL_TERM, j] = term
     return v

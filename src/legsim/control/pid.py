@@ -21,6 +21,7 @@ of kp, ki, kd, bilinear interpolation).
 """
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -29,8 +30,36 @@ from legsim.control.base import JointController, JointFeedback, JointReference
 from legsim.control.filters import SosFilter, butterworth_lowpass
 from legsim.control.schedule import GainSchedule
 
-ANTI_WINDUP = {"none": 0.0, "clamping": 1.0, "back_calculation": 2.0}
-DERIVATIVE_ON = {"error": 1.0, "measurement": 0.0}
+ANTI_WINDUP_NONE, ANTI_WINDUP_CLAMPING, ANTI_WINDUP_BACK_CALCULATION = range(3)  # PidLaw.anti_windup
+DERIVATIVE_ON_ERROR, DERIVATIVE_ON_MEASUREMENT = range(2)  # PidLaw.derivative_on
+ANTI_WINDUP = {"none": ANTI_WINDUP_NONE, "clamping": ANTI_WINDUP_CLAMPING,
+               "back_calculation": ANTI_WINDUP_BACK_CALCULATION}  # the config's names -> the kernel's codes
+DERIVATIVE_ON = {"error": DERIVATIVE_ON_ERROR, "measurement": DERIVATIVE_ON_MEASUREMENT}
+
+
+class PidLaw(NamedTuple):
+    """The PID kernel's parameters: gains (3, n) rows kp, ki, kd in use (scheduled in place);
+    torque_limit (n,) [N·m]; dt [s]; integral_limit [N·m]; anti_windup and derivative_on (the
+    module's codes); back_calculation_gain k_b [1/s]; separation_rad |e| above which the
+    integrator is off (inf: never)."""
+
+    gains: np.ndarray
+    torque_limit: np.ndarray
+    dt: float
+    integral_limit: float
+    anti_windup: int
+    back_calculation_gain: float
+    separation_rad: float
+    derivative_on: int
+
+
+class PidMemory(NamedTuple):
+    """The PID kernel's state, (n,) each: integral [N·m], integrating (bool), torque [N·m] the
+    last output."""
+
+    integral: np.ndarray
+    integrating: np.ndarray
+    torque: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -64,21 +93,17 @@ class JointPid(JointController):
         self._base_gains = np.stack([gains.kp, gains.ki, gains.kd]).astype(float)
         self._gain_rows = self._base_gains.copy()
         separation = gains.integral_separation_rad
-        self._constants = np.array(
-            [
-                dt,
-                gains.integral_limit,
-                ANTI_WINDUP[gains.anti_windup],
-                gains.back_calculation_gain,
-                np.inf if separation is None else separation,
-                DERIVATIVE_ON[gains.derivative_on],
-            ]
+        self._law = PidLaw(
+            self._gain_rows, self.torque_limit, float(dt), float(gains.integral_limit), ANTI_WINDUP[gains.anti_windup],
+            float(gains.back_calculation_gain), np.inf if separation is None else float(separation),
+            DERIVATIVE_ON[gains.derivative_on],
         )
         self.rate_filter: SosFilter | None = None
         if gains.derivative_filter_hz is not None:
             self.rate_filter = butterworth_lowpass(gains.derivative_filter_hz, dt, self.n, gains.derivative_filter_order)
         self.integral = np.zeros(self.n)
         self.integrating = np.ones(self.n, dtype=np.bool_)
+        self._memory = PidMemory(self.integral, self.integrating, self.torque)
         self.step_frequency_hz = 0.0  # second schedule coordinate, set by the loop [Hz]
 
     def reset(self) -> None:
@@ -92,10 +117,7 @@ class JointPid(JointController):
         if self.schedule is not None:
             self.schedule.scale_gains(abs(fb.pitch_rad), self.step_frequency_hz, self._base_gains, self._gain_rows)
         rate = fb.qd if self.rate_filter is None else self.rate_filter.step(fb.qd)
-        self.error_sq = _pid_step(
-            ref.q, ref.qd, fb.q, rate, tau_ff, self._gain_rows, self._constants, self.torque_limit,
-            self.integral, self.integrating, self.torque,
-        )
+        self.error_sq = _pid_step(ref.q, ref.qd, fb.q, rate, tau_ff, self._law, self._memory)
         return self.torque
 
     def set_gains(self, joints: np.ndarray, kp: float | None = None, kd: float | None = None) -> None:
@@ -148,14 +170,19 @@ def _check_gains(gains: PidGains, n: int) -> None:
 
 
 @njit(cache=True)
-def _pid_step(q_ref, qd_ref, q, rate, tau_ff, gains, constants, torque_limit, integral, integrating, torque):
-    dt, integral_limit, anti_windup, k_b, separation, on_error = constants
+def _pid_step(q_ref, qd_ref, q, rate, tau_ff, law, memory):
+    """One step on (n,) q_ref [rad], qd_ref [rad/s], q [rad], rate (the filtered velocity
+    estimate) [rad/s], tau_ff [N·m] with PidLaw law; updates PidMemory memory (the output in
+    memory.torque). Returns Σ e² [rad²]."""
+    gains, torque_limit, dt, integral_limit = law.gains, law.torque_limit, law.dt, law.integral_limit
+    integral, integrating, torque = memory
+    reference_weight = 1.0 if law.derivative_on == DERIVATIVE_ON_ERROR else 0.0
     error_sq = 0.0
     for j in range(q.shape[0]):
         error = q_ref[j] - q[j]
         error_sq += error * error
-        derivative = gains[2, j] * (on_error * qd_ref[j] - rate[j])
-        inside = abs(error) <= separation
+        derivative = gains[2, j] * (reference_weight * qd_ref[j] - rate[j])
+        inside = abs(error) <= law.separation_rad
         if inside and not integrating[j] and gains[1, j] > 0.0:  # bumpless re-entry: continue from the last output
             integral[j] = torque[j] - (gains[0, j] * error + derivative + tau_ff[j])
             integral[j] = min(max(integral[j], -integral_limit), integral_limit)
@@ -165,9 +192,9 @@ def _pid_step(q_ref, qd_ref, q, rate, tau_ff, gains, constants, torque_limit, in
         torque[j] = min(max(unsat, -limit), limit)
         if not inside:
             continue
-        if anti_windup == 2.0:
-            integral[j] += (gains[1, j] * error + k_b * (torque[j] - unsat)) * dt
-        elif anti_windup == 0.0 or not (torque[j] != unsat and error * unsat > 0.0):
+        if law.anti_windup == ANTI_WINDUP_BACK_CALCULATION:
+            integral[j] += (gains[1, j] * error + law.back_calculation_gain * (torque[j] - unsat)) * dt
+        elif law.anti_windup == ANTI_WINDUP_NONE or not (torque[j] != unsat and error * unsat > 0.0):
             integral[j] += gains[1, j] * error * dt
         integral[j] = min(max(integral[j], -integral_limit), integral_limit)
     return error_sq

@@ -64,6 +64,7 @@ int16 count of 1e-4 rad is 0.1 rad/s) and, with the delay, sets the margin. Torq
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -118,12 +119,45 @@ def _initial_switching_gain(gains: SmcGains, shape: tuple) -> np.ndarray:
     return np.clip(k2, gains.k2_min, gains.k2_max) if gains.adaptive else k2
 
 
-def _switching_constants(gains: SmcGains, dt: float) -> np.ndarray:
-    """[φ, max switching step per tick, adaptive, γ·dt, k2_min, k2_max] for the kernels."""
-    return np.array([
-        gains.boundary_layer, gains.switching_rate_limit * dt, float(gains.adaptive),
-        gains.gamma * dt, gains.k2_min, gains.k2_max,
-    ])
+class SmcLaw(NamedTuple):
+    """The SMC kernels' parameters: lam Λ and k1 [1/s] ((n,) joint space, (L, 3) foot space);
+    torque_limit (n,) [N·m]; boundary_layer φ; max_step the switching term's bound per tick;
+    adaptive; gamma_dt γ·dt; k2_min, k2_max (units as in SmcGains / TaskSmcGains)."""
+
+    lam: np.ndarray
+    k1: np.ndarray
+    torque_limit: np.ndarray
+    boundary_layer: float
+    max_step: float
+    adaptive: bool
+    gamma_dt: float
+    k2_min: float
+    k2_max: float
+
+
+def _law(gains: SmcGains, lam: np.ndarray, k1: np.ndarray, torque_limit: np.ndarray, dt: float) -> SmcLaw:
+    return SmcLaw(lam, k1, torque_limit, float(gains.boundary_layer), float(gains.switching_rate_limit * dt),
+                  bool(gains.adaptive), float(gains.gamma * dt), float(gains.k2_min), float(gains.k2_max))
+
+
+class SmcMemory(NamedTuple):
+    """The SMC kernels' state: k2 the switching gain, surface s, switching the switching torque
+    (joint space) or force (foot space), shapes as SmcLaw.lam; torque (n,) the output [N·m]."""
+
+    k2: np.ndarray
+    surface: np.ndarray
+    switching: np.ndarray
+    torque: np.ndarray
+
+
+class FootSpace(NamedTuple):
+    """TaskSmc's foot-space inputs, (L, 3) and (L, 3, 3): pos_ref [m], vel_ref [m/s], pos [m] and
+    jac the feet's Jacobians (trunk frame)."""
+
+    pos_ref: np.ndarray
+    vel_ref: np.ndarray
+    pos: np.ndarray
+    jac: np.ndarray
 
 
 class JointSmc(JointController):
@@ -140,11 +174,12 @@ class JointSmc(JointController):
         self.gains = gains
         self.nominal_inertia = np.asarray(nominal_inertia, dtype=float)
         self._lam, self._k1 = _broadcast(gains.lam, (self.n,)), _broadcast(gains.k1, (self.n,))
-        self._constants = _switching_constants(gains, dt)
+        self._law = _law(gains, self._lam, self._k1, self.torque_limit, dt)
         self.surface = np.zeros(self.n)
         self.switching_torque = np.zeros(self.n)
         self.switching_gain = np.zeros(self.n)
         self._accel = np.zeros((2, self.n))  # equivalent and switching accelerations [rad/s²]
+        self._memory = SmcMemory(self.switching_gain, self.surface, self.switching_torque, self.torque)
         self.reset()
 
     def reset(self) -> None:
@@ -155,8 +190,7 @@ class JointSmc(JointController):
 
     def step(self, ref: JointReference, fb: JointFeedback, tau_ff: np.ndarray) -> np.ndarray:
         self.error_sq = _joint_smc_step(
-            ref.q, ref.qd, ref.qdd, fb.q, fb.qd, fb.mass_matrix, tau_ff, self._lam, self._k1, self._constants,
-            self.torque_limit, self.switching_gain, self.surface, self._accel, self.switching_torque, self.torque,
+            ref.q, ref.qd, ref.qdd, fb.q, fb.qd, fb.mass_matrix, tau_ff, self._law, self._memory, self._accel,
         )
         return self.torque
 
@@ -198,12 +232,13 @@ class TaskSmc(JointController):
         self.gains = gains
         legs = self.n // 3
         self._lam, self._k1 = _broadcast(gains.lam, (legs, 3)), _broadcast(gains.k1, (legs, 3))
-        self._constants = _switching_constants(gains, dt)
+        self._law = _law(gains, self._lam, self._k1, self.torque_limit, dt)
         self.surface = np.zeros((legs, 3))
         self.switching_force = np.zeros((legs, 3))
         self.switching_gain = np.zeros((legs, 3))
         self._vectors = np.zeros((4, 3))  # ė_x [m/s], equivalent and switching accel. [m/s²], F [N]
         self._matrices = np.zeros((3, 3, 3))  # M_leg⁻¹, J M_leg⁻¹ Jᵀ + μI, Λ_op
+        self._memory = SmcMemory(self.switching_gain, self.surface, self.switching_force, self.torque)
         self.reset()
 
     def reset(self) -> None:
@@ -213,10 +248,10 @@ class TaskSmc(JointController):
         self.torque[:] = 0.0
 
     def step(self, ref: JointReference, fb: JointFeedback, tau_ff: np.ndarray) -> np.ndarray:
+        feet = FootSpace(ref.foot_pos_b, ref.foot_vel_b, fb.foot_pos_b, fb.foot_jac_b)
         self.error_sq = _task_smc_step(
-            ref.q, ref.qdd, ref.foot_pos_b, ref.foot_vel_b, fb.q, fb.qd, fb.foot_pos_b, fb.foot_jac_b, fb.mass_matrix,
-            tau_ff, self._lam, self._k1, self._constants, self.torque_limit, self.switching_gain, self.surface,
-            self.switching_force, self._vectors, self._matrices, self.torque,
+            ref.q, ref.qdd, fb.q, fb.qd, fb.mass_matrix, tau_ff, feet, self._law, self._memory, self._vectors,
+            self._matrices,
         )
         return self.torque
 
@@ -251,18 +286,19 @@ def _rate_limited(previous, target, max_step):
 
 
 @njit(cache=True)
-def _adapted(k2, s, constants):
+def _adapted(k2, s, law):
     """k2 after one explicit Euler step of k̇2 = γ|s|, clamped; unchanged when not adaptive."""
-    _, _, adaptive, gamma_dt, k2_min, k2_max = constants
-    if not adaptive:
+    if not law.adaptive:
         return k2
-    return min(max(k2 + gamma_dt * abs(s), k2_min), k2_max)
+    return min(max(k2 + law.gamma_dt * abs(s), law.k2_min), law.k2_max)
 
 
 @njit(cache=True)
-def _joint_smc_step(q_ref, qd_ref, qdd_ref, q, qd, mass, tau_ff, lam, k1, constants, torque_limit,
-                    k2, surface, accel, switching_torque, torque):
-    boundary_layer, max_step = constants[0], constants[1]
+def _joint_smc_step(q_ref, qd_ref, qdd_ref, q, qd, mass, tau_ff, law, memory, accel):
+    """One step on (n,) q_ref, qd_ref, qdd_ref, q, qd, tau_ff and the (n, n) joint block of M with
+    SmcLaw law; updates SmcMemory memory (accel (2, n): scratch). Returns Σ e² [rad²]."""
+    lam, k1, torque_limit, boundary_layer, max_step = law.lam, law.k1, law.torque_limit, law.boundary_layer, law.max_step
+    k2, surface, switching_torque, torque = memory
     n = q.shape[0]
     error_sq = 0.0
     for j in range(n):
@@ -271,7 +307,7 @@ def _joint_smc_step(q_ref, qd_ref, qdd_ref, q, qd, mass, tau_ff, lam, k1, consta
         surface[j] = error_rate + lam[j] * error
         accel[0, j] = qdd_ref[j] + lam[j] * error_rate + k1[j] * surface[j]
         accel[1, j] = _switching_accel(surface[j], k2[j], boundary_layer)
-        k2[j] = _adapted(k2[j], surface[j], constants)
+        k2[j] = _adapted(k2[j], surface[j], law)
     for i in range(n):
         equivalent, switching = 0.0, 0.0
         for j in range(n):
@@ -284,9 +320,12 @@ def _joint_smc_step(q_ref, qd_ref, qdd_ref, q, qd, mass, tau_ff, lam, k1, consta
 
 
 @njit(cache=True)
-def _task_smc_step(q_ref, qdd_ref, pos_ref, vel_ref, q, qd, pos, jac, mass, tau_ff, lam, k1, constants, torque_limit,
-                   k2, surface, switching_force, vectors, matrices, torque):
-    boundary_layer, max_step = constants[0], constants[1]
+def _task_smc_step(q_ref, qdd_ref, q, qd, mass, tau_ff, feet, law, memory, vectors, matrices):
+    """One step on (n,) q_ref, qdd_ref, q, qd, tau_ff, the (n, n) joint block of M and FootSpace
+    feet with SmcLaw law; updates SmcMemory memory (vectors, matrices: scratch). Returns Σ e²."""
+    lam, k1, torque_limit, boundary_layer, max_step = law.lam, law.k1, law.torque_limit, law.boundary_layer, law.max_step
+    k2, surface, switching_force, torque = memory
+    pos_ref, vel_ref, pos, jac = feet
     error_rate, accel, accel_sw, force = vectors[0], vectors[1], vectors[2], vectors[3]
     for leg in range(pos.shape[0]):
         j0 = 3 * leg
@@ -299,7 +338,7 @@ def _task_smc_step(q_ref, qdd_ref, pos_ref, vel_ref, q, qd, pos, jac, mass, tau_
             surface[leg, a] = error_rate[a] + lam[leg, a] * error
             accel[a] = reference_accel + lam[leg, a] * error_rate[a] + k1[leg, a] * surface[leg, a]
             accel_sw[a] = _switching_accel(surface[leg, a], k2[leg, a], boundary_layer)
-            k2[leg, a] = _adapted(k2[leg, a], surface[leg, a], constants)
+            k2[leg, a] = _adapted(k2[leg, a], surface[leg, a], law)
         _operational_inertia(J, mass[j0:j0 + 3, j0:j0 + 3], matrices)
         lam_op = matrices[2]
         for a in range(3):
