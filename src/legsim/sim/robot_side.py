@@ -21,7 +21,8 @@ from legsim.core.state import RobotState
 from legsim.realism.buses.channel import BusChannel
 from legsim.realism.sensors.calibration import Calibration
 from legsim.realism.estimation.estimator import StateEstimator, estimate_from_truth
-from legsim.realism.buses.exchange import exchange, refresh_view
+from legsim.core.kernel_args import bind
+from legsim.realism.buses.exchange import Exchange, Readings, TrunkView, exchange, refresh_view
 from legsim.realism.sensors.imu import SensorSuite
 from legsim.task.quadruped.kinematics import leg_fk, leg_jacobian
 
@@ -65,31 +66,25 @@ class RobotSide:
         self.dropped = np.zeros(n, dtype=bool)  # encoders that stopped reporting (hold their last value)
         self._held_q = q0.copy()
         self.any_dropped = False
-        self._imu_args, self._joint_args = self.imu_bus.kernel_args(), self.joint_bus.kernel_args()
         s, b = cfg.sensors, cfg.buses
         sensing_faults = any(f.kind in SENSING_FAULTS for f in cfg.scheduled_faults())
         # everything ideal: the view is the truth itself, copied each step (no sampling or buses)
         self.transparent = (not (s.encoder.enabled or s.imu.enabled) and self.ground_truth and not sensing_faults
                             and not (b.enabled and (b.imu.enabled or b.joint_state.enabled)))
         self.ideal_command_bus = not (b.enabled and b.command.enabled) and not sensing_faults
-        self._truth_args = (truth.q, truth.base_quat, truth.base_rpy, truth.base_angvel_b, truth.base_linvel_w,
-                            truth.base_pos_w, self.view.q, self.view.base_quat, self.view.base_rpy,
-                            self.view.base_angvel_b, self.view.base_linvel_w, self.view.base_pos_w)
-        v, e = self.view, self.estimate
-        self._view_args = (self.delivered.q_rad, e.quat, e.rpy, e.angvel_b, e.linvel_w, e.pos_w,
-                           v.q, v.base_quat, v.base_rpy, v.base_angvel_b, v.base_linvel_w, v.base_pos_w)
+        self._bind_kernels(truth)
 
     def sense(self, k: int, truth: RobotState, stance: np.ndarray) -> RobotState:
         """Physics step k: sample, transmit, calibrate / estimate on their ticks; returns ``view``."""
         if self.transparent:
-            refresh_view(*self._truth_args)
+            self._refresh_from_truth()
             return self.view
         t = k * self.dt
-        readings = self.sensors.readings if self.frozen else self._sample(k, truth)
-        d = self.delivered
-        d.time_s = t
-        imu_left, joint_left = exchange(t, readings.gyro_b, readings.accel_b, readings.q_rad, self._imu_payload,
-                                        self._imu_args, self._joint_args, d.gyro_b, d.accel_b, d.q_rad)
+        if not self.frozen:
+            self._sample(k, truth)  # into sensors.readings, which the bound exchange sends
+        self.delivered.time_s = t
+        self._clock[0] = t
+        imu_left, joint_left = self._exchange()
         if imu_left == 0:
             self.imu_bus.refill()
         if joint_left == 0:
@@ -154,8 +149,20 @@ class RobotSide:
         q_legs = q_rad.reshape(-1, 3)
         return leg_fk(q_legs, self.geo) + self.geo.hip_pos_b, leg_jacobian(q_legs, self.geo)
 
-    def _refresh_view(self) -> None:
-        refresh_view(*self._view_args)
+    def _bind_kernels(self, truth: RobotState) -> None:
+        """exchange and the two refresh_view calls on their buffers, bound once (core.kernel_args)."""
+        v, e, d, sent = self.view, self.estimate, self.delivered, self.sensors.readings
+        self._clock = np.zeros(1)
+        self._exchange = bind(exchange, Exchange(
+            self._clock, Readings(sent.gyro_b, sent.accel_b, sent.q_rad), Readings(d.gyro_b, d.accel_b, d.q_rad),
+            self._imu_payload, self.imu_bus.kernel_args(), self.joint_bus.kernel_args(),
+        ))
+        view = TrunkView(v.q, v.base_quat, v.base_rpy, v.base_angvel_b, v.base_linvel_w, v.base_pos_w)
+        from_truth = TrunkView(truth.q, truth.base_quat, truth.base_rpy, truth.base_angvel_b, truth.base_linvel_w,
+                               truth.base_pos_w)
+        self._refresh_from_truth = bind(refresh_view, from_truth, view)
+        self._refresh_view = bind(refresh_view, TrunkView(d.q_rad, e.quat, e.rpy, e.angvel_b, e.linvel_w, e.pos_w),
+                                  view)
 
     def start_dropout(self, joints: np.ndarray) -> None:
         """Encoders at ``joints`` (bool (n,)) stop reporting: they hold their last reading."""

@@ -45,6 +45,8 @@ seed and the same sends and settings give the same deliveries, and a change of l
 probability leaves the jitter draws as they were.
 """
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
@@ -62,6 +64,20 @@ COUNTERS = {"sent": SENT, "lost": LOST, "rejected": REJECTED, "overflowed": OVER
 # coef (float64) layout: four probabilities, then the int16 scale (n,)
 P_GOOD, P_BAD, TO_BAD, TO_GOOD, SCALE = range(5)
 ZERO = 1  # POLICIES.index("zero")
+
+
+class BusArrays(NamedTuple):
+    """A channel as its kernels take it: ring (capacity, n) decoded payloads; meta (capacity, 2)
+    due time [ns] and lost flag; state (int64) the counters and settings (indices named above);
+    coef the loss chain's probabilities (P_GOOD .. TO_GOOD) then the int16 scale (n,); rand (3,
+    BLOCK) pre-drawn u_loss, u_chain, jitter unit; out (n,) what the receiver holds."""
+
+    ring: np.ndarray
+    meta: np.ndarray
+    state: np.ndarray
+    coef: np.ndarray
+    rand: np.ndarray
+    out: np.ndarray
 
 
 class BusChannel:
@@ -107,6 +123,7 @@ class BusChannel:
             raise ValueError(f"{name}: initial value must be finite, got {initial}")
         self._view = self._out.view()
         self._view.flags.writeable = False
+        self.arrays = BusArrays(self._ring, self._meta, self._state, self._coef, self._rand, self._out)
 
     @classmethod
     def from_config(cls, buses, channel: str, n: int, rng: np.random.Generator, initial=0.0) -> "BusChannel":
@@ -121,26 +138,26 @@ class BusChannel:
 
     def send(self, t_s: float, x: np.ndarray) -> None:
         """Put the payload x (n,) sent at t_s [s] on the bus (copied and encoded now)."""
-        if _send(t_s, x, self._ring, self._meta, self._state, self._coef, self._rand) == 0:
+        if _send(t_s, x, self.arrays) == 0:
             self._refill()
 
     def receive(self, t_s: float) -> np.ndarray:
         """(n,) read-only: the payload of the latest message due by t_s [s], as the policy leaves it."""
-        _receive(t_s, self._ring, self._meta, self._state, self._out)
+        _receive(t_s, self.arrays)
         return self._view
 
     def transfer(self, t_s: float, x: np.ndarray) -> np.ndarray:
         """send(t_s, x) then receive(t_s) in one compiled call, for a receiver polled where the
         sender sends (x (n,) in, the read-only (n,) output back)."""
-        if transfer_kernel(t_s, x, self._ring, self._meta, self._state, self._coef, self._rand, self._out) == 0:
+        if transfer_kernel(t_s, x, self.arrays) == 0:
             self._refill()
         return self._view
 
-    def kernel_args(self) -> tuple:
-        """(ring, meta, state, coef, rand, out): the arrays ``transfer_kernel`` works on, for a
-        caller that fuses several channels into one compiled call; after a call that returned
-        0 (its block of random numbers used up) call :meth:`refill`."""
-        return self._ring, self._meta, self._state, self._coef, self._rand, self._out
+    def kernel_args(self) -> "BusArrays":
+        """The arrays ``transfer_kernel`` works on, for a caller that fuses several channels into
+        one compiled call; after a call that returned 0 (its block of random numbers used up)
+        call :meth:`refill`."""
+        return self.arrays
 
     def refill(self) -> None:
         """A fresh block of random numbers (after a fused transfer returned 0)."""
@@ -243,9 +260,10 @@ def _ns(t_s: float) -> int:
 
 
 @njit(cache=True)
-def _send(t_s, x, ring, meta, state, coef, rand):
-    """Draw loss, chain step and jitter from column state[COLUMN] of rand (3, B), then queue x
-    encoded. Returns the columns left in the block (0: refill)."""
+def _send(t_s, x, bus):
+    """Draw loss, chain step and jitter from column state[COLUMN] of bus.rand (3, B), then queue
+    x encoded (BusArrays bus). Returns the columns left in the block (0: refill)."""
+    ring, meta, state, coef, rand = bus.ring, bus.meta, bus.state, bus.coef, bus.rand
     col = state[COLUMN]
     state[COLUMN] = col + 1
     state[SENT] += 1
@@ -273,17 +291,19 @@ def _send(t_s, x, ring, meta, state, coef, rand):
 
 
 @njit(cache=True)
-def transfer_kernel(t_s, x, ring, meta, state, coef, rand, out):
-    """send then receive (see BusChannel.transfer); returns the random columns left (0: refill)."""
-    columns_left = _send(t_s, x, ring, meta, state, coef, rand)
-    _receive(t_s, ring, meta, state, out)
+def transfer_kernel(t_s, x, bus):
+    """send then receive (see BusChannel.transfer) on BusArrays bus; returns the random columns
+    left (0: refill)."""
+    columns_left = _send(t_s, x, bus)
+    _receive(t_s, bus)
     return columns_left
 
 
 @njit(cache=True)
-def _receive(t_s, ring, meta, state, out):
+def _receive(t_s, bus):
     """Deliver the queued messages in order while the head one is due by t_s (a message due
-    earlier waits behind it), into out (n,) under the policy; then the watchdog."""
+    earlier waits behind it), into bus.out (n,) under the policy; then the watchdog."""
+    ring, meta, state, out = bus.ring, bus.meta, bus.state, bus.out
     t_ns = np.int64(np.rint(t_s * 1e9))
     zero_policy = state[POLICY] == ZERO
     while state[COUNT] > 0 and meta[state[HEAD], 0] <= t_ns:

@@ -23,6 +23,8 @@ views of it) and the parameters in ``params``, so that a compiled kernel takes f
 
 import math
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
@@ -30,9 +32,23 @@ from legsim.core.constants import GRAVITY
 from legsim.core.linalg3 import inverse3
 from legsim.core.rotations import quat_to_rpy
 
-COMPLEMENTARY, EKF = 0, 1  # attitude filter kinds
+COMPLEMENTARY, EKF = 0, 1  # AttitudeParams.kind (estimation.estimator "complementary" / "ekf")
 STATE_SIZE = 49  # quat 0:4, bias 4:7, angvel 7:10, rpy 10:13, cov (6, 6) 13:49 (EKF only)
-# params (5,): dt, then complementary: gain·dt, reject [m/s²]; EKF: σg² dt, σb² dt, σ0², k
+
+
+class AttitudeParams(NamedTuple):
+    """An attitude filter's constants: kind (COMPLEMENTARY or EKF), dt [s]; complementary: gain_dt
+    = dt/τ, reject_m_s2 [m/s²]; EKF: gyro_var_dt σg² dt, bias_var_dt σb² dt, base_var σ0²
+    [rad²], adaptive_gain k (the other kind's fields are 0)."""
+
+    kind: int
+    dt: float
+    gain_dt: float = 0.0
+    reject_m_s2: float = 0.0
+    gyro_var_dt: float = 0.0
+    bias_var_dt: float = 0.0
+    base_var: float = 0.0
+    adaptive_gain: float = 0.0
 
 
 @njit(cache=True)
@@ -88,30 +104,30 @@ def _gravity_direction(quat, accel_b, accel_w, up_est, up_meas):
 
 
 @njit(cache=True)
-def attitude_predict(kind, state, params, gyro_b):
-    """Integrate gyro_b (3,) [rad/s] over params[0] = dt: angvel = gyro − bias, quat ← quat ⊗
-    exp(angvel dt); for the EKF also cov ← F cov Fᵀ + Q (see _ekf_propagate)."""
+def attitude_predict(params, state, gyro_b):
+    """Integrate gyro_b (3,) [rad/s] over params.dt (AttitudeParams): angvel = gyro − bias,
+    quat ← quat ⊗ exp(angvel dt); for the EKF also cov ← F cov Fᵀ + Q (see _ekf_propagate)."""
     quat, bias, angvel, rpy, cov = state_views(state)
-    dt = params[0]
+    dt = params.dt
     for i in range(3):
         angvel[i] = gyro_b[i] - bias[i]
     _rotate_by(quat, angvel[0] * dt, angvel[1] * dt, angvel[2] * dt)
     rpy[:] = quat_to_rpy(quat)
-    if kind == EKF:
-        _ekf_propagate(cov, angvel, dt, params[1], params[2])
+    if params.kind == EKF:
+        _ekf_propagate(cov, angvel, dt, params.gyro_var_dt, params.bias_var_dt)
 
 
 @njit(cache=True)
-def attitude_correct(kind, state, params, accel_b, accel_w):
-    """Tilt correction from accel_b (3,) [m/s²] less accel_w (3,) world [m/s²]."""
+def attitude_correct(params, state, accel_b, accel_w):
+    """Tilt correction from accel_b (3,) [m/s²] less accel_w (3,) world [m/s²] (AttitudeParams)."""
     quat, bias, angvel, rpy, cov = state_views(state)
     up = np.empty(6)
     up_est, up_meas = up[0:3], up[3:6]
     deviation = _gravity_direction(quat, accel_b, accel_w, up_est, up_meas)
-    if kind == COMPLEMENTARY:
-        _complementary_step(quat, up_est, up_meas, deviation, params[1], params[2])
+    if params.kind == COMPLEMENTARY:
+        _complementary_step(quat, up_est, up_meas, deviation, params.gain_dt, params.reject_m_s2)
     else:
-        _ekf_update(quat, bias, cov, up_est, up_meas, deviation, params[3], params[4])
+        _ekf_update(quat, bias, cov, up_est, up_meas, deviation, params.base_var, params.adaptive_gain)
     rpy[:] = quat_to_rpy(quat)
 
 
@@ -195,12 +211,10 @@ def _ekf_update(quat, bias, cov, up_est, up_meas, deviation, base_var, adaptive_
 
 class _AttitudeFilter:
     """Shared state handling: state (49,) buffer and its views quat (4,), gyro_bias_b (3,)
-    [rad/s], angvel_b (3,) bias-corrected rate [rad/s], rpy (3,) [rad], cov (6, 6); params (5,);
-    kind (COMPLEMENTARY or EKF) set by the subclass."""
+    [rad/s], angvel_b (3,) bias-corrected rate [rad/s], rpy (3,) [rad], cov (6, 6); params
+    (AttitudeParams, its kind set by the subclass)."""
 
-    kind: int
-
-    def __init__(self, params: np.ndarray):
+    def __init__(self, params: AttitudeParams):
         self.params = params
         self.state = np.zeros(STATE_SIZE)
         self.quat, self.gyro_bias_b, self.angvel_b, self.rpy, self.cov = state_views(self.state)
@@ -215,12 +229,12 @@ class _AttitudeFilter:
 
     def predict(self, gyro_b: np.ndarray) -> None:
         """Integrate gyro_b (3,) [rad/s] over one period."""
-        attitude_predict(self.kind, self.state, self.params, gyro_b)
+        attitude_predict(self.params, self.state, gyro_b)
 
     def correct(self, accel_b: np.ndarray, accel_w: np.ndarray) -> None:
         """Tilt correction from accel_b (3,) specific force [m/s²] less the trunk acceleration
         accel_w (3,) world [m/s²]."""
-        attitude_correct(self.kind, self.state, self.params, accel_b, accel_w)
+        attitude_correct(self.params, self.state, accel_b, accel_w)
 
 
 class ComplementaryFilter(_AttitudeFilter):
@@ -237,11 +251,9 @@ class ComplementaryFilter(_AttitudeFilter):
     The gyro bias is the calibration's, held.
     """
 
-    kind = COMPLEMENTARY
-
     def __init__(self, time_constant_s: float, reject_m_s2: float | None, dt_s: float):
-        reject = np.inf if reject_m_s2 is None else reject_m_s2
-        super().__init__(np.array([dt_s, dt_s / time_constant_s, reject, 0.0, 0.0]))
+        reject = np.inf if reject_m_s2 is None else float(reject_m_s2)
+        super().__init__(AttitudeParams(COMPLEMENTARY, float(dt_s), float(dt_s / time_constant_s), reject))
 
 
 class AttitudeEKF(_AttitudeFilter):
@@ -256,13 +268,12 @@ class AttitudeEKF(_AttitudeFilter):
     The yaw variance starts at 0 (yaw is 0 by definition) and grows with σg.
     """
 
-    kind = EKF
-
     def __init__(self, gyro_noise_density, bias_random_walk, direction_std_rad, adaptive_gain,
                  initial_tilt_std_rad, initial_bias_std_rad_s, estimate_bias: bool, dt_s: float):
         bias_var_dt = bias_random_walk**2 * dt_s if estimate_bias else 0.0
-        super().__init__(np.array([dt_s, gyro_noise_density**2 * dt_s, bias_var_dt, direction_std_rad**2,
-                                   adaptive_gain]))
+        super().__init__(AttitudeParams(EKF, float(dt_s), gyro_var_dt=float(gyro_noise_density**2 * dt_s),
+                                        bias_var_dt=float(bias_var_dt), base_var=float(direction_std_rad**2),
+                                        adaptive_gain=float(adaptive_gain)))
         bias_var = initial_bias_std_rad_s**2 if estimate_bias else 0.0
         self.initial_var = np.array([initial_tilt_std_rad**2] * 2 + [0.0] + [bias_var] * 3)
 

@@ -34,7 +34,7 @@ from legsim.realism.estimation.attitude import (
     attitude_correct,
     attitude_predict,
 )
-from legsim.realism.estimation.velocity_kf import VelocityKF, kf_step
+from legsim.realism.estimation.velocity_kf import KfInputs, VelocityKF, kf_step
 
 
 class StateEstimator:
@@ -75,10 +75,10 @@ class StateEstimator:
         foot centres relative to the trunk centre and their rates, trunk frame [m], [m/s] (leg FK
         and Jacobian·q̇ of the encoder angles); stance (4,) bool planned support legs."""
         att, vel = self.attitude, self.velocity
-        attitude_predict(att.kind, att.state, att.params, readings.gyro_b)
-        kf_step(vel.state, vel.params, att.quat, att.angvel_b, readings.accel_b, foot_pos_b, foot_vel_b, stance,
-                readings.q_rad)
-        attitude_correct(att.kind, att.state, att.params, readings.accel_b, self._accel_w)
+        attitude_predict(att.params, att.state, readings.gyro_b)
+        kf_step(vel.state, vel.params,
+                KfInputs(att.quat, att.angvel_b, readings.accel_b, foot_pos_b, foot_vel_b, stance, readings.q_rad))
+        attitude_correct(att.params, att.state, readings.accel_b, self._accel_w)
 
 
 def make_attitude_filter(cfg: EstimationConfig) -> ComplementaryFilter | AttitudeEKF:

@@ -23,15 +23,47 @@ inversion); each H row has one or two non-zeros. One numba kernel per update, ~5
 """
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from legsim.core.constants import GRAVITY
 
-# params layout (float64 array): see VelocityKF.__init__
-(P_DT, P_VAR_P, P_VAR_V, P_VAR_FOOT_ST, P_VAR_FOOT_SW, P_VAR_POS, P_VAR_POS_SW, P_VAR_VEL, P_VAR_H,
- P_USE_HEIGHT, P_RADIUS, P_ROLLING) = range(12)
+
+class KfParams(NamedTuple):
+    """The filter's constants (VelocityKF.__init__): dt [s]; per-step process variances var_p
+    [m²] (trunk position), var_v [m²/s²] (velocity), var_foot_stance, var_foot_swing [m²];
+    measurement variances var_pos, var_pos_swing [m²] (foot position, stance and swing legs),
+    var_vel [m²/s²] (stance foot velocity), var_height [m²] (contact height, used when
+    use_height); radius [m] the foot radius; rolling: model the rolling foot."""
+
+    dt: float
+    var_p: float
+    var_v: float
+    var_foot_stance: float
+    var_foot_swing: float
+    var_pos: float
+    var_pos_swing: float
+    var_vel: float
+    var_height: float
+    use_height: bool
+    radius: float
+    rolling: bool
+
+
+class KfInputs(NamedTuple):
+    """One update's inputs (VelocityKF.update): quat (4,) attitude estimate, angvel_b (3,)
+    bias-corrected rate [rad/s], accel_b (3,) specific force [m/s²], foot_pos_b, foot_vel_b (4, 3)
+    [m], [m/s], stance (4,) bool, q_rad (12,) encoder angles [rad]."""
+
+    quat: np.ndarray
+    angvel_b: np.ndarray
+    accel_b: np.ndarray
+    foot_pos_b: np.ndarray
+    foot_vel_b: np.ndarray
+    stance: np.ndarray
+    q_rad: np.ndarray
 
 
 @njit(cache=True)
@@ -77,8 +109,8 @@ def _rolling_velocity(rot, angvel_b, q_rad, q_prev, dt, radius, vel_w):
 
 @njit(cache=True)
 def _predict(x, cov, rot, accel_b, stance, foot_vel_w, params):
-    """x ← A x + B u (u = R f + g; stance feet move at foot_vel_w), cov ← A cov Aᵀ + Q."""
-    dt = params[P_DT]
+    """x ← A x + B u (u = R f + g; stance feet move at foot_vel_w), cov ← A cov Aᵀ + Q (KfParams)."""
+    dt = params.dt
     for k in range(3):
         a = rot[k, 0] * accel_b[0] + rot[k, 1] * accel_b[1] + rot[k, 2] * accel_b[2] - (GRAVITY if k == 2 else 0.0)
         x[k] += x[3 + k] * dt + 0.5 * a * dt * dt
@@ -95,20 +127,22 @@ def _predict(x, cov, rot, accel_b, stance, foot_vel_w, params):
         for j in range(n):
             cov[j, k] += dt * cov[j, 3 + k]
     for k in range(3):
-        cov[k, k] += params[P_VAR_P]
-        cov[3 + k, 3 + k] += params[P_VAR_V]
+        cov[k, k] += params.var_p
+        cov[3 + k, 3 + k] += params.var_v
     for i in range(4):
-        var = params[P_VAR_FOOT_ST] if stance[i] else params[P_VAR_FOOT_SW]
+        var = params.var_foot_stance if stance[i] else params.var_foot_swing
         for k in range(3):
             cov[6 + 3 * i + k, 6 + 3 * i + k] += var
 
 
 @njit(cache=True)
-def _correct(x, cov, rot, angvel_b, foot_pos_b, foot_vel_b, stance, foot_vel_w, params, pht):
-    """The scalar measurements of each leg (module docstring), one after the other."""
+def _correct(x, cov, rot, inputs, foot_vel_w, params, pht):
+    """The scalar measurements of each leg (module docstring), one after the other (KfInputs,
+    KfParams)."""
+    angvel_b, foot_pos_b, foot_vel_b, stance = inputs.angvel_b, inputs.foot_pos_b, inputs.foot_vel_b, inputs.stance
     for i in range(4):
         r0, r1, r2 = foot_pos_b[i, 0], foot_pos_b[i, 1], foot_pos_b[i, 2]
-        var_pos = params[P_VAR_POS] if stance[i] else params[P_VAR_POS_SW]
+        var_pos = params.var_pos if stance[i] else params.var_pos_swing
         for k in range(3):
             y = rot[k, 0] * r0 + rot[k, 1] * r1 + rot[k, 2] * r2
             _scalar_update(x, cov, pht, 6 + 3 * i + k, k, y, var_pos)
@@ -120,9 +154,9 @@ def _correct(x, cov, rot, angvel_b, foot_pos_b, foot_vel_b, stance, foot_vel_w, 
         d2 = foot_vel_b[i, 2] + angvel_b[0] * r1 - angvel_b[1] * r0
         for k in range(3):
             y = foot_vel_w[i, k] - (rot[k, 0] * d0 + rot[k, 1] * d1 + rot[k, 2] * d2)
-            _scalar_update(x, cov, pht, 3 + k, -1, y, params[P_VAR_VEL])
-        if params[P_USE_HEIGHT] > 0:
-            _scalar_update(x, cov, pht, 6 + 3 * i + 2, -1, params[P_RADIUS], params[P_VAR_H])
+            _scalar_update(x, cov, pht, 3 + k, -1, y, params.var_vel)
+        if params.use_height:
+            _scalar_update(x, cov, pht, 6 + 3 * i + 2, -1, params.radius, params.var_height)
 
 
 # state buffer: x (18) | cov (18, 18) | accel_w (3) | vel_prev (3) | q_prev (12) | foot_vel_w (4, 3) |
@@ -139,17 +173,17 @@ def state_views(state):
 
 
 @njit(cache=True)
-def kf_step(state, params, quat, angvel_b, accel_b, foot_pos_b, foot_vel_b, stance, q_rad):
-    """One predict + correct (module docstring); accel_w ← (v⁺ − v⁺_previous)/dt, the trunk
-    acceleration estimate. Arguments as VelocityKF.update."""
+def kf_step(state, params, inputs):
+    """One predict + correct (module docstring) of the state buffer with KfParams params and
+    KfInputs inputs; accel_w ← (v⁺ − v⁺_previous)/dt, the trunk acceleration estimate."""
     x, cov, accel_w, vel_prev, q_prev, foot_vel_w, rot, pht = state_views(state)
-    dt = params[P_DT]
-    _rotation(quat, rot)
-    if params[P_ROLLING] > 0:
-        _rolling_velocity(rot, angvel_b, q_rad, q_prev, dt, params[P_RADIUS], foot_vel_w)
-    q_prev[:] = q_rad
-    _predict(x, cov, rot, accel_b, stance, foot_vel_w, params)
-    _correct(x, cov, rot, angvel_b, foot_pos_b, foot_vel_b, stance, foot_vel_w, params, pht)
+    dt = params.dt
+    _rotation(inputs.quat, rot)
+    if params.rolling:
+        _rolling_velocity(rot, inputs.angvel_b, inputs.q_rad, q_prev, dt, params.radius, foot_vel_w)
+    q_prev[:] = inputs.q_rad
+    _predict(x, cov, rot, inputs.accel_b, inputs.stance, foot_vel_w, params)
+    _correct(x, cov, rot, inputs, foot_vel_w, params, pht)
     n = x.size
     for i in range(n):  # keep cov symmetric against round-off of the sequential updates
         for j in range(i + 1, n):
@@ -177,14 +211,13 @@ class VelocityKF:
 
     def __init__(self, pos_density, accel_density, foot_stance_density, foot_swing_density, foot_pos_std,
                  swing_pos_factor, foot_vel_std, height_std, foot_radius, rolling: bool, initial_std, dt_s):
-        self.params = np.zeros(12)
-        p = self.params
-        p[P_DT], p[P_VAR_P], p[P_VAR_V] = dt_s, pos_density**2 * dt_s, accel_density**2 * dt_s
-        p[P_VAR_FOOT_ST], p[P_VAR_FOOT_SW] = foot_stance_density**2 * dt_s, foot_swing_density**2 * dt_s
-        p[P_VAR_POS], p[P_VAR_POS_SW] = foot_pos_std**2, (foot_pos_std * swing_pos_factor) ** 2
-        p[P_VAR_VEL] = foot_vel_std**2
-        p[P_USE_HEIGHT], p[P_VAR_H] = (0.0, 1.0) if height_std is None else (1.0, height_std**2)
-        p[P_RADIUS], p[P_ROLLING] = foot_radius, float(rolling and foot_radius > 0)
+        self.params = KfParams(
+            float(dt_s), float(pos_density**2 * dt_s), float(accel_density**2 * dt_s),
+            float(foot_stance_density**2 * dt_s), float(foot_swing_density**2 * dt_s), float(foot_pos_std**2),
+            float((foot_pos_std * swing_pos_factor) ** 2), float(foot_vel_std**2),
+            1.0 if height_std is None else float(height_std**2), height_std is not None, float(foot_radius),
+            bool(rolling and foot_radius > 0),
+        )
         self.initial_var = np.repeat(np.asarray(initial_std, dtype=float) ** 2, [3, 3, 12])
         self.state = np.zeros(STATE_SIZE)
         self.x, self.cov, self.accel_w, *_ = state_views(self.state)
@@ -196,7 +229,7 @@ class VelocityKF:
         x, cov, _, _, q_prev, _, rot, _ = state_views(self.state)
         _rotation(np.asarray(quat, dtype=float), rot)
         feet_rel_w = foot_pos_b @ rot.T
-        x[2] = self.params[P_RADIUS] - feet_rel_w[:, 2].mean()
+        x[2] = self.params.radius - feet_rel_w[:, 2].mean()
         x[6:] = (x[:3] + feet_rel_w).reshape(-1)
         cov[:, :] = np.diag(self.initial_var)
         q_prev[:] = q_rad
@@ -205,4 +238,4 @@ class VelocityKF:
         """quat (4,) attitude estimate; angvel_b (3,) bias-corrected rate [rad/s]; accel_b (3,)
         specific force [m/s²]; foot_pos_b, foot_vel_b (4, 3) [m], [m/s]; stance (4,) bool;
         q_rad (12,) encoder angles [rad]."""
-        kf_step(self.state, self.params, quat, angvel_b, accel_b, foot_pos_b, foot_vel_b, stance, q_rad)
+        kf_step(self.state, self.params, KfInputs(quat, angvel_b, accel_b, foot_pos_b, foot_vel_b, stance, q_rad))

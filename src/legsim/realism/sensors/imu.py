@@ -20,6 +20,8 @@ the errors (s = 1, b = σ = K = A = 0, no saturation) but keeps the mounting and
 
 import math
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
@@ -36,6 +38,27 @@ SIGMA = 6  # gyro σ_g [rad/s], accel σ_a [m/s²], bias random-walk step K·√
 LIMIT = 7  # gyro range [rad/s], accel range [m/s²], unused
 # rows of the (2, 3) state array
 BIAS, V_PREV = 0, 1  # gyro bias b_g [rad/s], truth velocity at the last sample v_w [m/s]
+
+
+class ImuArrays(NamedTuple):
+    """An Imu as its kernel takes it: coef (8, 3) (rows MOUNT..LIMIT), tones (2, m) interference
+    frequencies [Hz] and amplitudes [rad/s], state (2, 3) (rows BIAS, V_PREV), out (2, 3) gyro and
+    accel readings, inv_period 1/T [1/s] of the sampling period T."""
+
+    coef: np.ndarray
+    tones: np.ndarray
+    state: np.ndarray
+    out: np.ndarray
+    inv_period: float
+
+
+class TrunkMotion(NamedTuple):
+    """The truth an IMU senses: quat (4,) (w, x, y, z) trunk -> world, angvel_b (3,) trunk rates
+    [rad/s], linvel_w (3,) trunk velocity, world [m/s]."""
+
+    quat: np.ndarray
+    angvel_b: np.ndarray
+    linvel_w: np.ndarray
 
 
 def mounting_matrix(rpy_rad) -> np.ndarray:
@@ -69,6 +92,7 @@ class Imu:
         self.noise = NormalBlock(rng, 9)  # columns: gyro white, gyro bias walk, accel white
         self.out = np.zeros((2, 3))
         self.gyro_b, self.accel_b = self.out[0], self.out[1]
+        self.arrays = ImuArrays(self.coef, self.tones, self.state, self.out, self.inv_period)
         self.time_s = 0.0
         self._started = False
 
@@ -82,8 +106,7 @@ class Imu:
             self._started = True
         self.time_s = k * self.physics_dt
         row = self.noise.next_row()
-        _sample(self.coef, self.tones, self.state, self.noise.values, row, self.time_s, self.inv_period,
-                quat, angvel_b, linvel_w, self.out)
+        _sample(self.arrays, self.noise.values, row, self.time_s, TrunkMotion(quat, angvel_b, linvel_w))
         return True
 
 
@@ -107,8 +130,12 @@ def _coefficients(cfg: ImuConfig, period_s: float) -> np.ndarray:
 
 
 @njit(cache=True)
-def _sample(coef, tones, state, normals, row, t_s, inv_period, quat, angvel_b, linvel_w, out):
-    """One IMU sample into out (2, 3) (gyro, accel); updates state (bias walk, last velocity)."""
+def _sample(imu, normals, row, t_s, truth):
+    """One IMU sample (ImuArrays imu) of the TrunkMotion truth at t_s [s] into imu.out (2, 3)
+    (gyro, accel), with the noise row ``row`` of normals (rows, 9); updates imu.state (bias walk,
+    last velocity)."""
+    coef, tones, state, out, inv_period = imu
+    quat, angvel_b, linvel_w = truth
     tone = 0.0
     for j in range(tones.shape[1]):
         tone += tones[1, j] * math.sin(2.0 * math.pi * tones[0, j] * t_s)
