@@ -22,12 +22,29 @@ exact: every compensator is q_c = F_y(z)·y + F_u(z)·u, and the feedback path -
 wrapped controller K is K·F_y/(1 + K·F_u) (``frequency_response``).
 """
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 from scipy.signal import cont2discrete
 
 from legsim.control.base import JointController, JointFeedback, JointReference
 from legsim.control.shaping import _per_channel
+
+
+class SmithArrays(NamedTuple):
+    """A SmithPredictor as its kernel takes it: the model A (n, k, k), B, C (n, k); its state
+    (n, k) x̂, scratch (k,), history (n, d + 1) the ring of ŷ, count (1,) calls since reset, and
+    corrected (n,) the output."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    state: np.ndarray
+    scratch: np.ndarray
+    history: np.ndarray
+    count: np.ndarray
+    corrected: np.ndarray
 
 
 class SmithPredictor:
@@ -55,6 +72,8 @@ class SmithPredictor:
         self.history = np.zeros((n, self.delay_steps + 1))  # ŷ of the last d + 1 steps, a ring
         self._count = np.zeros(1, dtype=np.int64)
         self.corrected = np.zeros(n)
+        self._arrays = SmithArrays(self.A, self.B, self.C, self.state, self._scratch, self.history, self._count,
+                                   self.corrected)
 
     @classmethod
     def from_double_integrator(cls, inertia, dt: float, delay_steps: int, damping=0.0, lags_s=(),
@@ -103,8 +122,7 @@ class SmithPredictor:
         """y_measured (n,) the delayed output at this tick; u_last (n,) the input applied since the
         previous tick (0 on the first call). Advances the model by u_last and returns
         y + ŷ_k - ŷ_(k-d) (n,), the predictor's ``corrected`` buffer."""
-        _smith_step(y_measured, u_last, self.A, self.B, self.C, self.state, self._scratch,
-                    self.history, self._count, self.corrected)
+        _smith_step(y_measured, u_last, self._arrays)
         return self.corrected
 
     def correction_response(self, omega_rad_s: np.ndarray) -> np.ndarray:
@@ -138,7 +156,10 @@ def _per_channel_matrix(m: np.ndarray, shape: tuple, n: int, name: str) -> np.nd
 
 
 @njit(cache=True)
-def _smith_step(y_measured, u_last, A, B, C, state, scratch, history, count, corrected):
+def _smith_step(y_measured, u_last, smith):
+    """One tick of the SmithArrays smith on y_measured (n,) with the input u_last (n,) held since
+    the previous tick; writes smith.corrected = y + ŷ_k − ŷ_(k−d)."""
+    A, B, C, state, scratch, history, count, corrected = smith
     n, k = state.shape
     slots = history.shape[1]
     now = count[0] % slots

@@ -45,9 +45,13 @@ of 119 N measured).
 
 from dataclasses import dataclass
 
+from typing import NamedTuple
+
 import mujoco
 import numpy as np
 from numba import njit
+
+from legsim.core.kernel_args import bind
 
 SPEED_FLOOR = 0.5  # the running D never exceeds F_c/(0.5·|ω|): at most 2·F_c if the joint keeps its speed
 
@@ -62,6 +66,31 @@ class FrictionParams:
     stick_speed: float
 
 
+class FrictionLaw(NamedTuple):
+    """The kernel's constants: static_torque, coulomb_torque [N·m], viscous [N·m·s/rad],
+    stick_speed [rad/s] (FrictionParams) and dt the physics step [s]."""
+
+    static_torque: float
+    coulomb_torque: float
+    viscous: float
+    stick_speed: float
+    dt: float
+
+
+class FrictionBuffers(NamedTuple):
+    """The kernel's arrays: MuJoCo's qvel (nv,), data.M (nC,) and dof_damping (nv,) (written);
+    dof_idx (n,) the joints' dofs and diag_adr (n,) their diagonal entries in data.M; speed_prev (n,)
+    [rad/s] and torque (n,) [N·m] the joints' own (JointFriction)."""
+
+    qvel: np.ndarray
+    mass: np.ndarray
+    damping: np.ndarray
+    dof_idx: np.ndarray
+    diag_adr: np.ndarray
+    speed_prev: np.ndarray
+    torque: np.ndarray
+
+
 class JointFriction:
     """Friction on the joints at ``dof_idx`` (n,) of a MuJoCo model, through its dof_damping."""
 
@@ -71,17 +100,18 @@ class JointFriction:
         n = len(self.dof_idx)
         self.speed_prev = np.zeros(n)  # joint speed at the start of the previous step [rad/s]
         self.torque = np.zeros(n)  # friction torque applied over the last step, −D·q̇⁺ [N·m]
-        self._constants = np.array([params.static_torque, params.coulomb_torque, params.viscous, params.stick_speed,
-                                    model.opt.timestep])
+        law = FrictionLaw(float(params.static_torque), float(params.coulomb_torque), float(params.viscous),
+                          float(params.stick_speed), float(model.opt.timestep))
         all_diag_adr = (model.M_rowadr + model.M_rownnz - 1).astype(np.int64)  # diagonal of data.M, (nv,)
-        self._args = (data.qvel, self.dof_idx, data.M, all_diag_adr[self.dof_idx], model.dof_damping, self._constants,
-                      self.speed_prev, self.torque)
+        self._buffers = FrictionBuffers(data.qvel, data.M, model.dof_damping, self.dof_idx, all_diag_adr[self.dof_idx],
+                                        self.speed_prev, self.torque)
+        self._update = bind(_update_damping, law, self._buffers)
         self.reset()
 
     def reset(self) -> None:
         """Start from the current joint speeds (no history; M need not be computed yet): a joint at
         rest is stuck, a moving one runs at F_c."""
-        p, qvel, damping = self.params, self._args[0], self._args[4]
+        p, qvel, damping = self.params, self._buffers.qvel, self._buffers.damping
         speed = np.abs(qvel[self.dof_idx])
         self.speed_prev[:] = qvel[self.dof_idx]
         stuck = speed < p.stick_speed
@@ -92,13 +122,15 @@ class JointFriction:
     def update(self) -> None:
         """Set dof_damping for the coming step (call before mj_step1); fills ``torque`` with the
         friction of the step that just ended."""
-        _update_damping(*self._args)
+        self._update()
 
 
 @njit(cache=True)
-def _update_damping(qvel, dof_idx, mass, diag_adr, damping, constants, speed_prev, torque):
-    """New dof_damping of the joints (module docstring) and the friction of the last step."""
-    static, coulomb, viscous, stick_speed, dt = constants[0], constants[1], constants[2], constants[3], constants[4]
+def _update_damping(law, buffers):
+    """New dof_damping of the joints (module docstring) and the friction of the last step
+    (FrictionLaw law, FrictionBuffers buffers)."""
+    static, coulomb, viscous, stick_speed, dt = law
+    qvel, mass, damping, dof_idx, diag_adr, speed_prev, torque = buffers
     for j in range(dof_idx.shape[0]):
         dof = dof_idx[j]
         speed = qvel[dof]
