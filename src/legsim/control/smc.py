@@ -150,6 +150,20 @@ class SmcMemory(NamedTuple):
     torque: np.ndarray
 
 
+class JointInputs(NamedTuple):
+    """One step's joint-space inputs, (n,) each: q_ref [rad], qd_ref [rad/s], qdd_ref [rad/s²],
+    q [rad], qd [rad/s] (the velocity estimate), tau_ff [N·m]; mass (n, n) the joint block of
+    M(q) [kg·m²]."""
+
+    q_ref: np.ndarray
+    qd_ref: np.ndarray
+    qdd_ref: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    tau_ff: np.ndarray
+    mass: np.ndarray
+
+
 class FootSpace(NamedTuple):
     """TaskSmc's foot-space inputs, (L, 3) and (L, 3, 3): pos_ref [m], vel_ref [m/s], pos [m] and
     jac the feet's Jacobians (trunk frame)."""
@@ -189,9 +203,8 @@ class JointSmc(JointController):
         self.torque[:] = 0.0
 
     def step(self, ref: JointReference, fb: JointFeedback, tau_ff: np.ndarray) -> np.ndarray:
-        self.error_sq = _joint_smc_step(
-            ref.q, ref.qd, ref.qdd, fb.q, fb.qd, fb.mass_matrix, tau_ff, self._law, self._memory, self._accel,
-        )
+        inputs = JointInputs(ref.q, ref.qd, ref.qdd, fb.q, fb.qd, tau_ff, fb.mass_matrix)
+        self.error_sq = _joint_smc_step(inputs, self._law, self._memory, self._accel)
         return self.torque
 
     def frequency_response(self, omega_rad_s: np.ndarray) -> np.ndarray:
@@ -248,11 +261,9 @@ class TaskSmc(JointController):
         self.torque[:] = 0.0
 
     def step(self, ref: JointReference, fb: JointFeedback, tau_ff: np.ndarray) -> np.ndarray:
+        inputs = JointInputs(ref.q, ref.qd, ref.qdd, fb.q, fb.qd, tau_ff, fb.mass_matrix)
         feet = FootSpace(ref.foot_pos_b, ref.foot_vel_b, fb.foot_pos_b, fb.foot_jac_b)
-        self.error_sq = _task_smc_step(
-            ref.q, ref.qdd, fb.q, fb.qd, fb.mass_matrix, tau_ff, feet, self._law, self._memory, self._vectors,
-            self._matrices,
-        )
+        self.error_sq = _task_smc_step(inputs, feet, self._law, self._memory, self._vectors, self._matrices)
         return self.torque
 
     def parameters(self) -> dict:
@@ -294,9 +305,10 @@ def _adapted(k2, s, law):
 
 
 @njit(cache=True)
-def _joint_smc_step(q_ref, qd_ref, qdd_ref, q, qd, mass, tau_ff, law, memory, accel):
-    """One step on (n,) q_ref, qd_ref, qdd_ref, q, qd, tau_ff and the (n, n) joint block of M with
-    SmcLaw law; updates SmcMemory memory (accel (2, n): scratch). Returns Σ e² [rad²]."""
+def _joint_smc_step(inputs, law, memory, accel):
+    """One step on JointInputs inputs with SmcLaw law; updates SmcMemory memory (accel (2, n):
+    scratch). Returns Σ e² [rad²]."""
+    q_ref, qd_ref, qdd_ref, q, qd, tau_ff, mass = inputs
     lam, k1, torque_limit, boundary_layer, max_step = law.lam, law.k1, law.torque_limit, law.boundary_layer, law.max_step
     k2, surface, switching_torque, torque = memory
     n = q.shape[0]
@@ -320,9 +332,10 @@ def _joint_smc_step(q_ref, qd_ref, qdd_ref, q, qd, mass, tau_ff, law, memory, ac
 
 
 @njit(cache=True)
-def _task_smc_step(q_ref, qdd_ref, q, qd, mass, tau_ff, feet, law, memory, vectors, matrices):
-    """One step on (n,) q_ref, qdd_ref, q, qd, tau_ff, the (n, n) joint block of M and FootSpace
-    feet with SmcLaw law; updates SmcMemory memory (vectors, matrices: scratch). Returns Σ e²."""
+def _task_smc_step(inputs, feet, law, memory, vectors, matrices):
+    """One step on JointInputs inputs (qd_ref unused) and FootSpace feet with SmcLaw law; updates
+    SmcMemory memory (vectors, matrices: scratch). Returns Σ e² [rad²]."""
+    q_ref, qdd_ref, q, qd, tau_ff, mass = inputs.q_ref, inputs.qdd_ref, inputs.q, inputs.qd, inputs.tau_ff, inputs.mass
     lam, k1, torque_limit, boundary_layer, max_step = law.lam, law.k1, law.torque_limit, law.boundary_layer, law.max_step
     k2, surface, switching_force, torque = memory
     pos_ref, vel_ref, pos, jac = feet
