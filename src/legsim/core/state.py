@@ -1,27 +1,9 @@
 """The state the loop hands to the task and control layers: numpy arrays only."""
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import NamedTuple
 
 import numpy as np
-
-
-class StateArrays(NamedTuple):
-    """The arrays of a RobotState (the same buffers, named as there), for the kernels that fill
-    or read one; ``RobotState.arrays()`` builds it."""
-
-    q: np.ndarray
-    qd: np.ndarray
-    base_pos_w: np.ndarray
-    base_quat: np.ndarray
-    base_rpy: np.ndarray
-    base_linvel_w: np.ndarray
-    base_angvel_b: np.ndarray
-    bias: np.ndarray
-    foot_pos_w: np.ndarray
-    foot_jac_w: np.ndarray
-    foot_contact: np.ndarray
-    foot_force_w: np.ndarray
 
 
 @dataclass
@@ -58,13 +40,10 @@ class RobotState:
     foot_contact: np.ndarray
     foot_force_w: np.ndarray
 
-    def arrays(self) -> StateArrays:
+    def arrays(self) -> "StateArrays":
         """Its arrays as one kernel argument (valid while none of them is replaced: the plant and
-        the loop only ever write into them). mass_matrix is left out: MuJoCo fills it."""
-        return StateArrays(
-            self.q, self.qd, self.base_pos_w, self.base_quat, self.base_rpy, self.base_linvel_w, self.base_angvel_b,
-            self.bias, self.foot_pos_w, self.foot_jac_w, self.foot_contact, self.foot_force_w,
-        )
+        the loop only ever write into them)."""
+        return StateArrays(*(getattr(self, name) for name in StateArrays._fields))
 
     @classmethod
     def zeros(cls, n_joints: int, n_feet: int, nv: int) -> "RobotState":
@@ -74,3 +53,10 @@ class RobotState:
             0.0, z(n_joints), z(n_joints), z(3), np.array([1.0, 0.0, 0.0, 0.0]), z(3), z(3), z(3), z((nv, nv)),
             z(nv), z((n_feet, 3)), z((n_feet, 3, nv)), z(n_feet, dtype=bool), z((n_feet, 3)),
         )
+
+
+# The arrays of a RobotState (the same buffers, named as there), for the kernels that fill or
+# read one; mass_matrix is left out (MuJoCo fills it). RobotState.arrays() builds one.
+StateArrays = NamedTuple(
+    "StateArrays", [(f.name, np.ndarray) for f in fields(RobotState) if f.name not in ("time_s", "mass_matrix")]
+)
