@@ -30,6 +30,7 @@ from scipy.signal import cont2discrete
 
 from legsim.control.base import JointController, JointFeedback, JointReference
 from legsim.control.shaping import _per_channel
+from legsim.core.kernel_args import KernelCall
 
 
 class SmithArrays(NamedTuple):
@@ -72,8 +73,8 @@ class SmithPredictor:
         self.history = np.zeros((n, self.delay_steps + 1))  # ŷ of the last d + 1 steps, a ring
         self._count = np.zeros(1, dtype=np.int64)
         self.corrected = np.zeros(n)
-        self._arrays = SmithArrays(self.A, self.B, self.C, self.state, self._scratch, self.history, self._count,
-                                   self.corrected)
+        self._step = KernelCall(_smith_step, SmithArrays(self.A, self.B, self.C, self.state, self._scratch,
+                                                         self.history, self._count, self.corrected))
 
     @classmethod
     def from_double_integrator(cls, inertia, dt: float, delay_steps: int, damping=0.0, lags_s=(),
@@ -122,7 +123,7 @@ class SmithPredictor:
         """y_measured (n,) the delayed output at this tick; u_last (n,) the input applied since the
         previous tick (0 on the first call). Advances the model by u_last and returns
         y + ŷ_k - ŷ_(k-d) (n,), the predictor's ``corrected`` buffer."""
-        _smith_step(y_measured, u_last, self._arrays)
+        self._step(y_measured, u_last)
         return self.corrected
 
     def correction_response(self, omega_rad_s: np.ndarray) -> np.ndarray:
@@ -156,7 +157,7 @@ def _per_channel_matrix(m: np.ndarray, shape: tuple, n: int, name: str) -> np.nd
 
 
 @njit(cache=True)
-def _smith_step(y_measured, u_last, smith):
+def _smith_step(smith, y_measured, u_last):
     """One tick of the SmithArrays smith on y_measured (n,) with the input u_last (n,) held since
     the previous tick; writes smith.corrected = y + ŷ_k − ŷ_(k−d)."""
     A, B, C, state, scratch, history, count, corrected = smith

@@ -70,6 +70,7 @@ from numba import njit
 from scipy.linalg import expm
 
 from legsim.control.base import JointController, JointFeedback, JointReference
+from legsim.core.kernel_args import KernelCall
 
 OBSERVER_TO_CONTROLLER_BANDWIDTH = 4.0  # default ω0 / ωc (3–5 usual) [-]
 _A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 0.0]])  # (x, ẋ, f) chain of integrators
@@ -205,6 +206,7 @@ class Ladrc(JointController):
         self._law = LadrcLaw(self._gains[0], self._gains[1], self.torque_limit)
         self._eso_input = np.zeros((self.input_delay_steps + 1, self.n))  # u_(k−1) … u_(k−1−D) [N·m]
         self._started = False
+        self._step = KernelCall(_ladrc_step, self._law, self.observer.arrays, self._eso_input, self.torque)
 
     def reset(self) -> None:
         self._eso_input[:] = 0.0
@@ -216,9 +218,7 @@ class Ladrc(JointController):
         if not self._started:
             eso.reset(fb.q)
             self._started = True
-        self.error_sq = _ladrc_step(
-            ref.q, ref.qd, ref.qdd, fb.q, tau_ff, self._law, eso.arrays, self._eso_input, self.torque,
-        )
+        self.error_sq = self._step(ref.q, ref.qd, ref.qdd, fb.q, tau_ff)
         return self.torque
 
     def frequency_response(self, omega_rad_s: np.ndarray) -> np.ndarray:
@@ -298,9 +298,9 @@ def _eso_update(y, u, eso):
 
 
 @njit(cache=True)
-def _ladrc_step(q_ref, qd_ref, qdd_ref, q, tau_ff, law, eso, eso_input, torque):
-    """One step on (n,) q_ref, qd_ref, qdd_ref, q, tau_ff with LadrcLaw law and the EsoArrays
-    eso; writes torque (n,). eso_input (D + 1, n): u_(k−1) … u_(k−1−D); the ESO is told the
+def _ladrc_step(law, eso, eso_input, torque, q_ref, qd_ref, qdd_ref, q, tau_ff):
+    """One step with LadrcLaw law and the EsoArrays eso on (n,) q_ref, qd_ref, qdd_ref, q, tau_ff;
+    writes torque (n,). eso_input (D + 1, n): u_(k−1) … u_(k−1−D); the ESO is told the
     oldest, u_(k−1−D)."""
     delay = eso_input.shape[0] - 1
     _eso_update(q, eso_input[delay], eso)

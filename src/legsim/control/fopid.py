@@ -30,6 +30,7 @@ import numpy as np
 from numba import njit
 
 from legsim.control.base import JointController, JointFeedback, JointReference
+from legsim.core.kernel_args import KernelCall
 from legsim.control.pid import (
     ANTI_WINDUP as PID_ANTI_WINDUP,
     ANTI_WINDUP_BACK_CALCULATION,
@@ -142,6 +143,7 @@ class FractionalPid(JointController):
         # and I^λ's zero-input part
         self._state = np.zeros((5, self.n))
         self.integral_term = self._state[INTEGRAL_TERM]
+        self._step = KernelCall(self._kernel, self._law, self._state, self.torque, self._operators)
 
     def _filter_pole(self) -> float:
         cutoff_hz = self.gains.derivative_filter_hz
@@ -153,7 +155,7 @@ class FractionalPid(JointController):
         self._state[:] = 0.0
 
     def step(self, ref: JointReference, fb: JointFeedback, tau_ff: np.ndarray) -> np.ndarray:
-        self.error_sq = self._kernel(ref.q, fb.q, tau_ff, self._law, self._state, self.torque, self._operators)
+        self.error_sq = self._step(ref.q, fb.q, tau_ff)
         return self.torque
 
     def frequency_response(self, omega_rad_s: np.ndarray) -> np.ndarray:
@@ -188,9 +190,9 @@ def _fused_kernel(method: str, derivative, integral):
 
 
 @njit(cache=True)
-def _step_grunwald_letnikov(q_ref, q, tau_ff, law, state, torque, ops):
-    """One step on (n,) q_ref, q [rad] and tau_ff [N·m] with FopidLaw law, the state (5, n) and
-    GlOperators ops; writes torque (n,), returns Σ e² [rad²]."""
+def _step_grunwald_letnikov(law, state, torque, ops, q_ref, q, tau_ff):
+    """One step with FopidLaw law, the state (5, n) and GlOperators ops on (n,) q_ref, q [rad] and
+    tau_ff [N·m]; writes torque (n,), returns Σ e² [rad²]."""
     weight = 1.0 if law.derivative_on == DERIVATIVE_ON_ERROR else 0.0  # of q_ref in the D operator's input
     d_history, i_history = ops.d_history, ops.i_history
     newest = gl_advance(d_history, ops.d_head)
@@ -208,7 +210,7 @@ def _step_grunwald_letnikov(q_ref, q, tau_ff, law, state, torque, ops):
 
 
 @njit(cache=True)
-def _step_oustaloup(q_ref, q, tau_ff, law, state, torque, ops):
+def _step_oustaloup(law, state, torque, ops, q_ref, q, tau_ff):
     """As _step_grunwald_letnikov with OustaloupOperators ops."""
     weight = 1.0 if law.derivative_on == DERIVATIVE_ON_ERROR else 0.0
     error_sq = 0.0

@@ -29,6 +29,7 @@ from numba import njit
 from legsim.control.base import JointController, JointFeedback, JointReference
 from legsim.control.filters import SosFilter, butterworth_lowpass
 from legsim.control.schedule import GainSchedule
+from legsim.core.kernel_args import KernelCall
 
 ANTI_WINDUP_NONE, ANTI_WINDUP_CLAMPING, ANTI_WINDUP_BACK_CALCULATION = range(3)  # PidLaw.anti_windup
 DERIVATIVE_ON_ERROR, DERIVATIVE_ON_MEASUREMENT = range(2)  # PidLaw.derivative_on
@@ -104,6 +105,7 @@ class JointPid(JointController):
         self.integral = np.zeros(self.n)
         self.integrating = np.ones(self.n, dtype=np.bool_)
         self._memory = PidMemory(self.integral, self.integrating, self.torque)
+        self._kernel = KernelCall(_pid_step, self._law, self._memory)
         self.step_frequency_hz = 0.0  # second schedule coordinate, set by the loop [Hz]
 
     def reset(self) -> None:
@@ -117,7 +119,7 @@ class JointPid(JointController):
         if self.schedule is not None:
             self.schedule.scale_gains(abs(fb.pitch_rad), self.step_frequency_hz, self._base_gains, self._gain_rows)
         rate = fb.qd if self.rate_filter is None else self.rate_filter.step(fb.qd)
-        self.error_sq = _pid_step(ref.q, ref.qd, fb.q, rate, tau_ff, self._law, self._memory)
+        self.error_sq = self._kernel(ref.q, ref.qd, fb.q, rate, tau_ff)
         return self.torque
 
     def set_gains(self, joints: np.ndarray, kp: float | None = None, kd: float | None = None) -> None:
@@ -170,9 +172,9 @@ def _check_gains(gains: PidGains, n: int) -> None:
 
 
 @njit(cache=True)
-def _pid_step(q_ref, qd_ref, q, rate, tau_ff, law, memory):
-    """One step on (n,) q_ref [rad], qd_ref [rad/s], q [rad], rate (the filtered velocity
-    estimate) [rad/s], tau_ff [N·m] with PidLaw law; updates PidMemory memory (the output in
+def _pid_step(law, memory, q_ref, qd_ref, q, rate, tau_ff):
+    """One step with PidLaw law on (n,) q_ref [rad], qd_ref [rad/s], q [rad], rate (the filtered
+    velocity estimate) [rad/s], tau_ff [N·m]; updates PidMemory memory (the output in
     memory.torque). Returns Σ e² [rad²]."""
     gains, torque_limit, dt, integral_limit = law.gains, law.torque_limit, law.dt, law.integral_limit
     integral, integrating, torque = memory

@@ -70,6 +70,7 @@ import numpy as np
 from numba import njit
 
 from legsim.control.base import JointController, JointFeedback, JointReference
+from legsim.core.kernel_args import KernelCall
 from legsim.core.linalg3 import inverse3
 
 OPERATIONAL_DAMPING = 1e-6  # μ relative to the mean eigenvalue of J M⁻¹ Jᵀ [-]
@@ -150,20 +151,6 @@ class SmcMemory(NamedTuple):
     torque: np.ndarray
 
 
-class JointInputs(NamedTuple):
-    """One step's joint-space inputs, (n,) each: q_ref [rad], qd_ref [rad/s], qdd_ref [rad/s²],
-    q [rad], qd [rad/s] (the velocity estimate), tau_ff [N·m]; mass (n, n) the joint block of
-    M(q) [kg·m²]."""
-
-    q_ref: np.ndarray
-    qd_ref: np.ndarray
-    qdd_ref: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    tau_ff: np.ndarray
-    mass: np.ndarray
-
-
 class FootSpace(NamedTuple):
     """TaskSmc's foot-space inputs, (L, 3) and (L, 3, 3): pos_ref [m], vel_ref [m/s], pos [m] and
     jac the feet's Jacobians (trunk frame)."""
@@ -194,6 +181,7 @@ class JointSmc(JointController):
         self.switching_gain = np.zeros(self.n)
         self._accel = np.zeros((2, self.n))  # equivalent and switching accelerations [rad/s²]
         self._memory = SmcMemory(self.switching_gain, self.surface, self.switching_torque, self.torque)
+        self._step = KernelCall(_joint_smc_step, self._law, self._memory, self._accel)
         self.reset()
 
     def reset(self) -> None:
@@ -203,8 +191,7 @@ class JointSmc(JointController):
         self.torque[:] = 0.0
 
     def step(self, ref: JointReference, fb: JointFeedback, tau_ff: np.ndarray) -> np.ndarray:
-        inputs = JointInputs(ref.q, ref.qd, ref.qdd, fb.q, fb.qd, tau_ff, fb.mass_matrix)
-        self.error_sq = _joint_smc_step(inputs, self._law, self._memory, self._accel)
+        self.error_sq = self._step(ref.q, ref.qd, ref.qdd, fb.q, fb.qd, tau_ff, fb.mass_matrix)
         return self.torque
 
     def frequency_response(self, omega_rad_s: np.ndarray) -> np.ndarray:
@@ -261,9 +248,9 @@ class TaskSmc(JointController):
         self.torque[:] = 0.0
 
     def step(self, ref: JointReference, fb: JointFeedback, tau_ff: np.ndarray) -> np.ndarray:
-        inputs = JointInputs(ref.q, ref.qd, ref.qdd, fb.q, fb.qd, tau_ff, fb.mass_matrix)
         feet = FootSpace(ref.foot_pos_b, ref.foot_vel_b, fb.foot_pos_b, fb.foot_jac_b)
-        self.error_sq = _task_smc_step(inputs, feet, self._law, self._memory, self._vectors, self._matrices)
+        self.error_sq = _task_smc_step(self._law, self._memory, self._vectors, self._matrices, ref.q, ref.qdd, fb.q,
+                                       fb.qd, tau_ff, fb.mass_matrix, feet)
         return self.torque
 
     def parameters(self) -> dict:
@@ -305,10 +292,9 @@ def _adapted(k2, s, law):
 
 
 @njit(cache=True)
-def _joint_smc_step(inputs, law, memory, accel):
-    """One step on JointInputs inputs with SmcLaw law; updates SmcMemory memory (accel (2, n):
-    scratch). Returns Σ e² [rad²]."""
-    q_ref, qd_ref, qdd_ref, q, qd, tau_ff, mass = inputs
+def _joint_smc_step(law, memory, accel, q_ref, qd_ref, qdd_ref, q, qd, tau_ff, mass):
+    """One step with SmcLaw law on (n,) q_ref, qd_ref, qdd_ref, q, qd, tau_ff and the (n, n) joint
+    block of M; updates SmcMemory memory (accel (2, n): scratch). Returns Σ e² [rad²]."""
     lam, k1, torque_limit, boundary_layer, max_step = law.lam, law.k1, law.torque_limit, law.boundary_layer, law.max_step
     k2, surface, switching_torque, torque = memory
     n = q.shape[0]
@@ -332,10 +318,10 @@ def _joint_smc_step(inputs, law, memory, accel):
 
 
 @njit(cache=True)
-def _task_smc_step(inputs, feet, law, memory, vectors, matrices):
-    """One step on JointInputs inputs (qd_ref unused) and FootSpace feet with SmcLaw law; updates
-    SmcMemory memory (vectors, matrices: scratch). Returns Σ e² [rad²]."""
-    q_ref, qdd_ref, q, qd, tau_ff, mass = inputs.q_ref, inputs.qdd_ref, inputs.q, inputs.qd, inputs.tau_ff, inputs.mass
+def _task_smc_step(law, memory, vectors, matrices, q_ref, qdd_ref, q, qd, tau_ff, mass, feet):
+    """One step with SmcLaw law on (n,) q_ref, qdd_ref, q, qd, tau_ff, the (n, n) joint block of M
+    and FootSpace feet (its arrays are new every tick: no KernelCall); updates SmcMemory memory
+    (vectors, matrices: scratch). Returns Σ e² [rad²]."""
     lam, k1, torque_limit, boundary_layer, max_step = law.lam, law.k1, law.torque_limit, law.boundary_layer, law.max_step
     k2, surface, switching_force, torque = memory
     pos_ref, vel_ref, pos, jac = feet

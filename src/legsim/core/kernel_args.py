@@ -20,12 +20,23 @@ version once, with the bundles' types, and returns it with the bundles applied: 
 unboxes the tuples (1.2 µs for the same 30 arrays, faster than the positional call). This is safe
 because a bound bundle cannot change type: a tuple's items are fixed, and an array keeps its
 dtype, dimensions and layout for life.
+
+A kernel that also takes the step's inputs (a controller's references and measurements) is a
+:class:`KernelCall`: its bundles are bound, and so are the input arrays of the latest call; a call
+with the very same array objects (the loop's buffers, filled in place) takes the bound version, a
+call with other arrays binds again (a few times: a caller that passes new arrays every call is
+then dispatched as usual, which gives the same results). Inputs are arrays only (a scalar is a
+new object every call: pass it in a buffer of a bundle).
 """
 
 from functools import partial
+from operator import is_
 from typing import Callable
 
 from numba import typeof
+
+MAX_BINDS = 4  # a KernelCall binds this many input sets, then leaves new ones to the dispatcher
+_UNBOUND = (object(),)  # inputs no call can match
 
 
 def bind(kernel, *bundles) -> Callable[[], object]:
@@ -37,3 +48,25 @@ def bind(kernel, *bundles) -> Callable[[], object]:
         return partial(kernel, *bundles)
     compiled = kernel.compile(tuple(typeof(bundle) for bundle in bundles))
     return partial(compiled, *bundles)
+
+
+class KernelCall:
+    """``kernel(*bundles, *inputs)`` for a caller that passes the same input arrays call after
+    call: ``KernelCall(k, law, memory)(q_ref, q)`` runs ``k(law, memory, q_ref, q)``, compiled once
+    (``bind``) for the bundles and the first call's inputs; later calls whose inputs are those
+    very objects skip numba's dispatch, others are dispatched as usual (same results)."""
+
+    __slots__ = ("_kernel", "_bundles", "_inputs", "_bound", "_binds_left")
+
+    def __init__(self, kernel, *bundles):
+        self._kernel, self._bundles, self._inputs, self._bound = kernel, bundles, _UNBOUND, None
+        self._binds_left = MAX_BINDS
+
+    def __call__(self, *inputs):
+        if len(inputs) == len(self._inputs) and all(map(is_, inputs, self._inputs)):
+            return self._bound()
+        if self._binds_left > 0:
+            self._binds_left -= 1
+            self._inputs, self._bound = inputs, bind(self._kernel, *self._bundles, *inputs)
+            return self._bound()
+        return self._kernel(*self._bundles, *inputs)

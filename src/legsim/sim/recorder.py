@@ -6,11 +6,13 @@ references and command in force at t, and the actuation and contact forces appli
 [t, t + physics_dt] (for the final row, the step that ended at t).
 """
 
+from operator import is_
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
+from legsim.core.kernel_args import bind
 from legsim.core.layout import JOINT_NAMES, LEGS
 from legsim.core.state import StateArrays
 
@@ -51,42 +53,8 @@ def column_names() -> list[str]:
     return [name for names in column_groups().values() for name in names]
 
 
-class Recorder:
-    """Rows of float64 in a (capacity, n_columns) array; ``record`` fills one row."""
-
-    def __init__(self, capacity: int):
-        self.names = column_names()
-        self.rows = np.full((capacity, len(self.names)), np.nan)
-        self.count = 0
-        self.robot_side_start = self.names.index("est_base_roll_rad")
-        self.monitor_start = self.names.index(f"{LEGS[0]}_cond_M")
-
-    def record(
-        self, time_s, state, height, q_ref, tau_cmd, command, motor, foot_force_w, normal_w, contact_mode, stance,
-        view, readings, motor_cmd, cond_m,
-    ):
-        """time_s [s]; state: RobotState; height: trunk centre above the ground under it (vertical)
-        [m]; q_ref, tau_cmd: (12,) [rad], [N·m]; command: (3,) vx, vy [m/s], yaw rate [rad/s];
-        motor: MotorOutput (torque, current, voltage (12,)); foot_force_w: (4, 3) [N]; normal_w:
-        (4, 3) ground normal under each foot; contact_mode: (4,) 0 none / 1 stick / 2 slip; stance: (4,) planned
-        support legs; view: the robot-side RobotState (estimate, encoder angles); readings: the
-        SensorReadings delivered to the robot side; motor_cmd: (12,) torque commands as the drivers
-        received them (after the CAN bus and fault masks) [N·m]; cond_m: (4,) the cond(M) monitor's
-        latest condition number per leg (NaN with the monitor off)."""
-        if self.count >= len(self.rows):
-            raise IndexError(f"recorder full ({len(self.rows)} rows)")
-        joints = JointRow(q_ref, tau_cmd, motor.torque, motor.current, motor.voltage)
-        _write_row(self.rows[self.count], time_s, state.arrays(), height, command, joints,
-                   FootRow(foot_force_w, normal_w, contact_mode, stance))
-        _write_robot_side(self.rows[self.count], self.robot_side_start, view.base_rpy, view.base_linvel_w,
-                          readings.gyro_b, readings.accel_b, view.q, motor_cmd)
-        self.rows[self.count, self.monitor_start : self.monitor_start + len(cond_m)] = cond_m
-        self.count += 1
-
-    def columns(self) -> dict[str, np.ndarray]:
-        """The recorded rows as named columns (copies)."""
-        used = self.rows[: self.count]
-        return {name: used[:, i].copy() for i, name in enumerate(self.names)}
+ROBOT_SIDE_START = column_names().index("est_base_roll_rad")
+MONITOR_START = column_names().index(f"{LEGS[0]}_cond_M")
 
 
 class JointRow(NamedTuple):
@@ -110,14 +78,94 @@ class FootRow(NamedTuple):
     stance: np.ndarray
 
 
+class RobotSideRow(NamedTuple):
+    """The robot-side signals of a row: the estimate's rpy (3,) [rad] and linvel_w (3,) [m/s], the
+    delivered gyro_b (3,) [rad/s] and accel_b (3,) [m/s²], the encoder angles q_meas (nj,) [rad],
+    the drivers' torque commands motor_cmd (nj,) [N·m]."""
+
+    rpy: np.ndarray
+    linvel_w: np.ndarray
+    gyro_b: np.ndarray
+    accel_b: np.ndarray
+    q_meas: np.ndarray
+    motor_cmd: np.ndarray
+
+
+class Row(NamedTuple):
+    """Everything one row reads: at (2,) its time [s] and trunk height [m] and index (1,) the row
+    (buffers the Recorder writes), the truth (StateArrays), command (3,) vx, vy [m/s], yaw rate
+    [rad/s], JointRow, FootRow, RobotSideRow and cond_m (4,) the cond(M) monitor's latest values."""
+
+    at: np.ndarray
+    index: np.ndarray
+    state: StateArrays
+    command: np.ndarray
+    joints: JointRow
+    feet: FootRow
+    robot_side: RobotSideRow
+    cond_m: np.ndarray
+
+
+class Recorder:
+    """Rows of float64 in a (capacity, n_columns) array; ``record`` fills one row."""
+
+    def __init__(self, capacity: int):
+        self.names = column_names()
+        self.rows = np.full((capacity, len(self.names)), np.nan)
+        self.count = 0
+        self._at, self._index = np.zeros(2), np.zeros(1, dtype=np.int64)
+        self._copies = (np.zeros(3), np.zeros(len(JOINT_NAMES)), np.zeros(len(LEGS)))  # command, tau_cmd, stance
+        self._sources: tuple = ()  # the objects and arrays the bound row writer reads
+        self._write = None
+
+    def record(
+        self, time_s, state, height, q_ref, tau_cmd, command, motor, foot_force_w, normal_w, contact_mode, stance,
+        view, readings, motor_cmd, cond_m,
+    ):
+        """time_s [s]; state: RobotState; height: trunk centre above the ground under it (vertical)
+        [m]; q_ref, tau_cmd: (12,) [rad], [N·m]; command: (3,) vx, vy [m/s], yaw rate [rad/s];
+        motor: MotorOutput (torque, current, voltage (12,)); foot_force_w: (4, 3) [N]; normal_w:
+        (4, 3) ground normal under each foot; contact_mode: (4,) 0 none / 1 stick / 2 slip; stance: (4,) planned
+        support legs; view: the robot-side RobotState (estimate, encoder angles); readings: the
+        SensorReadings delivered to the robot side; motor_cmd: (12,) torque commands as the drivers
+        received them (after the CAN bus and fault masks) [N·m]; cond_m: (4,) the cond(M) monitor's
+        latest condition number per leg (NaN with the monitor off).
+
+        The row writer is compiled once for these buffers (core.kernel_args.bind) and bound again
+        only if one of them is another object than last time; command, tau_cmd and stance (new
+        arrays now and then in the loop) are copied into the recorder's own."""
+        if self.count >= len(self.rows):
+            raise IndexError(f"recorder full ({len(self.rows)} rows)")
+        sources = (state, q_ref, motor, foot_force_w, normal_w, contact_mode, view, readings, motor_cmd, cond_m)
+        if len(sources) != len(self._sources) or not all(map(is_, sources, self._sources)):
+            self._sources, self._write = sources, bind(_write_row, self.rows, self._row(*sources))
+        copied_command, copied_tau, copied_stance = self._copies
+        copied_command[:], copied_tau[:], copied_stance[:] = command, tau_cmd, stance
+        self._at[0], self._at[1], self._index[0] = time_s, height, self.count
+        self._write()
+        self.count += 1
+
+    def _row(self, state, q_ref, motor, foot_force_w, normal_w, contact_mode, view, readings, motor_cmd, cond_m) -> Row:
+        command, tau_cmd, stance = self._copies
+        joints = JointRow(q_ref, tau_cmd, motor.torque, motor.current, motor.voltage)
+        robot_side = RobotSideRow(view.base_rpy, view.base_linvel_w, readings.gyro_b, readings.accel_b, view.q, motor_cmd)
+        return Row(self._at, self._index, state.arrays(), command, joints, FootRow(foot_force_w, normal_w, contact_mode,
+                                                                                   stance), robot_side, cond_m)
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The recorded rows as named columns (copies)."""
+        used = self.rows[: self.count]
+        return {name: used[:, i].copy() for i, name in enumerate(self.names)}
+
+
 @njit(cache=True)
-def _write_row(row, time_s, state, height, command, joints, feet):
-    """Fill one row in column_groups() order from the truth (StateArrays), the trunk height [m],
-    the command (3,), JointRow and FootRow (compiled: ~20 slice copies per row in Python cost
-    more than the rest of a physics step)."""
-    row[0] = time_s
-    row[1:4], row[4], row[5:9], row[9:12] = state.base_pos_w, height, state.base_quat, state.base_rpy
-    row[12:15], row[15:18], row[18:21] = state.base_linvel_w, state.base_angvel_b, command
+def _write_row(rows, r):
+    """Fill row r.index[0] of rows in column_groups() order from the Row r (compiled: ~20 slice
+    copies per row in Python cost more than the rest of a physics step)."""
+    row, state, joints, feet = rows[r.index[0]], r.state, r.joints, r.feet
+    row[0] = r.at[0]
+    row[1:4], row[4], row[5:9], row[9:12] = state.base_pos_w, r.at[1], state.base_quat, state.base_rpy
+    row[12:15], row[15:18], row[18:21] = state.base_linvel_w, state.base_angvel_b, r.command
     n, start = state.q.shape[0], 21
     for signal in (state.q, state.qd, joints.q_ref, joints.tau_cmd, joints.torque, joints.current, joints.voltage):
         row[start : start + n] = signal
@@ -128,13 +176,9 @@ def _write_row(row, time_s, state, height, command, joints, feet):
         row[start + 6] = force[leg, 0] * normal[leg, 0] + force[leg, 1] * normal[leg, 1] + force[leg, 2] * normal[leg, 2]
         row[start + 7], row[start + 8] = feet.mode[leg], feet.stance[leg]
         start += 9
-
-
-@njit(cache=True)
-def _write_robot_side(row, start, rpy, linvel, gyro, accel, q_meas, motor_cmd):
-    """The robot-side columns: estimate, delivered IMU readings, encoder angles, motor commands."""
-    row[start : start + 3], row[start + 3 : start + 6] = rpy, linvel
-    row[start + 6 : start + 9], row[start + 9 : start + 12] = gyro, accel
-    n = q_meas.shape[0]
-    row[start + 12 : start + 12 + n] = q_meas
-    row[start + 12 + n : start + 12 + 2 * n] = motor_cmd
+    side, start = r.robot_side, ROBOT_SIDE_START
+    row[start : start + 3], row[start + 3 : start + 6] = side.rpy, side.linvel_w
+    row[start + 6 : start + 9], row[start + 9 : start + 12] = side.gyro_b, side.accel_b
+    row[start + 12 : start + 12 + n] = side.q_meas
+    row[start + 12 + n : start + 12 + 2 * n] = side.motor_cmd
+    row[MONITOR_START : MONITOR_START + r.cond_m.shape[0]] = r.cond_m

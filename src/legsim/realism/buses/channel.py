@@ -50,6 +50,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from legsim.core.kernel_args import KernelCall
 from legsim.realism.buses.payload import encode_into, encoding_code, scale_vector
 
 BLOCK = 4096  # sends per pre-drawn block of random numbers
@@ -124,6 +125,8 @@ class BusChannel:
         self._view = self._out.view()
         self._view.flags.writeable = False
         self.arrays = BusArrays(self._ring, self._meta, self._state, self._coef, self._rand, self._out)
+        self._clock = np.zeros(1)  # the time of a transfer [s]
+        self._transfer = KernelCall(_transfer_at, self._clock, self.arrays)
 
     @classmethod
     def from_config(cls, buses, channel: str, n: int, rng: np.random.Generator, initial=0.0) -> "BusChannel":
@@ -149,7 +152,8 @@ class BusChannel:
     def transfer(self, t_s: float, x: np.ndarray) -> np.ndarray:
         """send(t_s, x) then receive(t_s) in one compiled call, for a receiver polled where the
         sender sends (x (n,) in, the read-only (n,) output back)."""
-        if transfer_kernel(t_s, x, self.arrays) == 0:
+        self._clock[0] = t_s
+        if self._transfer(x) == 0:
             self._refill()
         return self._view
 
@@ -297,6 +301,12 @@ def transfer_kernel(t_s, x, bus):
     columns_left = _send(t_s, x, bus)
     _receive(t_s, bus)
     return columns_left
+
+
+@njit(cache=True)
+def _transfer_at(clock, bus, x):
+    """transfer_kernel at the time clock[0] [s] (a buffer, so that the call can be bound)."""
+    return transfer_kernel(clock[0], x, bus)
 
 
 @njit(cache=True)

@@ -24,8 +24,10 @@ Velocity and position are expressed in it. The planner uses heading-frame veloci
 """
 
 import numpy as np
+from numba import njit
 
 from legsim.core.config.estimation import EstimationConfig
+from legsim.core.kernel_args import bind
 from legsim.core.measurements import BaseEstimate, SensorReadings
 from legsim.core.state import RobotState
 from legsim.realism.estimation.attitude import (
@@ -38,7 +40,7 @@ from legsim.realism.estimation.velocity_kf import KfInputs, VelocityKF, kf_step
 
 
 class StateEstimator:
-    """Attitude filter + velocity KF: three compiled calls per update (~8-11 µs).
+    """Attitude filter + velocity KF: one compiled call per update (~8-11 µs).
 
     cfg: the `estimation` table (estimator "complementary" or "ekf"); foot_radius_m: radius of
     the spherical feet [m] (the leg kinematics give foot centres).
@@ -59,8 +61,14 @@ class StateEstimator:
         )
         # the trunk acceleration the tilt correction removes: the KF's estimate, or zeros
         self._accel_w = self.velocity.accel_w if cfg.accel_compensation else np.zeros(3)
-        att, x = self.attitude, self.velocity.x
-        self.estimate = BaseEstimate(att.quat, att.rpy, att.angvel_b, x[3:6], x[0:3])
+        att, vel = self.attitude, self.velocity
+        self.estimate = BaseEstimate(att.quat, att.rpy, att.angvel_b, vel.x[3:6], vel.x[0:3])
+        # the compiled update, bound (core.kernel_args) to the readings' arrays and the estimator's
+        # own copies of the feet's inputs
+        self._feet = (np.zeros((4, 3)), np.zeros((4, 3)), np.zeros(4, dtype=bool))  # foot_pos_b, foot_vel_b, stance
+        self._kf_inputs: KfInputs | None = None
+        self._gyro_b: np.ndarray | None = None
+        self._step = None
 
     def reset(self, gyro_bias_b: np.ndarray, roll_rad: float, pitch_rad: float, readings: SensorReadings,
               foot_pos_b: np.ndarray) -> None:
@@ -74,11 +82,18 @@ class StateEstimator:
         """One estimator period: readings (gyro_b, accel_b, q_rad); foot_pos_b, foot_vel_b (4, 3)
         foot centres relative to the trunk centre and their rates, trunk frame [m], [m/s] (leg FK
         and Jacobian·q̇ of the encoder angles); stance (4,) bool planned support legs."""
-        att, vel = self.attitude, self.velocity
-        attitude_predict(att.params, att.state, readings.gyro_b)
-        kf_step(vel.state, vel.params,
-                KfInputs(att.quat, att.angvel_b, readings.accel_b, foot_pos_b, foot_vel_b, stance, readings.q_rad))
-        attitude_correct(att.params, att.state, readings.accel_b, self._accel_w)
+        pos_b, vel_b, support = self._feet
+        pos_b[:], vel_b[:], support[:] = foot_pos_b, foot_vel_b, stance
+        inputs = self._kf_inputs
+        if (inputs is None or inputs.accel_b is not readings.accel_b or inputs.q_rad is not readings.q_rad
+                or self._gyro_b is not readings.gyro_b):
+            att, vel = self.attitude, self.velocity
+            inputs = self._kf_inputs = KfInputs(att.quat, att.angvel_b, readings.accel_b, pos_b, vel_b, support,
+                                                readings.q_rad)
+            self._gyro_b = readings.gyro_b
+            self._step = bind(_estimator_step, att.params, att.state, vel.params, vel.state, inputs, readings.gyro_b,
+                              self._accel_w)
+        self._step()
 
 
 def make_attitude_filter(cfg: EstimationConfig) -> ComplementaryFilter | AttitudeEKF:
@@ -95,3 +110,12 @@ def estimate_from_truth(state: RobotState, out: BaseEstimate) -> None:
     """``estimator = "ground_truth"``: copy the simulator's trunk state into ``out``."""
     out.quat[:], out.rpy[:], out.angvel_b[:] = state.base_quat, state.base_rpy, state.base_angvel_b
     out.linvel_w[:], out.pos_w[:] = state.base_linvel_w, state.base_pos_w
+
+
+@njit(cache=True)
+def _estimator_step(attitude_params, attitude_state, kf_params, kf_state, inputs, gyro_b, accel_w):
+    """One estimator period: the attitude prediction from gyro_b (3,) [rad/s], the velocity KF
+    (KfInputs inputs) and the tilt correction from inputs.accel_b less accel_w (3,) world [m/s²]."""
+    attitude_predict(attitude_params, attitude_state, gyro_b)
+    kf_step(kf_state, kf_params, inputs)
+    attitude_correct(attitude_params, attitude_state, inputs.accel_b, accel_w)

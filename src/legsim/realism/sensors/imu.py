@@ -27,6 +27,7 @@ from numba import njit
 
 from legsim.core.config.sensors import ImuConfig, SensorsConfig, period_steps
 from legsim.core.constants import GRAVITY
+from legsim.core.kernel_args import KernelCall
 from legsim.core.measurements import SensorReadings
 from legsim.realism.sensors.encoders import Encoders
 from legsim.realism.sensors.noise import NormalBlock
@@ -52,13 +53,12 @@ class ImuArrays(NamedTuple):
     inv_period: float
 
 
-class TrunkMotion(NamedTuple):
-    """The truth an IMU senses: quat (4,) (w, x, y, z) trunk -> world, angvel_b (3,) trunk rates
-    [rad/s], linvel_w (3,) trunk velocity, world [m/s]."""
+class SampleAt(NamedTuple):
+    """When the IMU samples: time_s (1,) [s] and row (1,) the row of its noise block to use
+    (buffers the Imu writes before each sample)."""
 
-    quat: np.ndarray
-    angvel_b: np.ndarray
-    linvel_w: np.ndarray
+    time_s: np.ndarray
+    row: np.ndarray
 
 
 def mounting_matrix(rpy_rad) -> np.ndarray:
@@ -93,6 +93,8 @@ class Imu:
         self.out = np.zeros((2, 3))
         self.gyro_b, self.accel_b = self.out[0], self.out[1]
         self.arrays = ImuArrays(self.coef, self.tones, self.state, self.out, self.inv_period)
+        self._at = SampleAt(np.zeros(1), np.zeros(1, dtype=np.int64))
+        self._sample = KernelCall(_sample, self.arrays, self._at)
         self.time_s = 0.0
         self._started = False
 
@@ -105,8 +107,9 @@ class Imu:
             self.state[V_PREV] = linvel_w
             self._started = True
         self.time_s = k * self.physics_dt
-        row = self.noise.next_row()
-        _sample(self.arrays, self.noise.values, row, self.time_s, TrunkMotion(quat, angvel_b, linvel_w))
+        self._at.row[0] = self.noise.next_row()
+        self._at.time_s[0] = self.time_s
+        self._sample(self.noise.values, quat, angvel_b, linvel_w)
         return True
 
 
@@ -130,12 +133,13 @@ def _coefficients(cfg: ImuConfig, period_s: float) -> np.ndarray:
 
 
 @njit(cache=True)
-def _sample(imu, normals, row, t_s, truth):
-    """One IMU sample (ImuArrays imu) of the TrunkMotion truth at t_s [s] into imu.out (2, 3)
-    (gyro, accel), with the noise row ``row`` of normals (rows, 9); updates imu.state (bias walk,
-    last velocity)."""
+def _sample(imu, at, normals, quat, angvel_b, linvel_w):
+    """One IMU sample (ImuArrays imu) at ``at`` (SampleAt) of the truth quat (4,) (w, x, y, z)
+    trunk -> world, angvel_b (3,) [rad/s], linvel_w (3,) world [m/s] into imu.out (2, 3) (gyro,
+    accel), with the noise row at.row[0] of normals (rows, 9); updates imu.state (bias walk, last
+    velocity)."""
     coef, tones, state, out, inv_period = imu
-    quat, angvel_b, linvel_w = truth
+    t_s, row = at.time_s[0], at.row[0]
     tone = 0.0
     for j in range(tones.shape[1]):
         tone += tones[1, j] * math.sin(2.0 * math.pi * tones[0, j] * t_s)
