@@ -5,7 +5,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, typeof
 
-from legsim.core.kernel_args import bind
+from legsim.core.kernel_args import MAX_BINDS, bind, kernel_call
 
 
 class Spring(NamedTuple):
@@ -49,3 +49,28 @@ def test_bind_without_numba_is_partial_application():
     spring = Spring(np.array([2.0]), np.zeros(1), 3.0)
     assert bind(_hooke.py_func, spring)() == -6.0
     assert spring.force[0] == -6.0
+
+
+@njit(cache=True)
+def _scaled_sum(spring, x):
+    """k·Σ x (x of any numeric dtype)."""
+    total = 0.0
+    for i in range(x.shape[0]):
+        total += x[i]
+    return spring.stiffness * total
+
+
+def test_kernel_call_binds_inputs_by_identity_and_stays_correct_for_others():
+    """Calls with the bound array (changed in place) use the bound version; arrays of another
+    dtype or shape are bound anew, and after MAX_BINDS new input sets the dispatcher takes over:
+    every call returns k·Σx whatever it is given."""
+    spring = Spring(np.zeros(1), np.zeros(1), 2.0)
+    call = kernel_call(_scaled_sum, spring, inputs=1)
+    x = np.array([1.0, 2.0])
+    assert call(x) == 6.0
+    x[:] = [3.0, 4.0]
+    assert call(x) == 14.0
+    others = [np.array([1, 2, 3]), np.arange(5.0), np.array([0.5], dtype=np.float32)]
+    others += [np.full(k, 1.0) for k in range(1, MAX_BINDS + 3)]
+    for other in others:
+        assert call(other) == 2.0 * float(np.sum(other))

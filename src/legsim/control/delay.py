@@ -30,7 +30,7 @@ from scipy.signal import cont2discrete
 
 from legsim.control.base import JointController, JointFeedback, JointReference
 from legsim.control.shaping import _per_channel
-from legsim.core.kernel_args import KernelCall
+from legsim.core.kernel_args import kernel_call
 
 
 class SmithArrays(NamedTuple):
@@ -73,8 +73,9 @@ class SmithPredictor:
         self.history = np.zeros((n, self.delay_steps + 1))  # ŷ of the last d + 1 steps, a ring
         self._count = np.zeros(1, dtype=np.int64)
         self.corrected = np.zeros(n)
-        self._step = KernelCall(_smith_step, SmithArrays(self.A, self.B, self.C, self.state, self._scratch,
-                                                         self.history, self._count, self.corrected))
+        smith = SmithArrays(self.A, self.B, self.C, self.state, self._scratch, self.history, self._count,
+                            self.corrected)
+        self._step = kernel_call(_smith_step, smith, inputs=2)
 
     @classmethod
     def from_double_integrator(cls, inertia, dt: float, delay_steps: int, damping=0.0, lags_s=(),

@@ -70,7 +70,7 @@ from numba import njit
 from scipy.linalg import expm
 
 from legsim.control.base import JointController, JointFeedback, JointReference
-from legsim.core.kernel_args import KernelCall
+from legsim.core.kernel_args import kernel_call
 
 OBSERVER_TO_CONTROLLER_BANDWIDTH = 4.0  # default ω0 / ωc (3–5 usual) [-]
 _A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 0.0]])  # (x, ẋ, f) chain of integrators
@@ -206,7 +206,8 @@ class Ladrc(JointController):
         self._law = LadrcLaw(self._gains[0], self._gains[1], self.torque_limit)
         self._eso_input = np.zeros((self.input_delay_steps + 1, self.n))  # u_(k−1) … u_(k−1−D) [N·m]
         self._started = False
-        self._step = KernelCall(_ladrc_step, self._law, self.observer.arrays, self._eso_input, self.torque)
+        self._step = kernel_call(_ladrc_step, self._law, self.observer.arrays, self._eso_input, self.torque,
+                                 inputs=5)
 
     def reset(self) -> None:
         self._eso_input[:] = 0.0

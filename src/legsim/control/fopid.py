@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit
 
 from legsim.control.base import JointController, JointFeedback, JointReference
-from legsim.core.kernel_args import KernelCall
+from legsim.core.kernel_args import kernel_call
 from legsim.control.pid import (
     ANTI_WINDUP as PID_ANTI_WINDUP,
     ANTI_WINDUP_BACK_CALCULATION,
@@ -143,7 +143,7 @@ class FractionalPid(JointController):
         # and I^λ's zero-input part
         self._state = np.zeros((5, self.n))
         self.integral_term = self._state[INTEGRAL_TERM]
-        self._step = KernelCall(self._kernel, self._law, self._state, self.torque, self._operators)
+        self._step = kernel_call(self._kernel, self._law, self._state, self.torque, self._operators, inputs=3)
 
     def _filter_pole(self) -> float:
         cutoff_hz = self.gains.derivative_filter_hz

@@ -29,7 +29,7 @@ from numba import njit
 from legsim.control.base import JointController, JointFeedback, JointReference
 from legsim.control.filters import SosFilter, butterworth_lowpass
 from legsim.control.schedule import GainSchedule
-from legsim.core.kernel_args import KernelCall
+from legsim.core.kernel_args import kernel_call
 
 ANTI_WINDUP_NONE, ANTI_WINDUP_CLAMPING, ANTI_WINDUP_BACK_CALCULATION = range(3)  # PidLaw.anti_windup
 DERIVATIVE_ON_ERROR, DERIVATIVE_ON_MEASUREMENT = range(2)  # PidLaw.derivative_on
@@ -105,7 +105,7 @@ class JointPid(JointController):
         self.integral = np.zeros(self.n)
         self.integrating = np.ones(self.n, dtype=np.bool_)
         self._memory = PidMemory(self.integral, self.integrating, self.torque)
-        self._kernel = KernelCall(_pid_step, self._law, self._memory)
+        self._kernel = kernel_call(_pid_step, self._law, self._memory, inputs=5)
         self.step_frequency_hz = 0.0  # second schedule coordinate, set by the loop [Hz]
 
     def reset(self) -> None:

@@ -70,7 +70,7 @@ import numpy as np
 from numba import njit
 
 from legsim.control.base import JointController, JointFeedback, JointReference
-from legsim.core.kernel_args import KernelCall
+from legsim.core.kernel_args import kernel_call
 from legsim.core.linalg3 import inverse3
 
 OPERATIONAL_DAMPING = 1e-6  # μ relative to the mean eigenvalue of J M⁻¹ Jᵀ [-]
@@ -181,7 +181,7 @@ class JointSmc(JointController):
         self.switching_gain = np.zeros(self.n)
         self._accel = np.zeros((2, self.n))  # equivalent and switching accelerations [rad/s²]
         self._memory = SmcMemory(self.switching_gain, self.surface, self.switching_torque, self.torque)
-        self._step = KernelCall(_joint_smc_step, self._law, self._memory, self._accel)
+        self._step = kernel_call(_joint_smc_step, self._law, self._memory, self._accel, inputs=7)
         self.reset()
 
     def reset(self) -> None:
@@ -320,7 +320,7 @@ def _joint_smc_step(law, memory, accel, q_ref, qd_ref, qdd_ref, q, qd, tau_ff, m
 @njit(cache=True)
 def _task_smc_step(law, memory, vectors, matrices, q_ref, qdd_ref, q, qd, tau_ff, mass, feet):
     """One step with SmcLaw law on (n,) q_ref, qdd_ref, q, qd, tau_ff, the (n, n) joint block of M
-    and FootSpace feet (its arrays are new every tick: no KernelCall); updates SmcMemory memory
+    and FootSpace feet (its arrays are new every tick: no kernel_call); updates SmcMemory memory
     (vectors, matrices: scratch). Returns Σ e² [rad²]."""
     lam, k1, torque_limit, boundary_layer, max_step = law.lam, law.k1, law.torque_limit, law.boundary_layer, law.max_step
     k2, surface, switching_force, torque = memory

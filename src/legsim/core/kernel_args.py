@@ -22,7 +22,7 @@ because a bound bundle cannot change type: a tuple's items are fixed, and an arr
 dtype, dimensions and layout for life.
 
 A kernel that also takes the step's inputs (a controller's references and measurements) is a
-:class:`KernelCall`: its bundles are bound, and so are the input arrays of the latest call; a call
+:func:`kernel_call`: its bundles are bound, and so are the input arrays of the latest call; a call
 with the very same array objects (the loop's buffers, filled in place) takes the bound version, a
 call with other arrays binds again (a few times: a caller that passes new arrays every call is
 then dispatched as usual, which gives the same results). Inputs are arrays only (a scalar is a
@@ -30,13 +30,11 @@ new object every call: pass it in a buffer of a bundle).
 """
 
 from functools import partial
-from operator import is_
 from typing import Callable
 
 from numba import typeof
 
-MAX_BINDS = 4  # a KernelCall binds this many input sets, then leaves new ones to the dispatcher
-_UNBOUND = (object(),)  # inputs no call can match
+MAX_BINDS = 4  # a kernel_call binds this many input sets, then leaves new ones to the dispatcher
 
 
 def bind(kernel, *bundles) -> Callable[[], object]:
@@ -50,23 +48,48 @@ def bind(kernel, *bundles) -> Callable[[], object]:
     return partial(compiled, *bundles)
 
 
-class KernelCall:
-    """``kernel(*bundles, *inputs)`` for a caller that passes the same input arrays call after
-    call: ``KernelCall(k, law, memory)(q_ref, q)`` runs ``k(law, memory, q_ref, q)``, compiled once
-    (``bind``) for the bundles and the first call's inputs; later calls whose inputs are those
-    very objects skip numba's dispatch, others are dispatched as usual (same results)."""
+def kernel_call(kernel, *bundles, inputs: int) -> Callable:
+    """``kernel(*bundles, *x)`` as a call of the ``inputs`` arrays x: ``kernel_call(k, law, memory,
+    inputs=2)(q_ref, q)`` runs ``k(law, memory, q_ref, q)``, compiled (``bind``) for the bundles and
+    the latest call's arrays; a call with those very objects takes the bound version, one with
+    other arrays binds again (MAX_BINDS times, then it is dispatched as usual: same results).
 
-    __slots__ = ("_kernel", "_bundles", "_inputs", "_bound", "_binds_left")
+    The call checks identity only (``a is a_bound`` per input), in a function made for its number
+    of inputs (a generic ``*args`` version, with its tuple and ``map``, cost twice as much: 0.9
+    against 0.5 µs for five inputs, the dispatcher 0.7)."""
+    return _maker(inputs)(kernel, bundles, bind, MAX_BINDS)
 
-    def __init__(self, kernel, *bundles):
-        self._kernel, self._bundles, self._inputs, self._bound = kernel, bundles, _UNBOUND, None
-        self._binds_left = MAX_BINDS
 
-    def __call__(self, *inputs):
-        if len(inputs) == len(self._inputs) and all(map(is_, inputs, self._inputs)):
-            return self._bound()
-        if self._binds_left > 0:
-            self._binds_left -= 1
-            self._inputs, self._bound = inputs, bind(self._kernel, *self._bundles, *inputs)
-            return self._bound()
-        return self._kernel(*self._bundles, *inputs)
+_TEMPLATE = """
+def make(kernel, bundles, bind, binds):
+    {unset}
+    bound = None
+    def call({args}):
+        nonlocal {cells}, bound, binds
+        if {same}:
+            return bound()
+        if binds > 0:
+            binds -= 1
+            {cells} = {args}
+            bound = bind(kernel, *bundles, {args})
+            return bound()
+        return kernel(*bundles, {args})
+    return call
+"""
+_MAKERS: dict[int, Callable] = {}
+
+
+def _maker(n: int) -> Callable:
+    """The factory of n-input calls (generated once per n)."""
+    if n not in _MAKERS:
+        if n < 1:
+            raise ValueError(f"kernel_call needs at least one input (use bind for none), got {n}")
+        names = range(n)
+        source = _TEMPLATE.format(
+            unset="; ".join(f"i{i} = _UNSET" for i in names), args=", ".join(f"a{i}" for i in names),
+            cells=", ".join(f"i{i}" for i in names), same=" and ".join(f"a{i} is i{i}" for i in names),
+        )
+        namespace = {"_UNSET": object()}
+        exec(source, namespace)  # noqa: S102 - fixed template, only the number of inputs varies
+        _MAKERS[n] = namespace["make"]
+    return _MAKERS[n]

@@ -50,7 +50,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from legsim.core.kernel_args import KernelCall
+from legsim.core.kernel_args import kernel_call
 from legsim.realism.buses.payload import encode_into, encoding_code, scale_vector
 
 BLOCK = 4096  # sends per pre-drawn block of random numbers
@@ -126,7 +126,7 @@ class BusChannel:
         self._view.flags.writeable = False
         self.arrays = BusArrays(self._ring, self._meta, self._state, self._coef, self._rand, self._out)
         self._clock = np.zeros(1)  # the time of a transfer [s]
-        self._transfer = KernelCall(_transfer_at, self._clock, self.arrays)
+        self._transfer = kernel_call(_transfer_at, self._clock, self.arrays, inputs=1)
 
     @classmethod
     def from_config(cls, buses, channel: str, n: int, rng: np.random.Generator, initial=0.0) -> "BusChannel":

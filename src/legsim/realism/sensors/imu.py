@@ -27,7 +27,7 @@ from numba import njit
 
 from legsim.core.config.sensors import ImuConfig, SensorsConfig, period_steps
 from legsim.core.constants import GRAVITY
-from legsim.core.kernel_args import KernelCall
+from legsim.core.kernel_args import kernel_call
 from legsim.core.measurements import SensorReadings
 from legsim.realism.sensors.encoders import Encoders
 from legsim.realism.sensors.noise import NormalBlock
@@ -94,7 +94,7 @@ class Imu:
         self.gyro_b, self.accel_b = self.out[0], self.out[1]
         self.arrays = ImuArrays(self.coef, self.tones, self.state, self.out, self.inv_period)
         self._at = SampleAt(np.zeros(1), np.zeros(1, dtype=np.int64))
-        self._sample = KernelCall(_sample, self.arrays, self._at)
+        self._sample = kernel_call(_sample, self.arrays, self._at, inputs=4)
         self.time_s = 0.0
         self._started = False
 

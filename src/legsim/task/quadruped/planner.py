@@ -25,6 +25,7 @@ from typing import Callable, NamedTuple
 import numpy as np
 from numba import njit
 
+from legsim.core.kernel_args import bind
 from legsim.core.leg_geometry import LegGeometry
 from legsim.task.quadruped.foothold import FootholdSelector
 from legsim.task.quadruped.gait import GaitParams, is_stance, leg_phase, swing_progress_of
@@ -92,6 +93,21 @@ class TrotPlanner:
         self.ground_ref = None  # h_ref [m], set by the first perceiving update
         self.touchdown_dz = np.zeros(4)  # touch-down ground height relative to h_ref [m]
         self.touchdown_shift = np.zeros(4)  # foothold shift along the heading off terrain edges [m]
+        self._bind_tick()
+
+    def _bind_tick(self) -> None:
+        """_plan_tick on this planner's buffers, bound once per reset (core.kernel_args.bind): the
+        tick's inputs are copied into them, its outputs out of them."""
+        p, gait = self.params, self.params.gait
+        self._clock = GaitClock(np.zeros(1), np.asarray(gait.phase_offset, dtype=float), float(gait.step_frequency_hz),
+                                float(gait.duty_factor), float(gait.stance_duration_s), float(gait.swing_duration_s),
+                                float(self.dt))
+        self._motion = Motion(np.zeros(3), np.zeros(1), np.zeros(3), np.zeros(1))
+        placement = Placement(self.nominal_h, float(p.raibert_gain), float(p.max_step_length), float(p.step_height),
+                              self.touchdown_dz, self.touchdown_shift)
+        anchors = LegAnchors(self.stance, self.stance_pos_h, self.liftoff_h, self.touchdown_h)
+        self._feet, self._new_stance = np.empty((8, 3)), np.empty(4, dtype=np.bool_)
+        self._tick = bind(_plan_tick, self._clock, self._motion, placement, anchors, self._feet, self._new_stance)
 
     def update(
         self, time_s: float, v_heading: np.ndarray, yaw_rate: float, command: np.ndarray,
@@ -106,16 +122,13 @@ class TrotPlanner:
         if self.ground_height is not None and base_pos_w is not None:
             travel_h = np.outer(self._time_to_touchdown(phase), [command[0], command[1]])
             self._perceive(np.asarray(base_pos_w, dtype=float), float(yaw), travel_h)
-        feet, stance = np.empty((8, 3)), np.empty(4, dtype=np.bool_)
-        clock = GaitClock(phase, gait.phase_offset, gait.step_frequency_hz, gait.duty_factor, gait.stance_duration_s,
-                          gait.swing_duration_s, self.dt)
-        motion = Motion(np.array([command[0], command[1], 0.0]), float(command[2]), np.asarray(v_heading, dtype=float),
-                        float(yaw_rate))
-        placement = Placement(self.nominal_h, p.raibert_gain, p.max_step_length, p.step_height, self.touchdown_dz,
-                              self.touchdown_shift)
-        anchors = LegAnchors(self.stance, self.stance_pos_h, self.liftoff_h, self.touchdown_h)
-        _plan_tick(clock, motion, placement, anchors, feet, stance)
-        self.stance, self.tick = stance, self.tick + 1
+        motion = self._motion
+        self._clock.phase[0] = phase
+        motion.v_cmd[0], motion.v_cmd[1], motion.yaw_rate[0] = command[0], command[1], command[2]
+        motion.v_measured[:], motion.yaw_measured[0] = v_heading, yaw_rate
+        self._tick()
+        feet, stance = self._feet.copy(), self._new_stance.copy()
+        self.stance[:], self.tick = stance, self.tick + 1
         q = self.joint_targets(feet)
         if _roll_compensation(feet, q, stance, self.geo.foot_radius):  # the stance feet roll
             self.stance_pos_h[stance] = feet[4:][stance]
@@ -142,7 +155,8 @@ class TrotPlanner:
         _perception_points(base_pos_w, yaw, self.nominal_h, raw_touchdown_h, self._probe_xy)
         lines_xy = self._footholds.probe_points(self._probe_xy[4:], yaw)
         probed = self.ground_height(np.concatenate([self._probe_xy[:4], lines_xy]))
-        self.touchdown_shift, foothold_heights = self._footholds.choose(probed[4:])
+        shift, foothold_heights = self._footholds.choose(probed[4:])
+        self.touchdown_shift[:] = shift
         heights = np.concatenate([probed[:4], foothold_heights])
         if self.ground_ref is None:
             self.ground_ref = float(np.mean(heights[:4]))
@@ -164,10 +178,11 @@ class TrotPlanner:
 
 
 class GaitClock(NamedTuple):
-    """The gait at this tick: phase [cycles], phase_offset (4,) per leg [cycles], frequency [Hz],
-    duty (stance fraction) [-], stance_s and swing_s durations [s], dt the planner tick [s]."""
+    """The gait: phase (1,) this tick's [cycles] (written each tick), phase_offset (4,) per leg
+    [cycles], frequency [Hz], duty (stance fraction) [-], stance_s and swing_s durations [s], dt the
+    planner tick [s]."""
 
-    phase: float
+    phase: np.ndarray
     phase_offset: np.ndarray
     frequency: float
     duty: float
@@ -177,13 +192,13 @@ class GaitClock(NamedTuple):
 
 
 class Motion(NamedTuple):
-    """Commanded and measured trunk motion in the heading frame: v_cmd (3,) [m/s], yaw_rate
-    [rad/s]; v_measured (3,) [m/s], yaw_measured [rad/s]."""
+    """Commanded and measured trunk motion in the heading frame (buffers written each tick):
+    v_cmd (3,) [m/s] (z 0), yaw_rate (1,) [rad/s]; v_measured (3,) [m/s], yaw_measured (1,) [rad/s]."""
 
     v_cmd: np.ndarray
-    yaw_rate: float
+    yaw_rate: np.ndarray
     v_measured: np.ndarray
-    yaw_measured: float
+    yaw_measured: np.ndarray
 
 
 class Placement(NamedTuple):
@@ -213,8 +228,8 @@ class LegAnchors(NamedTuple):
 def _plan_tick(clock, motion, placement, anchors, feet, stance):
     """One planner tick (GaitClock, Motion, Placement) on the per-leg LegAnchors (updated in
     place): writes stance (4,) and feet (8, 3), the targets now (rows 0-3) and one tick later."""
-    phase, phase_offset, duty, dt = clock.phase, clock.phase_offset, clock.duty, clock.dt
-    v_cmd, yaw_rate = motion.v_cmd, motion.yaw_rate
+    phase, phase_offset, duty, dt = clock.phase[0], clock.phase_offset, clock.duty, clock.dt
+    v_cmd, yaw_rate = motion.v_cmd, motion.yaw_rate[0]
     stance_prev, stance_pos, liftoff, touchdown = anchors
     for i in range(4):
         stance[i] = is_stance(leg_phase(phase, phase_offset[i]), duty)
@@ -223,7 +238,7 @@ def _plan_tick(clock, motion, placement, anchors, feet, stance):
         elif stance[i] and not stance_prev[i]:
             stance_pos[i] = touchdown[i]
     touchdown[:] = raibert_touchdown(
-        placement.nominal, v_cmd, yaw_rate, motion.v_measured, motion.yaw_measured, clock.stance_s,
+        placement.nominal, v_cmd, yaw_rate, motion.v_measured, motion.yaw_measured[0], clock.stance_s,
         placement.raibert_gain, placement.max_step,
     )
     touchdown[:, 0] += placement.touchdown_shift
