@@ -134,7 +134,8 @@ class FractionalPid(JointController):
         self._integral = _operator(gains, -gains.lam, self.dt, self.n)
         self._derivative = _operator(gains, gains.mu, self.dt, self.n)
         self._kernel, self._operators = _fused_kernel(gains.method, self._derivative, self._integral)
-        kp, ki, kd = (np.broadcast_to(np.asarray(k, dtype=float), (self.n,)).copy() for k in (gains.kp, gains.ki, gains.kd))
+        kp, ki, kd = (np.broadcast_to(np.asarray(k, dtype=float), (self.n,)).copy()
+                      for k in (gains.kp, gains.ki, gains.kd))
         self._law = FopidLaw(
             kp, ki, kd, self.torque_limit, self._filter_pole(), float(gains.integral_limit),
             ANTI_WINDUP[gains.anti_windup], float(gains.back_calculation_gain), DERIVATIVE_ON[gains.derivative_on],

@@ -295,7 +295,8 @@ def _adapted(k2, s, law):
 def _joint_smc_step(law, memory, accel, q_ref, qd_ref, qdd_ref, q, qd, tau_ff, mass):
     """One step with SmcLaw law on (n,) q_ref, qd_ref, qdd_ref, q, qd, tau_ff and the (n, n) joint
     block of M; updates SmcMemory memory (accel (2, n): scratch). Returns Σ e² [rad²]."""
-    lam, k1, torque_limit, boundary_layer, max_step = law.lam, law.k1, law.torque_limit, law.boundary_layer, law.max_step
+    lam, k1, torque_limit = law.lam, law.k1, law.torque_limit
+    boundary_layer, max_step = law.boundary_layer, law.max_step
     k2, surface, switching_torque, torque = memory
     n = q.shape[0]
     error_sq = 0.0
@@ -322,7 +323,8 @@ def _task_smc_step(law, memory, vectors, matrices, q_ref, qdd_ref, q, qd, tau_ff
     """One step with SmcLaw law on (n,) q_ref, qdd_ref, q, qd, tau_ff, the (n, n) joint block of M
     and FootSpace feet (its arrays are new every tick: no kernel_call); updates SmcMemory memory
     (vectors, matrices: scratch). Returns Σ e² [rad²]."""
-    lam, k1, torque_limit, boundary_layer, max_step = law.lam, law.k1, law.torque_limit, law.boundary_layer, law.max_step
+    lam, k1, torque_limit = law.lam, law.k1, law.torque_limit
+    boundary_layer, max_step = law.boundary_layer, law.max_step
     k2, surface, switching_force, torque = memory
     pos_ref, vel_ref, pos, jac = feet
     error_rate, accel, accel_sw, force = vectors[0], vectors[1], vectors[2], vectors[3]

@@ -146,7 +146,7 @@ class SafetyMonitor(JointController):
             self.error_sq = self.inner.error_sq
             if kind:
                 self.consecutive += 1
-                if kind <= _NON_FINITE_TAU or self.consecutive >= self.trip_after_steps:
+                if kind <= TAU_NOT_FINITE or self.consecutive >= self.trip_after_steps:
                     self._trip(kind, joint, n_bad, fb.q, fb.qd, tau)
             else:
                 self.consecutive = 0
@@ -159,15 +159,15 @@ class SafetyMonitor(JointController):
         name, margin = self.joint_names[joint], self.q_margin_rad[joint]
         margin_note = f", margin {margin:.2f} rad" if margin > 0.0 else ""
         what = {
-            1: f"q = {q[joint]} rad is not finite",
-            2: f"qd = {qd[joint]} rad/s is not finite",
-            3: f"inner torque = {tau[joint]} N·m is not finite",
-            4: f"q = {q[joint]:.2f} rad below q_min {self.q_min[joint]:.2f}{margin_note}",
-            5: f"q = {q[joint]:.2f} rad above q_max {self.q_max[joint]:.2f}{margin_note}",
-            6: f"|qd| = {abs(qd[joint]):.2f} rad/s above qd_max {self.qd_max[joint]:.2f}",
-            7: f"|tau| = {abs(tau[joint]):.2f} N·m at or above torque_trip {self._bounds[3, joint]:.2f}",
+            Q_NOT_FINITE: f"q = {q[joint]} rad is not finite",
+            QD_NOT_FINITE: f"qd = {qd[joint]} rad/s is not finite",
+            TAU_NOT_FINITE: f"inner torque = {tau[joint]} N·m is not finite",
+            BELOW_Q_MIN: f"q = {q[joint]:.2f} rad below q_min {self.q_min[joint]:.2f}{margin_note}",
+            ABOVE_Q_MAX: f"q = {q[joint]:.2f} rad above q_max {self.q_max[joint]:.2f}{margin_note}",
+            ABOVE_QD_MAX: f"|qd| = {abs(qd[joint]):.2f} rad/s above qd_max {self.qd_max[joint]:.2f}",
+            TORQUE_TRIP: f"|tau| = {abs(tau[joint]):.2f} N·m at or above torque_trip {self._bounds[3, joint]:.2f}",
         }[kind]
-        count = "immediate" if kind <= _NON_FINITE_TAU else f"{self.consecutive} consecutive"
+        count = "immediate" if kind <= TAU_NOT_FINITE else f"{self.consecutive} consecutive"
         others = f"; {n_bad - 1} more joint(s) out of limits" if n_bad > 1 else ""
         self.events.append({"time_s": self.steps * self.dt, "reason": f"{name} {what} ({count}){others}"})
         self.tripped = True
@@ -186,23 +186,25 @@ class SafetyMonitor(JointController):
                 "inner": self.inner.parameters()}
 
 
-_NON_FINITE_TAU = 3  # kinds 1..3 are non-finite q, qd, τ (trip at once); 4..7 are limit violations
+# violation kinds of _first_violation: non-finite values (trip at once), then limit violations
+NO_VIOLATION, Q_NOT_FINITE, QD_NOT_FINITE, TAU_NOT_FINITE = range(4)
+BELOW_Q_MIN, ABOVE_Q_MAX, ABOVE_QD_MAX, TORQUE_TRIP = range(4, 8)
 
 
 @njit(cache=True)
 def _first_violation(q, qd, tau, bounds, out):
-    """(kind, joint, joints out of limits): kind 0 none, 1/2/3 non-finite q/qd/τ (searched first),
-    else the first joint's _limit_kind; bounds rows lower, upper, qd_max, torque_trip. Copies τ into
-    out (n,) on the way (the monitor's output until it trips)."""
+    """(kind, joint, joints out of limits): kind NO_VIOLATION, or Q/QD/TAU_NOT_FINITE (searched
+    first), else the first joint's _limit_kind; bounds rows lower, upper, qd_max, torque_trip.
+    Copies τ into out (n,) on the way (the monitor's output until it trips)."""
     out[:] = tau
     for j in range(q.shape[0]):
         if not np.isfinite(q[j]):
-            return 1, j, 1
+            return Q_NOT_FINITE, j, 1
         if not np.isfinite(qd[j]):
-            return 2, j, 1
+            return QD_NOT_FINITE, j, 1
         if not np.isfinite(tau[j]):
-            return 3, j, 1
-    kind, joint, n_bad = 0, 0, 0
+            return TAU_NOT_FINITE, j, 1
+    kind, joint, n_bad = NO_VIOLATION, 0, 0
     for j in range(q.shape[0]):
         found = _limit_kind(q[j], qd[j], tau[j], bounds[:, j])
         if found:
@@ -214,16 +216,16 @@ def _first_violation(q, qd, tau, bounds, out):
 
 @njit(cache=True)
 def _limit_kind(q, qd, tau, bounds):
-    """4 q < lower, 5 q > upper, 6 |qd| > qd_max, 7 |τ| ≥ torque_trip, else 0 (in that order)."""
+    """BELOW_Q_MIN, ABOVE_Q_MAX, ABOVE_QD_MAX, TORQUE_TRIP (checked in that order) or NO_VIOLATION."""
     if q < bounds[0]:
-        return 4
+        return BELOW_Q_MIN
     if q > bounds[1]:
-        return 5
+        return ABOVE_Q_MAX
     if abs(qd) > bounds[2]:
-        return 6
+        return ABOVE_QD_MAX
     if abs(tau) >= bounds[3]:
-        return 7
-    return 0
+        return TORQUE_TRIP
+    return NO_VIOLATION
 
 
 @njit(cache=True)

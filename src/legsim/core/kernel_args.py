@@ -14,7 +14,9 @@ compiled code:
 
 Their one price is at the call from Python: numba's dispatcher computes a type fingerprint of
 every argument on every call, and a named tuple's fingerprint spells out its field names (numba
-0.68, measured: ~4.3 µs a call for 30 arrays in a NamedTuple, 1.9 µs as 30 positional arrays).
+0.68, measured: ~4.3 µs a call for 30 arrays in a NamedTuple, 1.9 µs as 30 positional arrays; about
+0.7 µs for each named tuple however small: the PID step, with its law and memory as two, went from
+1.2 to 3 µs, and the default trot lost 10 % of its speed before its per-step calls were bound).
 For the calls made every physics step with bundles built once, ``bind`` resolves the compiled
 version once, with the bundles' types, and returns it with the bundles applied: the call then only
 unboxes the tuples (1.2 µs for the same 30 arrays, faster than the positional call). This is safe
