@@ -17,6 +17,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from legsim.core.kernel_args import bind
 from legsim.core.layout import RobotLayout
 from legsim.task.balance import center_of_pressure, support_margin
 
@@ -111,12 +112,17 @@ class Recorder:
         self.names = column_names(layout)
         self.rows = np.full((capacity, len(self.names)), np.nan)
         self.count = 0
+        # the row writer bound once (core.kernel_args) to its sources and to the buffers of the row
+        # index and its stamp: time [s], trunk height [m]
+        self._index, self._stamp = np.zeros(1, dtype=np.int64), np.zeros(2)
+        self._write = bind(write_row, self.rows, self._index, self._stamp, layout.points_per_foot, sources)
 
     def record(self, time_s: float, height_m: float) -> None:
         """A row at time_s [s]; height_m: trunk centre above the ground under it (vertical) [m]."""
         if self.count >= len(self.rows):
             raise IndexError(f"recorder full ({len(self.rows)} rows)")
-        write_row(self.rows[self.count], time_s, height_m, self.layout.points_per_foot, self.sources)
+        self._index[0], self._stamp[0], self._stamp[1] = self.count, time_s, height_m
+        self._write()
         self.count += 1
 
     def columns(self) -> dict[str, np.ndarray]:
@@ -126,11 +132,13 @@ class Recorder:
 
 
 @njit(cache=True)
-def write_row(row, time_s, height_m, points_per_foot, s):
-    """Fill one row in column_groups() order from the RowSources ``s`` (compiled: the ~40 slice
-    copies of a row cost more than the rest of a physics step in Python)."""
-    row[0] = time_s
-    row[1:4], row[4], row[5:9], row[9:12] = s.base_pos_w, height_m, s.base_quat, s.base_rpy
+def write_row(rows, index, stamp, points_per_foot, s):
+    """Fill row index[0] of rows (capacity, n_columns) in column_groups() order from the RowSources
+    ``s``, stamped with stamp (2,): time [s], trunk height [m] (compiled: the ~40 slice copies of a
+    row cost more than the rest of a physics step in Python)."""
+    row = rows[index[0]]
+    row[0] = stamp[0]
+    row[1:4], row[4], row[5:9], row[9:12] = s.base_pos_w, stamp[1], s.base_quat, s.base_rpy
     row[12:15], row[15:18], row[18:21] = s.base_linvel_w, s.base_angvel_b, s.command
     n, at = s.q.shape[0], 21
     for signal in (s.q, s.qd, s.q_ref, s.tau_cmd, s.motor_torque, s.motor_current, s.motor_voltage):

@@ -9,7 +9,7 @@ import numpy as np
 from legsim.control.base import JointController
 from legsim.core.config import Config
 from legsim.physics.actuation.params import actuator_extras, friction_params
-from legsim.physics.contact.layer import ContactParams
+from legsim.physics.contact.layer import contact_params
 from legsim.physics.model.cache import ModelCache
 from legsim.physics.plant import Plant
 from legsim.physics.terrain.surfaces import make_terrain
@@ -35,7 +35,7 @@ class Rig:
 def assemble(cfg: Config, models: ModelCache | None = None) -> Rig:
     """Build model, plant, planner and joint controller for ``cfg``; with ``models`` (a campaign
     worker's cache) the MuJoCo model is compiled once per robot, terrain and physics step."""
-    terrain = make_terrain(cfg.terrain, ContactParams(**cfg.contact.model_dump()))
+    terrain = make_terrain(cfg.terrain)
     robot = build_robot(cfg, terrain)  # robot.source: sim/robots/registry.py
     model = robot.spec.compile() if models is None else models.get(model_key(cfg), robot.spec.compile)
     plant = Plant(
@@ -47,6 +47,7 @@ def assemble(cfg: Config, models: ModelCache | None = None) -> Rig:
         robot.motor(cfg),
         actuator_extras(cfg.actuator, robot.armature),
         friction_params(cfg.actuator),
+        contact=contact_params(cfg.contact),
     )
     start = robot.start(cfg, plant)
     joint_model = measure_joint_model(cfg, robot, plant, start.qpos)

@@ -20,7 +20,6 @@ import numpy as np
 
 from legsim.core.config import Config
 from legsim.core.layout import RobotLayout, layout_of
-from legsim.physics.contact.layer import ContactParams
 from legsim.physics.render.poses import RunPoses, run_poses
 from legsim.physics.terrain.surfaces import Terrain, make_terrain
 from legsim.sim.metrics import INSIDE_MARGIN_M
@@ -135,7 +134,7 @@ def robot_model(cfg: Config):
 
 def run_robot(cfg: Config):
     """(Robot, terrain) of a run's config: its layout, motors and MjSpec (sim/robots/robot.py)."""
-    terrain = make_terrain(cfg.terrain, ContactParams(**cfg.contact.model_dump()))
+    terrain = make_terrain(cfg.terrain)
     return build_robot(cfg, terrain), terrain
 
 

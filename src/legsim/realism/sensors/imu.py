@@ -20,11 +20,14 @@ the errors (s = 1, b = σ = K = A = 0, no saturation) but keeps the mounting and
 
 import math
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
 from legsim.core.config.sensors import ImuConfig, SensorsConfig, period_steps
 from legsim.core.constants import GRAVITY
+from legsim.core.kernel_args import kernel_call
 from legsim.core.measurements import SensorReadings
 from legsim.realism.sensors.encoders import Encoders
 from legsim.realism.sensors.noise import NormalBlock
@@ -36,6 +39,26 @@ SIGMA = 6  # gyro σ_g [rad/s], accel σ_a [m/s²], bias random-walk step K·√
 LIMIT = 7  # gyro range [rad/s], accel range [m/s²], unused
 # rows of the (2, 3) state array
 BIAS, V_PREV = 0, 1  # gyro bias b_g [rad/s], truth velocity at the last sample v_w [m/s]
+
+
+class ImuArrays(NamedTuple):
+    """An Imu as its kernel takes it: coef (8, 3) (rows MOUNT..LIMIT), tones (2, m) interference
+    frequencies [Hz] and amplitudes [rad/s], state (2, 3) (rows BIAS, V_PREV), out (2, 3) gyro and
+    accel readings, inv_period 1/T [1/s] of the sampling period T."""
+
+    coef: np.ndarray
+    tones: np.ndarray
+    state: np.ndarray
+    out: np.ndarray
+    inv_period: float
+
+
+class SampleAt(NamedTuple):
+    """When the IMU samples: time_s (1,) [s] and row (1,) the row of its noise block to use
+    (buffers the Imu writes before each sample)."""
+
+    time_s: np.ndarray
+    row: np.ndarray
 
 
 def mounting_matrix(rpy_rad) -> np.ndarray:
@@ -69,6 +92,9 @@ class Imu:
         self.noise = NormalBlock(rng, 9)  # columns: gyro white, gyro bias walk, accel white
         self.out = np.zeros((2, 3))
         self.gyro_b, self.accel_b = self.out[0], self.out[1]
+        self.arrays = ImuArrays(self.coef, self.tones, self.state, self.out, self.inv_period)
+        self._at = SampleAt(np.zeros(1), np.zeros(1, dtype=np.int64))
+        self._sample = kernel_call(_sample, self.arrays, self._at, inputs=4)
         self.time_s = 0.0
         self._started = False
 
@@ -81,9 +107,9 @@ class Imu:
             self.state[V_PREV] = linvel_w
             self._started = True
         self.time_s = k * self.physics_dt
-        row = self.noise.next_row()
-        _sample(self.coef, self.tones, self.state, self.noise.values, row, self.time_s, self.inv_period,
-                quat, angvel_b, linvel_w, self.out)
+        self._at.row[0] = self.noise.next_row()
+        self._at.time_s[0] = self.time_s
+        self._sample(self.noise.values, quat, angvel_b, linvel_w)
         return True
 
 
@@ -107,8 +133,13 @@ def _coefficients(cfg: ImuConfig, period_s: float) -> np.ndarray:
 
 
 @njit(cache=True)
-def _sample(coef, tones, state, normals, row, t_s, inv_period, quat, angvel_b, linvel_w, out):
-    """One IMU sample into out (2, 3) (gyro, accel); updates state (bias walk, last velocity)."""
+def _sample(imu, at, normals, quat, angvel_b, linvel_w):
+    """One IMU sample (ImuArrays imu) at ``at`` (SampleAt) of the truth quat (4,) (w, x, y, z)
+    trunk -> world, angvel_b (3,) [rad/s], linvel_w (3,) world [m/s] into imu.out (2, 3) (gyro,
+    accel), with the noise row at.row[0] of normals (rows, 9); updates imu.state (bias walk, last
+    velocity)."""
+    coef, tones, state, out, inv_period = imu
+    t_s, row = at.time_s[0], at.row[0]
     tone = 0.0
     for j in range(tones.shape[1]):
         tone += tones[1, j] * math.sin(2.0 * math.pi * tones[0, j] * t_s)
