@@ -178,6 +178,16 @@ CASES = [
     ("resume-no-tasks", ["sweep", "--resume", "{in}/spec_no_tasks"], ["spec.json", "missing or of the wrong type"]),
     ("resume-bad-seed", ["sweep", "--resume", "{in}/spec_bad_seed"], ["spec.json", "run 0", "sim.seed = -1"]),
     ("resume-nested", ["sweep", "--resume", "{in}/spec_nested"], ["spec_nested", "unreadable spec.json"]),
+    # the interfaces to other tools (docs/interfaces.md)
+    ("bridge-no-endpoint", ["bridge"], ["Missing option '--endpoint'"]),
+    ("bridge-not-tcp", ["bridge", "--endpoint", "udp://127.0.0.1:5555"], ["--endpoint", "expected tcp://HOST:PORT"]),
+    ("bridge-no-port", ["bridge", "--endpoint", "tcp://127.0.0.1"], ["expected tcp://HOST:PORT"]),
+    ("bridge-remote", ["bridge", "--endpoint", "tcp://0.0.0.0:5555"], ["not a loopback address", "--allow-remote"]),
+    ("bridge-host-name", ["bridge", "--endpoint", "tcp://example.org:5555"], ["an IP address or localhost"]),
+    ("bridge-timeout-nan", ["bridge", "--endpoint", "tcp://127.0.0.1:5555", "--timeout", "nan"], ["--timeout", "(0, 60]"]),
+    ("bridge-bad-scenario", ["bridge", "nowhere", "--endpoint", "tcp://127.0.0.1:5555"], ["nowhere"]),
+    ("export-mcap-not-a-run", ["export", "mcap", "{in}/a_folder.toml"], ["a_folder.toml", "not a run folder"]),
+    ("export-dbc-out-folder", ["export", "dbc", "--out", "{in}"], ["--out", "is a folder"]),
     # values of the wrong kind
     ("faults-not-list", ["config", "--set", "faults=3"], ["faults = 3", "list of tables"]),
     ("date-for-gain", ["config", "--set", "control.pid.kp=[1979-05-27, 1, 2]"], ["control.pid.kp", "1979-05-27"]),

@@ -7,7 +7,10 @@ from typing import Annotated, Optional
 
 import typer
 
+from legsim.app.cli.options import RobotOpt, robot_sets
 from legsim.app.cli.views import RunArg
+from legsim.app.scenarios import load_config
+from legsim.core.errors import LegsimInputError
 
 export_app = typer.Typer(add_completion=False, help="Export a run or the robot for other tools (Foxglove, CAN, FMI).")
 
@@ -21,4 +24,25 @@ def mcap_command(
     from legsim.app.output.mcap_export import export_mcap
 
     typer.echo(str(export_mcap(run, run / "run.mcap" if out is None else out)))
+    return 0
+
+
+@export_app.command("dbc")
+def dbc_command(
+    robot: RobotOpt = None,
+    out: Annotated[Path, typer.Option(help="DBC file to write.")] = Path("legsim.dbc"),
+) -> int:
+    """Write the DBC file of the bridge's CAN frames for a robot (default: the scenario default's); prints its path."""
+    from legsim.app.bridge.frames import dbc_text
+    from legsim.core.layout import layout_of
+
+    cfg = load_config("default", robot_sets(robot, None), None, None)[1]
+    text = dbc_text(layout_of(cfg.robot.source))
+    if out.is_dir():
+        raise LegsimInputError(f"--out {str(out)!r}: is a folder, expected a .dbc file path")
+    try:
+        out.write_text(text, encoding="utf-8")
+    except OSError as err:
+        raise LegsimInputError(f"--out {str(out)!r}: cannot write ({err.strerror})") from None
+    typer.echo(str(out))
     return 0

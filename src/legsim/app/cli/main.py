@@ -11,6 +11,7 @@ import sys
 import typer
 
 from legsim.app.cli.analyze import analyze_app
+from legsim.app.cli.bridge import bridge_command
 from legsim.app.cli.campaign import campaign_app, sweep_command, tune_command
 from legsim.app.cli.export import export_app
 from legsim.app.cli.live import live_command
@@ -38,7 +39,7 @@ def _root(ctx: typer.Context) -> None:
 COMMANDS = {
     "run": run_command, "compare": compare_command, "scenarios": scenarios_command, "config": config_command,
     "robots": robots_command, "check-model": check_model_command, "replay": replay_command, "video": video_command,
-    "live": live_command, "sweep": sweep_command, "tune": tune_command,
+    "live": live_command, "sweep": sweep_command, "tune": tune_command, "bridge": bridge_command,
 }
 GROUPS = {"analyze": analyze_app, "study": study_app, "campaign": campaign_app, "export": export_app}
 

@@ -1,0 +1,236 @@
+"""The lock-step bridge: the one loop (sim/loop.py) with its joint controller replaced by an
+outside controller over ZeroMQ (sim/external.py's ExternalTorques, its ``on_tick``).
+
+At every control tick (while the safety stop has not tripped) legsim sends the tick's frames
+(frames.py: what the robot side sees after the buses, the planner's references and the model
+feed-forward) as one multipart message on a PAIR socket, and waits up to ``timeout_s`` for the
+answer (CommandTick + Command_<leg>). Simulated time stands still meanwhile: the exchange costs
+no simulated time (lock-step). An answer that does not come in time, or cannot be decoded, is a
+deadline miss: the tick's command frame is lost on the command bus (buses.command: its policy
+holds the last command or outputs zeros, and the loss is counted in summary.json's
+bus_messages; with an ideal command bus the last command is held), as in a can_loss fault.
+Answers to older ticks are dropped (counted as stale).
+
+Protocol: the client connects and sends ``HELLO``; legsim answers ticks until the run ends,
+then sends ``END``. A client that disconnects, or Ctrl-C, stops the run after that tick; its
+data are kept and written like any run's.
+"""
+
+import ipaddress
+import signal
+import time
+import traceback
+from dataclasses import dataclass, field
+from urllib.parse import urlsplit
+
+import numpy as np
+
+from legsim.app.bridge.frames import FrameCodec
+from legsim.core.config import Config
+from legsim.core.errors import LegsimInputError
+from legsim.sim.external import external_torques
+from legsim.sim.loop import Loop, RunOutcome
+from legsim.sim.rig import assemble
+
+HELLO, END = b"HELLO", b"END"
+POLL_SLICE_S = 0.05  # [s] longest wait between checks for Ctrl-C and disconnects
+
+
+def _zmq():
+    try:
+        import zmq
+    except ImportError:
+        raise LegsimInputError("legsim bridge needs pyzmq: pip install 'legsim[bridge]'") from None
+    return zmq
+
+
+def check_endpoint(endpoint: str, allow_remote: bool) -> str:
+    """``tcp://HOST:PORT`` with a loopback HOST (127.0.0.0/8, ::1, localhost) unless allow_remote;
+    a LegsimInputError naming what is wrong otherwise. Returns the endpoint."""
+    parts = urlsplit(endpoint)
+    try:
+        port = parts.port
+    except ValueError:
+        port = None
+    if parts.scheme != "tcp" or not parts.hostname or port is None or parts.path not in ("", "/"):
+        raise LegsimInputError(f"--endpoint {endpoint!r}: expected tcp://HOST:PORT, e.g. tcp://127.0.0.1:5555")
+    host = parts.hostname
+    try:
+        loopback = host == "localhost" or ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        raise LegsimInputError(f"--endpoint {endpoint!r}: HOST must be an IP address or localhost") from None
+    if not loopback and not allow_remote:
+        raise LegsimInputError(f"--endpoint {endpoint!r}: {host} is not a loopback address; the bridge binds to "
+                               "127.0.0.1 unless --allow-remote is given")  # fmt: skip
+    return endpoint
+
+
+@dataclass
+class BridgeCounts:
+    """What the exchange did: ticks sent, answers taken, deadline misses (no answer in time or an
+    undecodable one), stale answers dropped; why it stopped early (None: it did not)."""
+
+    ticks: int = 0
+    answered: int = 0
+    deadline_misses: int = 0
+    stale_answers: int = 0
+    bad_answers: int = 0
+    stopped_by: str | None = None
+    first_miss_s: float | None = None
+    extra: dict = field(default_factory=dict)
+
+    def summary(self) -> dict:
+        return {"ticks": self.ticks, "answered": self.answered, "deadline_misses": self.deadline_misses,
+                "stale_answers": self.stale_answers, "bad_answers": self.bad_answers,
+                "first_miss_s": self.first_miss_s, "stopped_by": self.stopped_by, **self.extra}  # fmt: skip
+
+
+class BridgeSocket:
+    """The bound PAIR socket and its disconnect monitor."""
+
+    def __init__(self, endpoint: str):
+        zmq = self.zmq = _zmq()
+        self.monitor, self._previous_handler, self.disconnected, self.interrupted = None, None, False, False
+        self.context = zmq.Context()
+        self.socket = self.context.socket(zmq.PAIR)
+        self.socket.setsockopt(zmq.LINGER, 200)
+        try:
+            self.socket.bind(endpoint)
+        except zmq.ZMQError as err:
+            self.close()
+            raise LegsimInputError(f"--endpoint {endpoint!r}: cannot bind ({zmq.strerror(err.errno)}); "
+                                   "choose a free port") from None  # fmt: skip
+        self.monitor = self.socket.get_monitor_socket(zmq.EVENT_DISCONNECTED)
+        self.poller = zmq.Poller()
+        self.poller.register(self.socket, zmq.POLLIN)
+        self.poller.register(self.monitor, zmq.POLLIN)
+        try:  # Ctrl-C sets a flag the waits look at (only the main thread takes signals)
+            self._previous_handler = signal.signal(signal.SIGINT, self._interrupt)
+        except ValueError:
+            self._previous_handler = None
+
+    def _interrupt(self, signum, frame) -> None:
+        self.interrupted = True
+
+    def wait_for(self, what: bytes, timeout_s: float) -> bool:
+        """Wait for the client's ``what`` (HELLO) message; False after timeout_s or on Ctrl-C."""
+        deadline = time.monotonic() + timeout_s
+        while not self.interrupted and time.monotonic() < deadline:
+            if self.socket.poll(int(POLL_SLICE_S * 1000)) and self.socket.recv_multipart()[0] == what:
+                return True
+        return False
+
+    def send(self, frames: list[bytes]) -> None:
+        self.socket.send_multipart(frames, copy=False)
+
+    def receive(self, deadline: float) -> list[bytes] | None:
+        """The next message before ``deadline`` (time.monotonic() [s]); None at the deadline, on a
+        disconnect or Ctrl-C."""
+        while not self.interrupted:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return None
+            events = dict(self.poller.poll(max(1, int(min(left, POLL_SLICE_S) * 1000))))
+            if self.monitor in events:
+                self.monitor.recv_multipart()
+                self.disconnected = True
+                return None
+            if self.socket in events:
+                return self.socket.recv_multipart()
+        return None
+
+    def close(self, goodbye: bool = False) -> None:
+        if goodbye and not self.disconnected:
+            try:
+                self.socket.send(END, self.zmq.NOBLOCK)
+            except self.zmq.ZMQError:
+                pass
+        if self.monitor is not None:
+            self.socket.disable_monitor()
+            self.monitor.close(0)
+            self.monitor = None
+        self.socket.close()
+        self.context.term()
+        if self._previous_handler is not None:
+            signal.signal(signal.SIGINT, self._previous_handler)
+            self._previous_handler = None
+
+
+class Bridge:
+    """One bridged run of ``cfg``: ``run()`` -> (RunOutcome, BridgeCounts)."""
+
+    def __init__(self, cfg: Config, socket: BridgeSocket, timeout_s: float):
+        self.cfg, self.sock, self.timeout_s = cfg, socket, timeout_s
+        rig = assemble(cfg)
+        self.codec = FrameCodec(rig.robot.layout)
+        self.torques = external_torques(rig)
+        self.torques.on_tick = self._on_tick
+        self.loop = Loop(rig, np.random.default_rng(cfg.sim.seed))
+        self.counts = BridgeCounts()
+        self.command_bus = None if self.loop.robot.ideal_command_bus else self.loop.robot.command_bus
+        self._losing = False
+        self._imu = np.zeros(6)
+
+    def run(self) -> tuple[RunOutcome, BridgeCounts]:
+        wall_start = time.perf_counter()
+        trace = None
+        try:
+            status, message = self.loop.run(None)
+        except Exception as err:  # a bug: keep what was recorded, like loop.run's callers
+            status, message, trace = "error", " ".join(f"{type(err).__name__}: {err}".split()), traceback.format_exc()
+        outcome = self.loop.outcome(status, message, time.perf_counter() - wall_start, 0.0, trace)
+        outcome.summary["bridge"] = self.counts.summary()
+        return outcome, self.counts
+
+    def _on_tick(self, ref, fb, tau_ff) -> None:
+        """One exchange: the tick's frames out, the command in (or a deadline miss)."""
+        loop, counts = self.loop, self.counts
+        t = loop.steps_done * loop.dt
+        delivered = loop.robot.delivered
+        self._imu[:3], self._imu[3:] = delivered.gyro_b, delivered.accel_b
+        tick = counts.ticks
+        frames = self.codec.sensor_frames(tick, {"q": fb.q, "q_ref": ref.q, "qd_ref": ref.qd, "tau_ff": tau_ff}, self._imu)
+        counts.ticks += 1
+        self.sock.send(frames)
+        deadline, tau, parts = time.monotonic() + self.timeout_s, None, []
+        while tau is None and parts is not None:
+            parts = self.sock.receive(deadline)
+            tau = None if parts is None else self._answer(tick, parts)
+        if tau is None:
+            self._miss(t)
+        else:
+            counts.answered += 1
+            self.torques.command[:] = tau
+            if self._losing:
+                self.command_bus.set_loss(self.command_bus.configured_loss_prob)
+                self._losing = False
+        if self.sock.disconnected or self.sock.interrupted:
+            counts.stopped_by = "Ctrl-C" if self.sock.interrupted else "client disconnected"
+            loop.stop(t, by=f"bridge ({counts.stopped_by})")
+
+    def _answer(self, tick: int, parts: list[bytes]) -> np.ndarray | None:
+        """τ (n,) [N·m] of the answer ``parts`` when it answers ``tick``; else None, counting it
+        as stale (an older tick's) or bad (undecodable, non-finite)."""
+        try:
+            answered, tau = self.codec.command(self.codec.decode(parts))
+        except ValueError:
+            self.counts.bad_answers += 1
+            return None
+        if answered != tick % 2**32:
+            self.counts.stale_answers += 1
+            return None
+        if not np.all(np.isfinite(tau)):
+            self.counts.bad_answers += 1
+            return None
+        return tau
+
+    def _miss(self, t: float) -> None:
+        counts = self.counts
+        counts.deadline_misses += 1
+        if counts.first_miss_s is None:
+            counts.first_miss_s = t
+            self.loop.events.append({"time_s": t, "event": "bridge: deadline missed (the command frame is lost)",
+                                     "target": "robot"})  # fmt: skip
+        if self.command_bus is not None and not self._losing:
+            self.command_bus.set_loss(1.0)
+            self._losing = True
