@@ -188,6 +188,8 @@ CASES = [
     ("bridge-bad-scenario", ["bridge", "nowhere", "--endpoint", "tcp://127.0.0.1:5555"], ["nowhere"]),
     ("export-mcap-not-a-run", ["export", "mcap", "{in}/a_folder.toml"], ["a_folder.toml", "not a run folder"]),
     ("export-dbc-out-folder", ["export", "dbc", "--out", "{in}"], ["--out", "is a folder"]),
+    ("export-fmu-not-fmu", ["export", "fmu", "--out", "{in}/robot.zip"], ["--out", "ending in .fmu"]),
+    ("export-fmu-bad-key", ["export", "fmu", "--set", "contact.stifness=1"], ["unknown key contact.stifness"]),
     # values of the wrong kind
     ("faults-not-list", ["config", "--set", "faults=3"], ["faults = 3", "list of tables"]),
     ("date-for-gain", ["config", "--set", "control.pid.kp=[1979-05-27, 1, 2]"], ["control.pid.kp", "1979-05-27"]),

@@ -7,7 +7,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from legsim.app.cli.options import RobotOpt, robot_sets
+from legsim.app.cli.options import RobotOpt, ScenarioArg, SeedOpt, SetOpt, parse_seed_duration, robot_sets
 from legsim.app.cli.views import RunArg
 from legsim.app.scenarios import load_config
 from legsim.core.errors import LegsimInputError
@@ -45,4 +45,21 @@ def dbc_command(
     except OSError as err:
         raise LegsimInputError(f"--out {str(out)!r}: cannot write ({err.strerror})") from None
     typer.echo(str(out))
+    return 0
+
+
+@export_app.command("fmu")
+def fmu_command(
+    scenario: ScenarioArg = "default",
+    sets: SetOpt = None,
+    seed: SeedOpt = None,
+    robot: RobotOpt = None,
+    out: Annotated[Path, typer.Option(help="FMU file to write.")] = Path("robot.fmu"),
+) -> int:
+    """Write the robot plant of a scenario as an FMI 2.0 co-simulation FMU (joint torques in, bus readings out); prints its path."""  # noqa: E501
+    from legsim.app.output.fmu_export import export_fmu
+
+    seed_n, _ = parse_seed_duration(seed, None)
+    cfg = load_config(scenario, [*robot_sets(robot, None), *(sets or [])], seed_n, None)[1]
+    typer.echo(str(export_fmu(cfg, out)))
     return 0
