@@ -8,7 +8,7 @@ import subprocess
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-TOP = ("src/", "tests/", "benchmarks/", "tools/", "docs/", ".ci/")
+TOP = ("src/", "tests/", "benchmarks/", "tools/", "docs/", ".ci/", "examples/")
 PATH = re.compile(r"(?<![\w./<-])((?:\.?[\w-]+/)*[\w*-]+\.(?:py|toml|png|sh))(?![\w/])")
 EXAMPLES = {"config.toml", "best.toml", "weak_pid.toml", "my_scenario.toml", "spirit40.urdf"}  # a user's files
 WRITTEN = ("runs/", "plots/", "RUN/", "DIR/", "path/")  # files a command writes, placeholders
