@@ -6,12 +6,9 @@
 
 Needs the ``gym`` extra (``pip install 'legsim[gym]'``)."""
 
-from legsim.core.errors import LegsimInputError
+from legsim.core.optional import require
 
-try:
-    import gymnasium
-except ImportError:  # an optional extra: one line, not a traceback
-    raise LegsimInputError("legsim.envs needs gymnasium: pip install 'legsim[gym]'") from None
+gymnasium = require("gymnasium", "gymnasium", "gym", "legsim.envs")
 
 ENV_ID = "legsim/Quadruped-v0"
 

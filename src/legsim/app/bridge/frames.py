@@ -31,6 +31,7 @@ import numpy as np
 
 from legsim.core.errors import LegsimInputError
 from legsim.core.layout import RobotLayout
+from legsim.core.optional import require
 
 TICK_ID, IMU_ID, COMMAND_TICK_ID = 0x100, 0x150, 0x200
 SENSOR_BASES = {"JointState": (0x110, "q", "rad"), "JointRef": (0x120, "q_ref", "rad"),
@@ -43,14 +44,6 @@ ID_BYTES = struct.Struct(">I")
 # the DBC's header: its nodes and the bus type, so that cantools writes the FD frames' VFrameFormat
 CAN_FD_HEADER = ('VERSION ""\n\nNS_ :\n\nBS_:\n\nBU_: legsim controller\n\n'
                  'BA_DEF_  "BusType" STRING ;\nBA_DEF_DEF_  "BusType" "";\nBA_ "BusType" "CAN FD";\n')
-
-
-def _cantools():
-    try:
-        import cantools
-    except ImportError:
-        raise LegsimInputError("the bridge and `legsim export dbc` need cantools: pip install 'legsim[bridge]'") from None
-    return cantools
 
 
 def _doubles(names_units, comment: str):
@@ -70,7 +63,7 @@ def _message(frame_id: int, name: str, signals, sender: str, comment: str, fd: b
 
 def robot_database(layout: RobotLayout):
     """The cantools Database of ``layout``'s bridge frames (the module's tables)."""
-    cantools = _cantools()
+    cantools = require("cantools", "cantools", "bridge", "the bridge and `legsim export dbc`")
     from cantools.database.can import Signal
 
     kinds = layout.joint_kinds

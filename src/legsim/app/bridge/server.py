@@ -28,20 +28,13 @@ import numpy as np
 from legsim.app.bridge.frames import FrameCodec
 from legsim.core.config import Config
 from legsim.core.errors import LegsimInputError
+from legsim.core.optional import require
 from legsim.sim.external import external_torques
 from legsim.sim.loop import Loop, RunOutcome
 from legsim.sim.rig import assemble
 
 HELLO, END = b"HELLO", b"END"
 POLL_SLICE_S = 0.05  # [s] longest wait between checks for Ctrl-C and disconnects
-
-
-def _zmq():
-    try:
-        import zmq
-    except ImportError:
-        raise LegsimInputError("legsim bridge needs pyzmq: pip install 'legsim[bridge]'") from None
-    return zmq
 
 
 def check_endpoint(endpoint: str, allow_remote: bool) -> str:
@@ -89,7 +82,7 @@ class BridgeSocket:
     """The bound PAIR socket and its disconnect monitor."""
 
     def __init__(self, endpoint: str):
-        zmq = self.zmq = _zmq()
+        zmq = self.zmq = require("zmq", "pyzmq", "bridge", "legsim bridge")
         self.monitor, self._previous_handler, self.disconnected, self.interrupted = None, None, False, False
         self.context = zmq.Context()
         self.socket = self.context.socket(zmq.PAIR)

@@ -12,16 +12,13 @@ from pathlib import Path
 from legsim.core.config import Config
 from legsim.core.config.io import to_toml
 from legsim.core.errors import LegsimInputError
+from legsim.core.optional import require
 
 
 def export_fmu(cfg: Config, out: Path) -> Path:
     """Write the FMU of ``cfg``'s plant to ``out`` (.fmu; through a temporary file); returns it."""
-    try:
-        from pythonfmu.builder import FmuBuilder
-
-        from legsim.app.output import fmu_plant
-    except ImportError:
-        raise LegsimInputError("legsim export fmu needs pythonfmu: pip install 'legsim[fmu]'") from None
+    builder = require("pythonfmu.builder", "pythonfmu", "fmu", "legsim export fmu")
+    from legsim.app.output import fmu_plant  # imports pythonfmu
     if out.suffix != ".fmu" or out.is_dir():
         raise LegsimInputError(f"--out {str(out)!r}: expected a file path ending in .fmu")
     with tempfile.TemporaryDirectory(prefix="legsim-fmu-") as folder:
@@ -30,7 +27,7 @@ def export_fmu(cfg: Config, out: Path) -> Path:
         shutil.copy2(fmu_plant.__file__, script)
         config = build / fmu_plant.CONFIG_FILE
         config.write_text(to_toml(cfg), encoding="utf-8")
-        built = FmuBuilder.build_FMU(script, dest=build / "out.fmu", project_files=[config])
+        built = builder.FmuBuilder.build_FMU(script, dest=build / "out.fmu", project_files=[config])
         try:
             out.parent.mkdir(parents=True, exist_ok=True)
             tmp = out.with_name(f".{out.name}.tmp")

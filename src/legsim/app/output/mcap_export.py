@@ -25,6 +25,7 @@ from legsim.app.output.views import read_run
 from legsim.app.views.replay import TERRAIN_MARGIN_M, terrain_grid
 from legsim.core.errors import LegsimInputError
 from legsim.core.layout import layout_of
+from legsim.core.optional import require
 from legsim.physics.render.poses import root_body
 
 FORCE_ARROW_M_PER_N = 0.005  # [m/N] arrow length per newton of contact force
@@ -38,18 +39,10 @@ TOPICS = ("/tf", "/joint_states", "/imu", "/scene")
 WORLD = "world"
 
 
-def _foxglove():
-    try:
-        import foxglove
-    except ImportError:
-        raise LegsimInputError("legsim export mcap needs foxglove-sdk: pip install 'legsim[foxglove]'") from None
-    return foxglove
-
-
 def export_mcap(run: Path, out: Path) -> Path:
     """Write ``run`` as the MCAP file ``out`` (through a temporary file: nothing half-written);
     returns ``out``. A LegsimInputError when ``run`` is not a run folder or ``out`` cannot be written."""
-    foxglove = _foxglove()
+    foxglove = require("foxglove", "foxglove-sdk", "foxglove", "legsim export mcap")
     cfg = run_config(run)
     layout = layout_of(cfg.robot.source)
     columns, summary = read_run(run, [*geometry_columns(layout), *IMU_COLUMNS])
