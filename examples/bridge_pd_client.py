@@ -1,5 +1,5 @@
 """A joint PD controller outside legsim, on the bridge's CAN frames (``legsim bridge``): it needs
-only pyzmq, cantools, numpy and the DBC file of ``legsim export dbc``.
+only pyzmq (or pyserial for ``--serial``), cantools, numpy and the DBC file of ``legsim export dbc``.
 
     legsim export dbc --out legsim.dbc
     legsim bridge default --endpoint tcp://127.0.0.1:5555 --set control.pid.derivative_filter_hz=0 &
@@ -21,9 +21,57 @@ import sys
 
 import cantools
 import numpy as np
-import zmq
 
 ID = struct.Struct(">I")
+MAGIC = b"LS"  # the serial framing of app/bridge/links.py
+
+
+class ZmqTransport:
+    def __init__(self, endpoint: str):
+        import zmq
+
+        self.socket = zmq.Context().socket(zmq.PAIR)
+        self.socket.setsockopt(zmq.LINGER, 0)
+        self.socket.connect(endpoint)
+
+    def send(self, parts: list[bytes]) -> None:
+        self.socket.send_multipart(parts)
+
+    def receive(self) -> list[bytes]:
+        return self.socket.recv_multipart()
+
+    def close(self) -> None:
+        self.socket.close()
+
+
+class SerialTransport:
+    """"LS", the part count, each part's length and bytes, a checksum (sum mod 256)."""
+
+    def __init__(self, port: str, baud: int):
+        import serial
+
+        self.port = serial.serial_for_url(port, baudrate=baud, timeout=None)
+
+    def send(self, parts: list[bytes]) -> None:
+        body = bytes([len(parts)]) + b"".join(bytes([len(p)]) + p for p in parts)
+        self.port.write(MAGIC + body + bytes([sum(body) % 256]))
+
+    def receive(self) -> list[bytes]:
+        while True:
+            while self.port.read(1) != MAGIC[:1] or self.port.read(1) != MAGIC[1:]:
+                pass
+            count = self.port.read(1)
+            parts, body = [], bytearray(count)
+            for _ in range(count[0]):
+                size = self.port.read(1)
+                part = self.port.read(size[0])
+                parts.append(part)
+                body += size + part
+            if self.port.read(1)[0] == sum(body) % 256:
+                return parts
+
+    def close(self) -> None:
+        self.port.close()
 
 
 def per_joint(text: str, kinds: list[str], legs: list[str]) -> np.ndarray:
@@ -40,6 +88,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--dbc", required=True, help="the DBC file of `legsim export dbc`")
     parser.add_argument("--endpoint", default="tcp://127.0.0.1:5555")
+    parser.add_argument("--serial", default=None, help="a serial port instead of --endpoint (pyserial)")
+    parser.add_argument("--baud", type=int, default=1_000_000)
     parser.add_argument("--kp", default="80,80,60", help="N·m/rad per joint kind (the default scenario's)")
     parser.add_argument("--kd", default="2,2,1", help="N·m·s/rad per joint kind")
     parser.add_argument("--dt", type=float, default=0.001, help="control period sim.control_dt, s")
@@ -55,13 +105,11 @@ def main() -> int:
     kp, kd = per_joint(args.kp, kinds, legs), per_joint(args.kd, kinds, legs)
     inv_dt = 1.0 / args.dt
     q_prev = None
-    socket = zmq.Context().socket(zmq.PAIR)
-    socket.setsockopt(zmq.LINGER, 0)
-    socket.connect(args.endpoint)
-    socket.send(b"HELLO")
+    link = ZmqTransport(args.endpoint) if args.serial is None else SerialTransport(args.serial, args.baud)
+    link.send([b"HELLO"])
     ticks = 0
     while True:
-        parts = socket.recv_multipart()
+        parts = link.receive()
         if parts[0] == b"END":
             break
         signals = {}
@@ -85,9 +133,9 @@ def main() -> int:
             message = db.get_message_by_name(f"Command_{leg}")
             values = {f"{leg}_{k}_tau": float(tau[i * len(kinds) + j]) for j, k in enumerate(kinds)}
             answer.append(ID.pack(message.frame_id) + message.encode(values))
-        socket.send_multipart(answer)
+        link.send(answer)
     print(f"bridge_pd_client: {ticks} ticks", file=sys.stderr)
-    socket.close()
+    link.close()
     return 0
 
 

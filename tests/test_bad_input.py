@@ -179,7 +179,10 @@ CASES = [
     ("resume-bad-seed", ["sweep", "--resume", "{in}/spec_bad_seed"], ["spec.json", "run 0", "sim.seed = -1"]),
     ("resume-nested", ["sweep", "--resume", "{in}/spec_nested"], ["spec_nested", "unreadable spec.json"]),
     # the interfaces to other tools (docs/interfaces.md)
-    ("bridge-no-endpoint", ["bridge"], ["Missing option '--endpoint'"]),
+    ("bridge-no-endpoint", ["bridge"], ["give one of --endpoint tcp://127.0.0.1:PORT", "--serial PORT"]),
+    ("bridge-endpoint-and-serial", ["bridge", "--endpoint", "tcp://127.0.0.1:5555", "--serial", "/dev/null"],
+     ["give one of --endpoint"]),
+    ("bridge-serial-missing", ["bridge", "--serial", "{in}/no-such-port"], ["--serial", "cannot open"]),
     ("bridge-not-tcp", ["bridge", "--endpoint", "udp://127.0.0.1:5555"], ["--endpoint", "expected tcp://HOST:PORT"]),
     ("bridge-no-port", ["bridge", "--endpoint", "tcp://127.0.0.1"], ["expected tcp://HOST:PORT"]),
     ("bridge-remote", ["bridge", "--endpoint", "tcp://0.0.0.0:5555"], ["not a loopback address", "--allow-remote"]),

@@ -6,12 +6,14 @@ use is refused in one line."""
 
 import json
 import os
+import select
 import shutil
 import signal
 import socket
 import subprocess
 import sys
 import threading
+import tty
 from pathlib import Path
 
 import cantools
@@ -95,10 +97,11 @@ def bridge_inline(scenario: str, duration_s: float, timeout_s: float, client: li
     """(RunOutcome, BridgeCounts, client process) of a bridged run in this process (no run folder
     written) with the client command ``client`` + its endpoint; the client's stderr is a pipe;
     ``on_start(client process)`` runs in a thread beside the run when given."""
-    from legsim.app.bridge.server import HELLO, Bridge, BridgeSocket
+    from legsim.app.bridge.links import HELLO, ZmqLink
+    from legsim.app.bridge.server import Bridge
 
     endpoint = f"tcp://127.0.0.1:{free_port()}"
-    sock = BridgeSocket(endpoint)
+    sock = ZmqLink(endpoint)
     try:
         _, cfg = load_config(scenario, [], None, duration_s)
         session = Bridge(cfg, sock, timeout_s)
@@ -150,6 +153,49 @@ def test_ctrl_c_ends_the_run_with_its_data(dbc):
     assert counts.stopped_by == "Ctrl-C" and counts.answered == 50 and counts.deadline_misses == 1
     assert outcome.status == "ok" and outcome.message == "stopped at t = 0.051 s"
     assert len(outcome.columns["time_s"]) == 11
+
+
+class PtyMaster:
+    """The master end of a pty as the pyserial-like stream SerialLink reads (read, write,
+    timeout, in_waiting)."""
+
+    def __init__(self, fd: int):
+        self.fd, self.timeout, self.in_waiting = fd, 0.0, 0
+
+    def read(self, size: int) -> bytes:
+        ready, _, _ = select.select([self.fd], [], [], self.timeout)
+        return os.read(self.fd, 65536) if ready else b""
+
+    def write(self, data: bytes) -> None:
+        os.write(self.fd, data)
+
+    def close(self) -> None:
+        os.close(self.fd)
+
+
+def test_the_same_frames_over_a_serial_line_give_the_same_run(dbc):
+    """0.2 s of the default trot with the Python client on a pty (pyserial on its side, the
+    bridge's "LS" framing): every column equals legsim's own PID run, as over ZeroMQ."""
+    from legsim.app.bridge.links import HELLO, SerialLink
+    from legsim.app.bridge.server import Bridge
+
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    link = SerialLink(None, stream=PtyMaster(master))
+    try:
+        _, cfg = load_config("default", [NO_DERIVATIVE_FILTER], 4, 0.2)
+        session = Bridge(cfg, link, 10.0)
+        controller = subprocess.Popen([*python_client(dbc)[:-1], "--serial", os.ttyname(slave)], stderr=subprocess.PIPE,
+                                      text=True)  # fmt: skip
+        assert link.wait_for(HELLO, 60.0)
+        outcome, counts = session.run()
+    finally:
+        link.close(goodbye=True)
+    controller.wait(timeout=30)
+    os.close(slave)
+    assert counts.answered == 200 and counts.deadline_misses == 0 and link.unpacker.dropped == 0
+    own = run(cfg, np.random.default_rng(4)).columns
+    assert [k for k in own if not np.array_equal(own[k], outcome.columns[k], equal_nan=True)] == []
 
 
 def _c_client(tmp_path: Path) -> Path:

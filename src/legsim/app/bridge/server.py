@@ -1,9 +1,10 @@
 """The lock-step bridge: the one loop (sim/loop.py) with its joint controller replaced by an
-outside controller over ZeroMQ (sim/external.py's ExternalTorques, its ``on_tick``).
+outside controller over ZeroMQ or a serial line (sim/external.py's ExternalTorques, its
+``on_tick``).
 
 At every control tick (while the safety stop has not tripped) legsim sends the tick's frames
 (frames.py: what the robot side sees after the buses, the planner's references and the model
-feed-forward) as one multipart message on a PAIR socket, and waits up to ``timeout_s`` for the
+feed-forward) as one message, and waits up to ``timeout_s`` for the
 answer (CommandTick + Command_<leg>). Simulated time stands still meanwhile: the exchange costs
 no simulated time (lock-step). An answer that does not come in time, or cannot be decoded, is a
 deadline miss: the tick's command frame is lost on the command bus (buses.command: its policy
@@ -11,13 +12,12 @@ holds the last command or outputs zeros, and the loss is counted in summary.json
 bus_messages; with an ideal command bus the last command is held), as in a can_loss fault.
 Answers to older ticks are dropped (counted as stale).
 
-Protocol: the client connects and sends ``HELLO``; legsim answers ticks until the run ends,
-then sends ``END``. A client that disconnects, or Ctrl-C, stops the run after that tick; its
-data are kept and written like any run's.
+Protocol (links.py: a ZeroMQ PAIR socket, or a serial line): the client connects and sends
+``HELLO``; legsim sends ticks until the run ends, then ``END``. A client that disconnects, or
+Ctrl-C, stops the run after that tick; its data are kept and written like any run's.
 """
 
 import ipaddress
-import signal
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -26,15 +26,13 @@ from urllib.parse import urlsplit
 import numpy as np
 
 from legsim.app.bridge.frames import FrameCodec
+from legsim.app.bridge.links import Link
 from legsim.core.config import Config
 from legsim.core.errors import LegsimInputError
-from legsim.core.optional import require
 from legsim.sim.external import external_torques
 from legsim.sim.loop import Loop, RunOutcome
 from legsim.sim.rig import assemble
 
-HELLO, END = b"HELLO", b"END"
-POLL_SLICE_S = 0.05  # [s] longest wait between checks for Ctrl-C and disconnects
 
 
 def check_endpoint(endpoint: str, allow_remote: bool) -> str:
@@ -78,82 +76,11 @@ class BridgeCounts:
                 "first_miss_s": self.first_miss_s, "stopped_by": self.stopped_by, **self.extra}  # fmt: skip
 
 
-class BridgeSocket:
-    """The bound PAIR socket and its disconnect monitor."""
-
-    def __init__(self, endpoint: str):
-        zmq = self.zmq = require("zmq", "pyzmq", "bridge", "legsim bridge")
-        self.monitor, self._previous_handler, self.disconnected, self.interrupted = None, None, False, False
-        self.context = zmq.Context()
-        self.socket = self.context.socket(zmq.PAIR)
-        self.socket.setsockopt(zmq.LINGER, 200)
-        try:
-            self.socket.bind(endpoint)
-        except zmq.ZMQError as err:
-            self.close()
-            raise LegsimInputError(f"--endpoint {endpoint!r}: cannot bind ({zmq.strerror(err.errno)}); "
-                                   "choose a free port") from None  # fmt: skip
-        self.monitor = self.socket.get_monitor_socket(zmq.EVENT_DISCONNECTED)
-        self.poller = zmq.Poller()
-        self.poller.register(self.socket, zmq.POLLIN)
-        self.poller.register(self.monitor, zmq.POLLIN)
-        try:  # Ctrl-C sets a flag the waits look at (only the main thread takes signals)
-            self._previous_handler = signal.signal(signal.SIGINT, self._interrupt)
-        except ValueError:
-            self._previous_handler = None
-
-    def _interrupt(self, signum, frame) -> None:
-        self.interrupted = True
-
-    def wait_for(self, what: bytes, timeout_s: float) -> bool:
-        """Wait for the client's ``what`` (HELLO) message; False after timeout_s or on Ctrl-C."""
-        deadline = time.monotonic() + timeout_s
-        while not self.interrupted and time.monotonic() < deadline:
-            if self.socket.poll(int(POLL_SLICE_S * 1000)) and self.socket.recv_multipart()[0] == what:
-                return True
-        return False
-
-    def send(self, frames: list[bytes]) -> None:
-        self.socket.send_multipart(frames, copy=False)
-
-    def receive(self, deadline: float) -> list[bytes] | None:
-        """The next message before ``deadline`` (time.monotonic() [s]); None at the deadline, on a
-        disconnect or Ctrl-C."""
-        while not self.interrupted:
-            left = deadline - time.monotonic()
-            if left <= 0:
-                return None
-            events = dict(self.poller.poll(max(1, int(min(left, POLL_SLICE_S) * 1000))))
-            if self.monitor in events:
-                self.monitor.recv_multipart()
-                self.disconnected = True
-                return None
-            if self.socket in events:
-                return self.socket.recv_multipart()
-        return None
-
-    def close(self, goodbye: bool = False) -> None:
-        if goodbye and not self.disconnected:
-            try:
-                self.socket.send(END, self.zmq.NOBLOCK)
-            except self.zmq.ZMQError:
-                pass
-        if self.monitor is not None:
-            self.socket.disable_monitor()
-            self.monitor.close(0)
-            self.monitor = None
-        self.socket.close()
-        self.context.term()
-        if self._previous_handler is not None:
-            signal.signal(signal.SIGINT, self._previous_handler)
-            self._previous_handler = None
-
-
 class Bridge:
     """One bridged run of ``cfg``: ``run()`` -> (RunOutcome, BridgeCounts)."""
 
-    def __init__(self, cfg: Config, socket: BridgeSocket, timeout_s: float):
-        self.cfg, self.sock, self.timeout_s = cfg, socket, timeout_s
+    def __init__(self, cfg: Config, link: Link, timeout_s: float):
+        self.cfg, self.link, self.timeout_s = cfg, link, timeout_s
         rig = assemble(cfg)
         self.codec = FrameCodec(rig.robot.layout)
         self.torques = external_torques(rig)
@@ -184,10 +111,10 @@ class Bridge:
         tick = counts.ticks
         frames = self.codec.sensor_frames(tick, {"q": fb.q, "q_ref": ref.q, "qd_ref": ref.qd, "tau_ff": tau_ff}, self._imu)
         counts.ticks += 1
-        self.sock.send(frames)
+        self.link.send(frames)
         deadline, tau, parts = time.monotonic() + self.timeout_s, None, []
         while tau is None and parts is not None:
-            parts = self.sock.receive(deadline)
+            parts = self.link.receive(deadline)
             tau = None if parts is None else self._answer(tick, parts)
         if tau is None:
             self._miss(t)
@@ -197,8 +124,8 @@ class Bridge:
             if self._losing:
                 self.command_bus.set_loss(self.command_bus.configured_loss_prob)
                 self._losing = False
-        if self.sock.disconnected or self.sock.interrupted:
-            counts.stopped_by = "Ctrl-C" if self.sock.interrupted else "client disconnected"
+        if self.link.disconnected or self.link.interrupted:
+            counts.stopped_by = "Ctrl-C" if self.link.interrupted else "client disconnected"
             loop.stop(t, by=f"bridge ({counts.stopped_by})")
 
     def _answer(self, tick: int, parts: list[bytes]) -> np.ndarray | None:

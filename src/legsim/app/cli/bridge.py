@@ -2,7 +2,7 @@
 ZeroMQ with the robot's CAN frames (app/bridge/); the run folder is written as ``legsim run``'s."""
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Optional
 
 import typer
 from rich.console import Console
@@ -18,7 +18,9 @@ MAX_TIMEOUT_S, MAX_WAIT_S = 60.0, 3600.0
 
 def bridge_command(
     scenario: ScenarioArg = "default",
-    endpoint: Annotated[str, typer.Option(metavar="tcp://HOST:PORT", help="Where to listen, e.g. tcp://127.0.0.1:5555 (loopback unless --allow-remote).")] = ...,  # noqa: E501
+    endpoint: Annotated[Optional[str], typer.Option(metavar="tcp://HOST:PORT", help="Where to listen, e.g. tcp://127.0.0.1:5555 (loopback unless --allow-remote).")] = None,  # noqa: E501
+    serial: Annotated[Optional[str], typer.Option(metavar="PORT", help="A serial port (pyserial name or URL) instead of --endpoint: the same frames to a board.")] = None,  # noqa: E501
+    baud: Annotated[str, typer.Option(metavar="BIT/S", help="Baud rate of --serial.")] = "1000000",
     sets: SetOpt = None,
     seed: SeedOpt = None,
     duration: DurationOpt = None,
@@ -29,10 +31,17 @@ def bridge_command(
     allow_remote: Annotated[bool, typer.Option("--allow-remote", help="Allow a non-loopback HOST (the bridge has no authentication).")] = False,  # noqa: E501
 ) -> int:
     """Simulate a scenario with an external joint controller, lock-step over ZeroMQ (CAN frames of `legsim export dbc`); writes a run folder (last line printed)."""  # noqa: E501
-    from legsim.app.bridge.server import HELLO, Bridge, BridgeSocket, check_endpoint
+    from legsim.app.bridge.links import HELLO, SerialLink, ZmqLink
+    from legsim.app.bridge.server import Bridge, check_endpoint
 
     seed_n, duration_s = parse_seed_duration(seed, duration)
-    check_endpoint(endpoint, allow_remote)
+    if (endpoint is None) == (serial is None):
+        raise LegsimInputError("give one of --endpoint tcp://127.0.0.1:PORT (ZeroMQ) or --serial PORT (a serial line)")
+    if endpoint is not None:
+        check_endpoint(endpoint, allow_remote)
+    baud_n = parse_number("--baud", baud, int)
+    if not 300 <= baud_n <= 100_000_000:
+        raise LegsimInputError(f"--baud {baud}: expected a whole number in 300 .. 100000000")
     timeout_s, wait_s = parse_number("--timeout", timeout, float), parse_number("--wait", wait, float)
     if not 0 < timeout_s <= MAX_TIMEOUT_S:
         raise LegsimInputError(f"--timeout {timeout}: expected seconds in (0, {MAX_TIMEOUT_S:g}]")
@@ -42,17 +51,18 @@ def bridge_command(
     check_out_dir(out)
     from legsim.app.output.rundir import save_run
 
-    sock = BridgeSocket(endpoint)
+    link = ZmqLink(endpoint) if endpoint is not None else SerialLink(serial, baud_n)
+    where = endpoint or f"serial {serial} at {baud_n} bit/s"
     try:
-        bridge = Bridge(cfg, sock, timeout_s)
-        scope = "any address it names (--allow-remote)" if allow_remote else "loopback only"
-        typer.echo(f"legsim bridge: listening on {endpoint} ({scope}); waiting for a controller's HELLO", err=True)
-        if not sock.wait_for(HELLO, wait_s):
-            why = "interrupted (Ctrl-C)" if sock.interrupted else f"no controller said HELLO within {wait_s:g} s"
-            raise LegsimInputError(f"{endpoint}: {why}; nothing simulated (a client: examples/bridge_pd_client.py)")
+        bridge = Bridge(cfg, link, timeout_s)
+        scope = "" if serial else " (any address it names: --allow-remote)" if allow_remote else " (loopback only)"
+        typer.echo(f"legsim bridge: listening on {where}{scope}; waiting for a controller's HELLO", err=True)
+        if not link.wait_for(HELLO, wait_s):
+            why = "interrupted (Ctrl-C)" if link.interrupted else f"no controller said HELLO within {wait_s:g} s"
+            raise LegsimInputError(f"{where}: {why}; nothing simulated (a client: examples/bridge_pd_client.py)")
         outcome, counts = bridge.run()
     finally:
-        sock.close(goodbye=True)
+        link.close(goodbye=True)
     saved = save_run(out, name, cfg, outcome, outcome.traceback)
     print_summary(Console(), outcome.summary, f"legsim bridge {name}", saved)
     typer.echo(f"legsim bridge: {counts.ticks} ticks, {counts.answered} answered, {counts.deadline_misses} deadline "
