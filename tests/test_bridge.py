@@ -78,6 +78,20 @@ def test_the_dbc_round_trips_through_cantools(dbc):
     assert state.is_fd and state.length == 24 and [s.name for s in state.signals] == ["FL_abad_q", "FL_hip_q", "FL_knee_q"]
 
 
+@pytest.mark.parametrize("frames, text", [([b"\x00\x00\x02"], "at least the 4-byte id"),
+                                          ([b"\x00\x00\x07\x77abcd"], "unknown frame id 0x777"),
+                                          ([b"\x00\x00\x02\x10abc"], "Command_FL: Wrong data size"),
+                                          ([b"\x00\x00\x02\x00" + bytes(8)], "lacks Command_FL")])  # fmt: skip
+def test_a_malformed_answer_is_refused_by_the_codec(frames, text):
+    """What the bridge counts as a bad answer (a deadline miss), not a crash of the run."""
+    from legsim.app.bridge.frames import FrameCodec
+    from legsim.core.layout import QUADRUPED
+
+    codec = FrameCodec(QUADRUPED)
+    with pytest.raises(ValueError, match=text):
+        codec.command(codec.decode(frames))
+
+
 def test_the_python_client_gives_legsim_run_bit_for_bit(tmp_path, dbc):
     """0.5 s of the default trot through the bridge with the example PD client equals the same
     scenario and seed run by legsim's own PID (ki = 0, no derivative filter): every column."""

@@ -101,6 +101,7 @@ class FrameCodec:
         self.layout, self.db = layout, robot_database(layout)
         self.kinds, self.legs = layout.joint_kinds, layout.legs
         self._by_id = {m.frame_id: m for m in self.db.messages}
+        self._errors = require("cantools.database.errors", "cantools", "bridge", "the bridge")
 
     def sensor_frames(self, tick: int, values: dict[str, np.ndarray], imu: np.ndarray) -> list[bytes]:
         """The frames of one tick on the wire. values: "q", "q_ref", "qd_ref", "tau_ff" -> (n_joints,);
@@ -124,7 +125,8 @@ class FrameCodec:
             for i, leg in enumerate(self.legs)]
 
     def decode(self, frames: list[bytes]) -> dict[str, dict[str, float]]:
-        """{message name: {signal: value}} of wire frames (unknown ids: a ValueError)."""
+        """{message name: {signal: value}} of wire frames (a short frame, an unknown id or a wrong
+        length: a ValueError)."""
         out = {}
         for raw in frames:
             if len(raw) < ID_BYTES.size:
@@ -133,7 +135,10 @@ class FrameCodec:
             message = self._by_id.get(frame_id)
             if message is None:
                 raise ValueError(f"unknown frame id 0x{frame_id:X}")
-            out[message.name] = message.decode(raw[ID_BYTES.size:], decode_choices=False, scaling=True)
+            try:
+                out[message.name] = message.decode(raw[ID_BYTES.size:], decode_choices=False, scaling=True)
+            except self._errors.DecodeError as err:
+                raise ValueError(f"frame {message.name}: {err}") from None
         return out
 
     def command(self, decoded: dict[str, dict[str, float]]) -> tuple[int, np.ndarray]:

@@ -20,7 +20,7 @@ Ctrl-C, stops the run after that tick; its data are kept and written like any ru
 import ipaddress
 import time
 import traceback
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from urllib.parse import urlsplit
 
 import numpy as np
@@ -32,7 +32,6 @@ from legsim.core.errors import LegsimInputError
 from legsim.sim.external import external_torques
 from legsim.sim.loop import Loop, RunOutcome
 from legsim.sim.rig import assemble
-
 
 
 def check_endpoint(endpoint: str, allow_remote: bool) -> str:
@@ -58,8 +57,9 @@ def check_endpoint(endpoint: str, allow_remote: bool) -> str:
 
 @dataclass
 class BridgeCounts:
-    """What the exchange did: ticks sent, answers taken, deadline misses (no answer in time or an
-    undecodable one), stale answers dropped; why it stopped early (None: it did not)."""
+    """What the exchange did: ticks sent, answers taken, deadline misses (no good answer in time),
+    stale answers (to an older tick) and bad ones (undecodable, non-finite) dropped, the time of
+    the first miss [s], why it stopped early (None: it did not)."""
 
     ticks: int = 0
     answered: int = 0
@@ -68,12 +68,11 @@ class BridgeCounts:
     bad_answers: int = 0
     stopped_by: str | None = None
     first_miss_s: float | None = None
-    extra: dict = field(default_factory=dict)
 
     def summary(self) -> dict:
         return {"ticks": self.ticks, "answered": self.answered, "deadline_misses": self.deadline_misses,
                 "stale_answers": self.stale_answers, "bad_answers": self.bad_answers,
-                "first_miss_s": self.first_miss_s, "stopped_by": self.stopped_by, **self.extra}  # fmt: skip
+                "first_miss_s": self.first_miss_s, "stopped_by": self.stopped_by}  # fmt: skip
 
 
 class Bridge:
