@@ -73,6 +73,20 @@ def test_no_torque_falls_and_terminates_before_the_duration():
     assert terminated and not truncated and info["status"] == "fell" and info["time_s"] < 3.0
 
 
+@pytest.mark.parametrize("truth", [False, True])
+def test_observations_come_from_the_robot_side_unless_the_truth_is_asked(truth):
+    """The joint block of the observation is q − q_stand of the encoders over the joint bus
+    (noise, 1e-4 rad quantisation) or, with observe_truth, of the simulator's joints."""
+    env = gymnasium.make(ENV, duration_s=0.5, observe_truth=truth).unwrapped
+    env.reset(seed=0)
+    for _ in range(5):
+        obs = env.step(np.zeros(12))[0]
+    loop = env.loop
+    seen = loop.truth.q if truth else loop.state.q
+    np.testing.assert_array_equal(obs[9:21], (seen - env.q_stand).astype(np.float32))
+    assert not np.array_equal(loop.state.q, loop.truth.q)  # the two differ: the check can fail
+
+
 def test_the_episode_is_truncated_at_the_duration():
     env = gymnasium.make(ENV, duration_s=0.05).unwrapped
     env.reset(seed=0)
