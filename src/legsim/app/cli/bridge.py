@@ -30,7 +30,7 @@ def bridge_command(
     wait: Annotated[str, typer.Option(metavar="S", help="How long to wait for the controller's HELLO, s.")] = "60",
     allow_remote: Annotated[bool, typer.Option("--allow-remote", help="Allow a non-loopback HOST (the bridge has no authentication).")] = False,  # noqa: E501
 ) -> int:
-    """Simulate a scenario with an external joint controller, lock-step over ZeroMQ (CAN frames of `legsim export dbc`); writes a run folder (last line printed)."""  # noqa: E501
+    """Simulate a scenario with an external joint controller, lock-step over ZeroMQ or a serial line (CAN frames of `legsim export dbc`); writes a run folder (last line printed)."""  # noqa: E501
     from legsim.app.bridge.links import HELLO, SerialLink, ZmqLink
     from legsim.app.bridge.server import Bridge, check_endpoint
 
