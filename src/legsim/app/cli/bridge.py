@@ -1,5 +1,6 @@
 """``legsim bridge``: run a scenario with its joint controller outside legsim, lock-step over
-ZeroMQ or a serial line with the robot's CAN frames (app/bridge/); the run folder is written as ``legsim run``'s."""
+ZeroMQ or a serial line with the robot's CAN frames (app/bridge/); the run folder is written as
+``legsim run``'s."""
 
 from pathlib import Path
 from typing import Annotated, Optional
