@@ -87,7 +87,7 @@ class Bridge:
         self.loop = Loop(rig, np.random.default_rng(cfg.sim.seed))
         self.counts = BridgeCounts()
         self.command_bus = None if self.loop.robot.ideal_command_bus else self.loop.robot.command_bus
-        self._losing = False
+        self._loss_before_miss: float | None = None  # the command bus's loss while the client is late
         self._imu = np.zeros(6)
 
     def run(self) -> tuple[RunOutcome, BridgeCounts]:
@@ -120,9 +120,8 @@ class Bridge:
         else:
             counts.answered += 1
             self.torques.command[:] = tau
-            if self._losing:
-                self.command_bus.set_loss(self.command_bus.configured_loss_prob)
-                self._losing = False
+            if self._loss_before_miss is not None:
+                self._end_losing()
         if self.link.disconnected or self.link.interrupted:
             counts.stopped_by = "Ctrl-C" if self.link.interrupted else "client disconnected"
             loop.stop(t, by=f"bridge ({counts.stopped_by})")
@@ -150,6 +149,14 @@ class Bridge:
             counts.first_miss_s = t
             self.loop.events.append({"time_s": t, "event": "bridge: deadline missed (the command frame is lost)",
                                      "target": "robot"})  # fmt: skip
-        if self.command_bus is not None and not self._losing:
+        if self.command_bus is not None and self._loss_before_miss is None:
+            self._loss_before_miss = self.command_bus.loss_prob
             self.command_bus.set_loss(1.0)
-            self._losing = True
+
+    def _end_losing(self) -> None:
+        """An answer in time again: the command bus's loss back to what it was before the miss
+        (a can_loss fault's, say), unless something else (a fault starting or ending) set another
+        value since."""
+        if self.command_bus.loss_prob == 1.0:
+            self.command_bus.set_loss(self._loss_before_miss)
+        self._loss_before_miss = None
