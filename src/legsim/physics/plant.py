@@ -20,6 +20,7 @@ import mujoco
 import numpy as np
 
 from legsim.core.errors import SimulationDiverged
+from legsim.core.rotations import quat_to_rpy
 from legsim.core.state import RobotState
 from legsim.physics.actuation.motor import ActuatorExtras, MotorBank, MotorOutput, MotorParams
 from legsim.physics.contact.layer import ContactLayer
@@ -97,6 +98,10 @@ class Plant:
             self.friction.reset()
         self.reset_totals()
         mujoco.mj_forward(self.model, self.data)
+        if not self.floating:  # a welded trunk (robot.fixed_base): its pose is the model's, at rest
+            state = self.state
+            state.base_pos_w[:], state.base_quat[:] = self.data.xpos[self.trunk_body], self.data.xquat[self.trunk_body]
+            state.base_rpy[:] = quat_to_rpy(state.base_quat)
 
     def reset_totals(self) -> None:
         self.energy_J = 0.0

@@ -46,13 +46,18 @@ class SavedRun:
     failures: list[StepFailure]
 
 
+ExtraWriter = Callable[[Path, WriteSteps], None]
+
+
 def save_run(
-    out_dir: Path, scenario: str, cfg: Config, outcome: RunOutcome, traceback_text: str | None = None
+    out_dir: Path, scenario: str, cfg: Config, outcome: RunOutcome, traceback_text: str | None = None,
+    extra: ExtraWriter | None = None,
 ) -> SavedRun:
     """Write a run folder inside ``out_dir`` (created if needed). ``traceback_text`` (status
-    ``error``) goes to error.txt; so does the traceback of any writer that raised."""
+    ``error``) goes to error.txt; so does the traceback of any writer that raised. ``extra(folder,
+    steps)``: a command's own files (a replayed log's comparison), written as steps before summary.json."""
     steps = WriteSteps()
-    fill = lambda tmp: fill_run_folder(tmp, cfg, outcome, traceback_text, steps)  # noqa: E731
+    fill = lambda tmp: fill_run_folder(tmp, cfg, outcome, traceback_text, steps, extra)  # noqa: E731
     folder = publish(out_dir, folder_name(scenario), fill)
     return SavedRun(folder, run_status(outcome, steps.failures), steps.failures)
 
@@ -111,7 +116,8 @@ def _rename_free(tmp: Path, out_dir: Path, name: str) -> Path:
 
 
 def fill_run_folder(
-    folder: Path, cfg: Config, outcome: RunOutcome, traceback_text: str | None, steps: WriteSteps
+    folder: Path, cfg: Config, outcome: RunOutcome, traceback_text: str | None, steps: WriteSteps,
+    extra: ExtraWriter | None = None,
 ) -> None:
     """Write a run's files into an existing ``folder``: the data first (config.toml,
     timeseries.parquet), then the plots, the replay and the report (app/output/views.py), then
@@ -130,6 +136,8 @@ def fill_run_folder(
         title = f"legsim run {folder_title(folder)}"
         steps.run("report.md", write_report, folder, failed_summary(outcome, steps.failures), title, replay,
                   stability_indicator(layout).point.upper())
+        if extra is not None:
+            extra(folder, steps)
     _write_summary(folder / "summary.json", outcome, steps)
     if traceback_text is not None or steps.failures:
         (folder / ERROR_FILE).write_text(failure_text(steps.failures, traceback_text), encoding="utf-8")

@@ -6,6 +6,7 @@ from pydantic import model_validator
 from legsim.core.config.base import (
     MIN_LENGTH_M,
     MIN_MASS_KG,
+    Bool,
     Num,
     Range,
     Section,
@@ -18,6 +19,9 @@ from legsim.core.config.base import (
 
 class RobotConfig(Section):
     source: str = field("builtin:quadruped", "-", "robot: builtin:<name> (legsim robots) or a .urdf/.xml path")
+    fixed_base: Bool = field(
+        False, "-", "trunk welded to the world 0.5 m up (a bench rig: hanging legs); false: a free trunk"
+    )
     body_mass: Num = field(6.5, "kg", "trunk mass (box inertia)", ge=MIN_MASS_KG, le=500)
     body_size: tuple[Num, Num, Num] = field((0.40, 0.20, 0.10), "m", "trunk box length, width, height")
     hip_offset_x: Num = field(0.19, "m", "abad axis position from trunk centre along x", ge=MIN_LENGTH_M, le=2)

@@ -69,8 +69,9 @@ class QuadrupedRobot(Robot):
         feet_h[:, 2] = (clearance - normal[0] * feet_h[:, 0] - normal[1] * feet_h[:, 1]) / normal[2] - trunk_z
         q, _ = leg_ik(feet_h - geo.hip_pos_b, geo)
         qpos = np.zeros(plant.model.nq)
-        qpos[0:3] = [0.0, 0.0, trunk_z]
-        qpos[3] = 1.0
+        if plant.floating:  # a welded trunk (robot.fixed_base) holds the same joint angles in the air
+            qpos[0:3] = [0.0, 0.0, trunk_z]
+            qpos[3] = 1.0
         qpos[plant.qpos_idx] = q.reshape(-1)
         return qpos, feet_h
 

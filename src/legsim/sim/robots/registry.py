@@ -86,7 +86,13 @@ def _build_quadruped(cfg: Config, terrain):
     from legsim.sim.robots.quadruped import QuadrupedRobot
 
     desc = describe_quadruped(cfg.robot)
-    return QuadrupedRobot(desc, build_quadruped_spec(desc, cfg.sim.physics_dt, terrain))
+    return QuadrupedRobot(desc, build_quadruped_spec(desc, cfg.sim.physics_dt, terrain, cfg.robot.fixed_base))
+
+
+def _refuse_fixed_base(cfg: Config) -> None:
+    if cfg.robot.fixed_base:
+        raise LegsimInputError(f"robot.fixed_base = true: {cfg.robot.source} has no bench rig; allowed with "
+                               "builtin:quadruped and the zoo packs (legsim robots)")
 
 
 def read_pack(name: str) -> dict:
@@ -111,6 +117,7 @@ _register_packs()
 def _build_biped(cfg: Config, terrain):
     from legsim.sim.robots.biped import BipedRobot
 
+    _refuse_fixed_base(cfg)
     return BipedRobot(cfg, terrain)
 
 
@@ -152,6 +159,7 @@ def _build_file(cfg: Config, terrain):
     from legsim.physics.model.import_file import build_imported_spec
     from legsim.sim.robots.quadruped import QuadrupedRobot
 
+    _refuse_fixed_base(cfg)
     robot = import_robot(cfg.robot.source, cfg.robot_file)
     desc = robot.description(cfg.robot.rotor_inertia * cfg.robot.gear_ratio**2)
     return QuadrupedRobot(desc, build_imported_spec(robot.file, robot.plan, cfg.sim.physics_dt, terrain, desc.armature))
