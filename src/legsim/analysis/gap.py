@@ -9,10 +9,11 @@ Both records are given on one time grid (the caller interpolates). Angles in rad
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.signal import correlate
 
 FRECHET_POINTS = 300  # the Fréchet curves are thinned to at most this many points (its cost is O(n²))
 TRUNK_SIGNALS = ("base_roll_rad", "base_pitch_rad")
+OFFSET_UPSAMPLE = 10  # the offset's cross-correlation runs on a grid this much finer than the records'
+
 
 
 @dataclass
@@ -60,15 +61,17 @@ def signal_gap(time_s: np.ndarray, simulated: np.ndarray, logged: np.ndarray) ->
 
 def time_offset_s(reference: np.ndarray, delayed: np.ndarray, dt_s: float, max_lag_s: float = 0.1) -> float:
     """How much ``delayed`` (n, k) lags ``reference`` (n, k) [s] (negative: it leads), at sample
-    period dt_s [s]: the peak of the summed cross-correlations of the mean-free columns within
-    ±max_lag_s, refined between samples by a parabola through the peak and its neighbours."""
-    ref = np.atleast_2d(reference.T).T - np.mean(reference, axis=0)
-    dly = np.atleast_2d(delayed.T).T - np.mean(delayed, axis=0)
+    period dt_s [s]: the lag within ±max_lag_s whose overlapping parts correlate best (the
+    normalised cross-correlation Σ x y / √(Σ x² Σ y²) of the mean-free columns over the overlap),
+    on a grid OFFSET_UPSAMPLE times finer (linear interpolation), refined between its samples by a
+    parabola through the peak and its neighbours."""
+    reference, delayed = _upsampled(np.atleast_2d(reference.T).T), _upsampled(np.atleast_2d(delayed.T).T)
+    dt_s /= OFFSET_UPSAMPLE
+    ref = reference - np.mean(reference, axis=0)
+    dly = delayed - np.mean(delayed, axis=0)
     n = ref.shape[0]
-    xcorr = sum(correlate(dly[:, i], ref[:, i], mode="full", method="fft") for i in range(ref.shape[1]))
-    lags = np.arange(-n + 1, n)
-    window = np.abs(lags) <= round(max_lag_s / dt_s)
-    values, lags = xcorr[window], lags[window]
+    lags = np.arange(-min(n - 2, round(max_lag_s / dt_s)), min(n - 2, round(max_lag_s / dt_s)) + 1)
+    values = np.array([_overlap_correlation(ref, dly, int(lag)) for lag in lags])
     peak = int(np.argmax(values))
     shift = 0.0
     if 0 < peak < len(values) - 1:
@@ -76,6 +79,21 @@ def time_offset_s(reference: np.ndarray, delayed: np.ndarray, dt_s: float, max_l
         curvature = below - 2.0 * at + above
         shift = 0.5 * (below - above) / curvature if curvature < 0 else 0.0
     return float((lags[peak] + shift) * dt_s)
+
+
+def _overlap_correlation(ref: np.ndarray, dly: np.ndarray, lag: int) -> float:
+    """Σ x y / √(Σ x² Σ y²) of ref (n, k) and dly (n, k) moved back by lag samples, over the overlap."""
+    n = ref.shape[0]
+    x, y = (ref[: n - lag], dly[lag:]) if lag >= 0 else (ref[-lag:], dly[: n + lag])
+    norm = float(np.sqrt(np.sum(x * x) * np.sum(y * y)))
+    return float(np.sum(x * y)) / norm if norm > 0 else 0.0
+
+
+def _upsampled(values: np.ndarray) -> np.ndarray:
+    """(n, k) -> ((n - 1) OFFSET_UPSAMPLE + 1, k), linearly interpolated between the samples."""
+    n = values.shape[0]
+    fine = np.linspace(0.0, n - 1.0, (n - 1) * OFFSET_UPSAMPLE + 1)
+    return np.column_stack([np.interp(fine, np.arange(n), column) for column in values.T])
 
 
 def tilt_deg(roll_rad: np.ndarray, pitch_rad: np.ndarray) -> np.ndarray:

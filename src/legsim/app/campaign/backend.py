@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 RowCallback = Callable[[dict], None]
+TaskFunction = Callable[[dict, dict, "float | None"], dict]  # (base, task, time limit [s]) -> row; module level
 
 
 @dataclass
@@ -48,11 +49,20 @@ def warm_up(base: dict, task: dict) -> None:
     run_task(base, short, None)
 
 
-class LocalRunner:
-    """A process pool kept open across batches (tuning asks for a few runs at a time)."""
+def _campaign_task():
+    from legsim.app.campaign.worker import run_task
 
-    def __init__(self, base: dict, workers: int, time_limit_s: float | None, warm_task: dict | None):
+    return run_task
+
+
+class LocalRunner:
+    """A process pool kept open across batches (tuning asks for a few runs at a time); ``work``:
+    the task function, ``work(base, task, time_limit_s) -> row`` (default: a campaign run)."""
+
+    def __init__(self, base: dict, workers: int, time_limit_s: float | None, warm_task: dict | None,
+                 work: TaskFunction | None = None):
         self.base, self.workers, self.time_limit_s, self.warm_task = base, workers, time_limit_s, warm_task
+        self.work = work or _campaign_task()
         self.pool: ProcessPoolExecutor | None = None
 
     def __enter__(self) -> "LocalRunner":
@@ -72,9 +82,7 @@ class LocalRunner:
 
     def run(self, tasks: list[dict], on_row: RowCallback, submitted: Callable[[], None] = lambda: None) -> None:
         """Run ``tasks``; ``submitted()`` once they are queued (the worker processes exist)."""
-        from legsim.app.campaign.worker import run_task
-
-        pending = {self.pool.submit(run_task, self.base, task, self.time_limit_s) for task in tasks}
+        pending = {self.pool.submit(self.work, self.base, task, self.time_limit_s) for task in tasks}
         submitted()
         while pending:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
@@ -88,22 +96,21 @@ class LocalRunner:
 class RayRunner:
     """A connection to a Ray cluster kept open across batches."""
 
-    def __init__(self, address: str, base: dict, time_limit_s: float | None):
+    def __init__(self, address: str, base: dict, time_limit_s: float | None, work: TaskFunction | None = None):
         self.address, self.base, self.time_limit_s = address, base, time_limit_s
+        self.work = work or _campaign_task()
         self.connected_here = False
 
     def __enter__(self) -> "RayRunner":
         os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
         import ray
 
-        from legsim.app.campaign.worker import run_task
-
         self.connected_here = not ray.is_initialized()
         if self.connected_here and self.address == "local":  # a one-machine Ray instance for this campaign
             ray.init(include_dashboard=False, logging_level="WARNING", log_to_driver=False)
         elif self.connected_here:
             ray.init(address=self.address, logging_level="WARNING", log_to_driver=False)
-        self.remote = ray.remote(num_cpus=1, max_retries=0)(run_task)
+        self.remote = ray.remote(num_cpus=1, max_retries=0)(self.work)
         self.base_ref = ray.put(self.base)
         return self
 
@@ -124,8 +131,10 @@ class RayRunner:
             ray.shutdown()
 
 
-def runner(backend: Backend, base: dict, time_limit_s: float | None, warm_task: dict | None = None):
-    """The runner of ``backend``: a context manager whose ``run(tasks, on_row, submitted)`` runs a batch."""
+def runner(backend: Backend, base: dict, time_limit_s: float | None, warm_task: dict | None = None,
+           work: TaskFunction | None = None):
+    """The runner of ``backend``: a context manager whose ``run(tasks, on_row, submitted)`` runs a
+    batch; ``work``: another task function than a campaign run's (a calibration's residual)."""
     if backend.ray is not None:
-        return RayRunner(backend.ray, base, time_limit_s)
-    return LocalRunner(base, backend.workers, time_limit_s, warm_task)
+        return RayRunner(backend.ray, base, time_limit_s, work)
+    return LocalRunner(base, backend.workers, time_limit_s, warm_task, work)

@@ -14,7 +14,7 @@ from legsim.app.cli.analyze import analyze_app
 from legsim.app.cli.campaign import campaign_app, sweep_command, tune_command
 from legsim.app.cli.live import live_command
 from legsim.app.cli.robots import check_model_command, robots_command
-from legsim.app.cli.simreal import log_app, replay_log_command
+from legsim.app.cli.simreal import calibrate_command, excite_command, log_app, replay_log_command
 from legsim.app.cli.run import compare_command, config_command, run_command, scenarios_command
 from legsim.app.cli.study import study_app
 from legsim.app.cli.views import replay_command, video_command
@@ -39,6 +39,7 @@ COMMANDS = {
     "run": run_command, "compare": compare_command, "scenarios": scenarios_command, "config": config_command,
     "robots": robots_command, "check-model": check_model_command, "replay": replay_command, "video": video_command,
     "live": live_command, "sweep": sweep_command, "tune": tune_command, "replay-log": replay_log_command,
+    "calibrate": calibrate_command, "excite": excite_command,
 }
 GROUPS = {"analyze": analyze_app, "study": study_app, "campaign": campaign_app, "log": log_app}
 

@@ -8,6 +8,7 @@ from typing import Annotated, Optional
 import typer
 
 from legsim.app.cli.options import SetOpt
+from legsim.core.errors import LegsimInputError
 
 log_app = typer.Typer(help="Robot logs: what a log holds, as legsim reads it.", no_args_is_help=True)
 
@@ -84,3 +85,62 @@ def replay_log_command(
                    f"(status {outcome.status}{': ' + outcome.message if outcome.message else ''})")  # fmt: skip
     typer.echo(str(saved.folder))
     return EXIT_CODES[saved.status]
+
+
+def excite_command(
+    scenario: ScenarioOpt = "default",
+    joint: Annotated[str, typer.Option("--joint", help="Joints to excite: FL_hip, FL_hip,FL_knee or a leg (FL).")] = "FL",
+    signal: Annotated[str, typer.Option("--signal", help="chirp, multisine or prbs.")] = "chirp",
+    duration: Annotated[float, typer.Option("--duration", help="Length, s.")] = 20.0,
+    amplitude: Annotated[float, typer.Option("--amplitude", help="Largest amplitude, rad (reduced to the "
+                                             "joint's range and torque limit).")] = 0.3,
+    f0: Annotated[float, typer.Option("--f0", help="Lowest frequency, Hz.")] = 0.2,
+    f1: Annotated[float, typer.Option("--f1", help="Highest frequency, Hz.")] = 4.0,
+    sets: SetOpt = None,
+    out: Annotated[Path, typer.Option("--out", help="The CSV to write.")] = Path("excitation.csv"),
+) -> None:
+    """Write bench excitation references (time_s, <joint>_qref_rad, <joint>_q_rad) as CSV; replay
+    them on the twin with `legsim replay-log FILE --set robot.fixed_base=true`."""
+    from legsim.app.simreal.excite import excitation, pick_joints, write_csv
+    from legsim.core.layout import layout_of
+
+    _, cfg = scenario_config(scenario, sets)
+    layout = layout_of(cfg.robot.source)
+    joints = pick_joints(joint, layout.joint_names, layout.legs)
+    if out.suffix.lower() != ".csv" or (out.parent.exists() and not out.parent.is_dir()):
+        raise LegsimInputError(f"--out {str(out)!r}: expected a .csv file in an existing folder")
+    if not out.parent.is_dir():
+        raise LegsimInputError(f"--out {str(out)!r}: no folder {str(out.parent)!r}")
+    columns, amplitudes = excitation(cfg, joints, signal, duration, amplitude, f0, f1)
+    write_csv(out, columns)
+    for name, value in amplitudes.items():
+        typer.echo(f"{name}: amplitude {value:.3g} rad" + ("" if value >= amplitude else f" (reduced from {amplitude:g})"))
+    typer.echo(str(out))
+
+
+def calibrate_command(
+    logs: Annotated[list[Path], typer.Argument(help="One or more logs (as for replay-log).")],
+    params: Annotated[list[str], typer.Option("--params", metavar="KEY[=LO:HI],...",
+                                              help="Numeric config keys to identify, with bounds (default start/3 .. start*3).")],
+    out: Annotated[Path, typer.Option("--out", help="The folder to write (must not exist).")],
+    scenario: Annotated[str, typer.Option("--scenario", help="The twin's scenario (built-in name or .toml).")] = "default",
+    drive: DriveOpt = "reference",
+    columns: ColumnsOpt = None,
+    sets: SetOpt = None,
+    fit: Annotated[Optional[str], typer.Option("--fit", metavar="SIGNAL,...", help="Signals to fit (default: every one "
+                                               "the logs hold of q_rad, tau_Nm, current_A, voltage_V, foot_force_n_N, "
+                                               "base_roll_rad, base_pitch_rad).")] = None,
+    validate: Annotated[Optional[Path], typer.Option("--validate", metavar="LOG", help="A held-out log replayed before "
+                                                     "and after.")] = None,
+    workers: Annotated[Optional[int], typer.Option("--workers", help="Local processes (default: every core).")] = None,
+    ray: Annotated[Optional[str], typer.Option("--ray", metavar="ADDRESS", help="Run the residuals on Ray.")] = None,
+    max_iterations: Annotated[int, typer.Option("--max-iterations", help="Solver evaluations at most.")] = 20,
+) -> None:
+    """Identify config keys from robot logs by least squares on the replay; write calibrated.toml
+    (loadable by `legsim run`), report.md and calibration.json into OUT (its path is the last line)."""
+    from legsim.app.simreal.calibration_run import prepare_calibration, run_calibration
+
+    job = prepare_calibration(logs, params, out, scenario, drive, columns, sets or [], fit, validate, workers, ray,
+                              max_iterations)  # fmt: skip
+    for line in run_calibration(job):
+        typer.echo(line)

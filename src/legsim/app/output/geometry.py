@@ -134,7 +134,10 @@ def robot_model(cfg: Config):
 
 
 def run_robot(cfg: Config):
-    """(Robot, terrain) of a run's config: its layout, motors and MjSpec (sim/robots/robot.py)."""
+    """(Robot, terrain) of a run's config: its layout, motors and MjSpec (sim/robots/robot.py); a
+    bench rig's (robot.fixed_base) is drawn on a free trunk at its logged, constant pose."""
+    if cfg.robot.fixed_base:
+        cfg = cfg.model_copy(update={"robot": cfg.robot.model_copy(update={"fixed_base": False})})
     terrain = make_terrain(cfg.terrain, ContactParams(**cfg.contact.model_dump()))
     return build_robot(cfg, terrain), terrain
 

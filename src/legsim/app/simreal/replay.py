@@ -2,7 +2,7 @@
 (sim/external.py): ``--drive torque`` writes the logged commanded torques (``<joint>_tau_cmd_Nm``,
 else the joint torques ``<joint>_tau_Nm``) into an ExternalTorques at every control tick;
 ``--drive reference`` writes the logged references (``<joint>_qref_rad``, their rate by
-differences) into an ExternalReferences, tracked by the scenario's joint controller, with the
+forward differences) into an ExternalReferences, tracked by the scenario's joint controller, with the
 support feet of the log (``<leg>_stance_planned``, else feet loaded above LOADED_N, else every
 foot; none on a fixed base).
 
@@ -88,13 +88,23 @@ def _torque_drive(rig: Rig, log: RobotLog, layout: RobotLayout):
 def _reference_drive(rig: Rig, log: RobotLog, layout: RobotLayout):
     references = external_references(rig)
     q_ref = log.joint_matrix(layout, "qref_rad")
-    qd_ref = np.gradient(q_ref, log.time_s, axis=0)
+    qd_ref = forward_rate(q_ref, log.time_s)
     stance = support_feet(log, layout, rig.plant.floating)
 
     def tick(k: int) -> None:
         references.q_ref[:], references.qd_ref[:], references.stance[:] = q_ref[k], qd_ref[k], stance[k]
 
     return tick
+
+
+def forward_rate(values: np.ndarray, time_s: np.ndarray) -> np.ndarray:
+    """(n, k) rates of values (n, k) by forward differences (the last row repeats the one before):
+    a legsim log's references are q_ref + q̇_ref (t − t_plan) between planner ticks, whose forward
+    difference gives back the q̇_ref the loop held."""
+    rates = np.empty_like(values)
+    rates[:-1] = np.diff(values, axis=0) / np.diff(time_s)[:, None]
+    rates[-1] = rates[-2]
+    return rates
 
 
 def support_feet(log: RobotLog, layout: RobotLayout, floating: bool) -> np.ndarray:

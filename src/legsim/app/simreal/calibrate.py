@@ -1,0 +1,196 @@
+"""``legsim calibrate``: numeric config keys identified from robot logs by bounded least squares
+(scipy.optimize.least_squares, trust-region reflective) on the replay residual
+(app/simreal/residual.py), its Jacobian by forward differences whose runs go to the campaign
+backends in parallel.
+
+Parameters are solved for in units of their start values (u = θ / θ₀), so a step of DIFF_STEP is
+1 % of each. At the optimum, with J the Jacobian and s² = ‖r‖² / (m − p), the covariance is
+s² (JᵀJ)⁻¹ (the pseudo-inverse where JᵀJ is singular), the 95 % interval ±1.96 σ, and the
+correlation C_ij = cov_ij / (σ_i σ_j). A pair with |C_ij| > CORRELATED, a parameter whose σ
+exceeds NOT_IDENTIFIED of its value, or a JᵀJ whose condition number exceeds ILL_CONDITIONED is
+reported as not identifiable from these logs: the numbers are then not to be trusted.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from legsim.app.campaign.backend import Backend, runner
+from legsim.app.simreal.residual import residual_task
+from legsim.core.errors import LegsimInputError
+
+DIFF_STEP = 0.05  # forward-difference step, of each start value (smaller ones see the stiction events jump)
+CORRELATED = 0.95
+NOT_IDENTIFIED = 0.5
+ILL_CONDITIONED = 1e10
+Z95 = 1.959964
+DEFAULT_SPAN = 3.0  # bounds start / 3 .. start * 3 where none is given
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """key: a dotted config key; start: the scenario's value; lower, upper: bounds (its unit)."""
+
+    key: str
+    start: float
+    lower: float
+    upper: float
+
+    @property
+    def unit_scale(self) -> float:
+        return self.start if self.start != 0 else self.upper - self.lower
+
+
+@dataclass
+class Fit:
+    """values: key -> calibrated; sigma: key -> standard error; correlation (p, p); cost_start,
+    cost: ½‖r‖² at the start and the end; warnings: the identifiability lines; evaluations: runs."""
+
+    values: dict[str, float]
+    sigma: dict[str, float]
+    correlation: np.ndarray
+    cost_start: float
+    cost: float
+    warnings: list[str] = field(default_factory=list)
+    evaluations: int = 0
+    status: str = ""
+
+
+def parse_params(specs: list[str], resolved: dict) -> list[Parameter]:
+    """``KEY[=lo:hi]`` items (comma-separated, repeatable) against the resolved config (a dict of
+    tables): each must be a number there; bounds default to start/3 .. start·3."""
+    params = []
+    for item in (p.strip() for spec in specs for p in spec.split(",") if p.strip()):
+        key, sep, bounds = item.partition("=")
+        start = _lookup(resolved, key.strip())
+        if sep:
+            try:
+                lower, upper = (float(b) for b in bounds.split(":"))
+            except ValueError:
+                raise LegsimInputError(f"--params {item!r}: expected KEY=LO:HI, e.g. motor.resistance=0.3:1.2") from None
+        elif start > 0:
+            lower, upper = start / DEFAULT_SPAN, start * DEFAULT_SPAN
+        else:
+            raise LegsimInputError(f"--params {key}: its value is {start:g}; give bounds, KEY=LO:HI")
+        if not (np.isfinite(lower) and np.isfinite(upper) and lower < upper and lower <= start <= upper):
+            raise LegsimInputError(f"--params {item!r}: need LO < HI with the start value {start:g} between them")
+        params.append(Parameter(key.strip(), start, lower, upper))
+    if not params:
+        raise LegsimInputError("--params: name at least one config key, e.g. actuator.friction.viscous")
+    if len({p.key for p in params}) < len(params):
+        raise LegsimInputError("--params: a key is named twice")
+    return params
+
+
+def _lookup(resolved: dict, key: str) -> float:
+    node = resolved
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            raise LegsimInputError(f"--params {key}: not a config key (legsim config lists them)")
+        node = node[part]
+    if isinstance(node, bool) or not isinstance(node, (int, float)):
+        raise LegsimInputError(f"--params {key}: not a number ({type(node).__name__}); allowed: numeric keys")
+    return float(node)
+
+
+class Residuals:
+    """The residual of u (p,) (parameters in units of their start values), evaluated on the
+    backend: ``__call__`` one candidate, ``jacobian`` the p forward differences in one batch."""
+
+    def __init__(self, base: dict, params: list[Parameter], backend: Backend):
+        self.base, self.params, self.backend = base, params, backend
+        self.scale = np.array([p.unit_scale for p in params])
+        self.cache: dict[bytes, np.ndarray] = {}
+        self.evaluations = 0
+        self.pool = None
+
+    def values(self, u: np.ndarray) -> dict[str, float]:
+        return {p.key: float(v) for p, v in zip(self.params, u * self.scale)}
+
+    def run(self, points: list[np.ndarray]) -> list[np.ndarray]:
+        """The residuals of several candidates: on the pool when there is one and more than one."""
+        todo = [u for u in points if u.tobytes() not in self.cache]
+        tasks = [{"index": i, "values": self.values(u)} for i, u in enumerate(todo)]
+        if self.pool is not None and len(tasks) > 1:
+            rows = {}
+            self.pool.run(tasks, lambda row: rows.__setitem__(row["index"], row))
+            results = [rows[i] for i in range(len(tasks))]
+        else:
+            results = [residual_task(self.base, task) for task in tasks]
+        for u, row in zip(todo, results):
+            self.cache[u.tobytes()] = row["residual"]
+        self.evaluations += len(todo)
+        return [self.cache[u.tobytes()] for u in points]
+
+    def __call__(self, u: np.ndarray) -> np.ndarray:
+        return self.run([np.asarray(u, dtype=float)])[0]
+
+    def jacobian(self, u: np.ndarray, *_args) -> np.ndarray:
+        u = np.asarray(u, dtype=float)
+        steps = [DIFF_STEP * (1.0 if u_i * s + DIFF_STEP * s <= p.upper else -1.0)
+                 for u_i, s, p in zip(u, self.scale, self.params)]  # fmt: skip
+        points = [u] + [u + h * np.eye(len(u))[i] for i, h in enumerate(steps)]
+        base, *moved = self.run(points)
+        return np.column_stack([(r - base) / h for r, h in zip(moved, steps)])
+
+
+def calibrate(base: dict, params: list[Parameter], backend: Backend, max_iterations: int = 20) -> Fit:
+    """Fit ``params`` on the logs of ``base`` (app/simreal/residual.py); the start point runs in
+    this process first (it loads the compiled kernels the forked workers then inherit)."""
+    from scipy.optimize import least_squares
+
+    residuals = Residuals(base, params, backend)
+    u0 = np.ones(len(params))
+    r0 = residuals(u0)
+    lower = np.array([p.lower for p in params]) / residuals.scale
+    upper = np.array([p.upper for p in params]) / residuals.scale
+    parallel = backend.ray is not None or backend.workers > 1
+    with (runner(backend, base, None, work=residual_task) if parallel else _NoPool()) as pool:
+        residuals.pool = pool if parallel else None
+        result = least_squares(residuals, u0, jac=residuals.jacobian, bounds=(lower, upper), method="trf",
+                               x_scale=1.0, max_nfev=max_iterations, xtol=1e-4, ftol=1e-6)  # fmt: skip
+        jac = residuals.jacobian(result.x)  # at the optimum, whatever the solver last held
+    fit = statistics(result.x * residuals.scale, residuals.scale, jac, result.fun, params)
+    fit.cost_start, fit.cost = 0.5 * float(r0 @ r0), float(result.cost)
+    fit.evaluations, fit.status = residuals.evaluations, str(result.message)
+    return fit
+
+
+class _NoPool:
+    def __enter__(self):
+        return None
+
+    def __exit__(self, *exc):
+        return None
+
+
+def statistics(theta: np.ndarray, scale: np.ndarray, jac_u: np.ndarray, residual: np.ndarray,
+               params: list[Parameter]) -> Fit:
+    """Standard errors, correlation and identifiability warnings at the optimum theta (p,);
+    jac_u (m, p) the Jacobian in start-value units, residual (m,)."""
+    m, p = jac_u.shape
+    s2 = float(residual @ residual) / max(1, m - p)
+    jtj = jac_u.T @ jac_u
+    cov_u = s2 * np.linalg.pinv(jtj)
+    sigma = np.sqrt(np.clip(np.diag(cov_u), 0.0, None)) * scale
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sd_u = np.sqrt(np.clip(np.diag(cov_u), 0.0, None))
+        corr = cov_u / np.outer(sd_u, sd_u)
+    corr = np.nan_to_num(corr, nan=1.0)
+    np.fill_diagonal(corr, 1.0)
+    keys = [q.key for q in params]
+    warnings = []
+    singular = np.linalg.svd(jac_u, compute_uv=False)
+    if singular[-1] <= 0 or (singular[0] / singular[-1]) ** 2 > ILL_CONDITIONED:
+        warnings.append(f"JᵀJ is ill-conditioned (condition number {(singular[0] / max(singular[-1], 1e-300)) ** 2:.3g}): "
+                        "the logs do not determine every parameter")  # fmt: skip
+    for i in range(p):
+        for j in range(i + 1, p):
+            if abs(corr[i, j]) > CORRELATED:
+                warnings.append(f"{keys[i]} and {keys[j]} are correlated (r = {corr[i, j]:+.3f}): these logs cannot "
+                                "tell them apart; excite them differently (other speeds, loads) or fix one")  # fmt: skip
+    for key, value, sd in zip(keys, theta, sigma):
+        if not np.isfinite(sd) or sd > NOT_IDENTIFIED * abs(value):
+            warnings.append(f"{key} is not identifiable from these logs (σ = {sd:.3g} against {value:.4g})")
+    return Fit({k: float(v) for k, v in zip(keys, theta)}, {k: float(s) for k, s in zip(keys, sigma)}, corr, 0.0, 0.0,
+               warnings)  # fmt: skip
