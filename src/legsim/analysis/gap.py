@@ -43,20 +43,30 @@ class Gap:
 
 
 def signal_gap(time_s: np.ndarray, simulated: np.ndarray, logged: np.ndarray) -> SignalGap:
-    """time_s (n,) [s]; simulated, logged (n,) the same signal on it."""
-    import similaritymeasures
-    from dtaidistance import dtw
-
+    """time_s (n,) [s]; simulated, logged (n,) the same signal on it. Fréchet and DTW are NaN
+    without similaritymeasures and dtaidistance (the optional extra legsim[simreal])."""
     error = simulated - logged
+    return SignalGap(rmse=float(np.sqrt(np.mean(error**2))), max_abs=float(np.max(np.abs(error))),
+                     frechet=frechet(time_s, simulated, logged), dtw=dtw_distance(simulated, logged))  # fmt: skip
+
+
+def frechet(time_s: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    """The discrete Fréchet distance of the (t [s], value) curves, thinned to FRECHET_POINTS."""
+    try:
+        import similaritymeasures
+    except ImportError:
+        return float("nan")
     every = max(1, len(time_s) // FRECHET_POINTS)
-    curves = [np.column_stack((time_s[::every], x[::every])) for x in (simulated, logged)]
-    return SignalGap(
-        rmse=float(np.sqrt(np.mean(error**2))),
-        max_abs=float(np.max(np.abs(error))),
-        frechet=float(similaritymeasures.frechet_dist(*curves)),
-        dtw=float(dtw.distance_fast(np.ascontiguousarray(simulated, dtype=float),
-                                    np.ascontiguousarray(logged, dtype=float), use_pruning=True)),
-    )
+    return float(similaritymeasures.frechet_dist(*[np.column_stack((time_s[::every], x[::every])) for x in (a, b)]))
+
+
+def dtw_distance(a: np.ndarray, b: np.ndarray) -> float:
+    try:
+        from dtaidistance import dtw
+    except ImportError:
+        return float("nan")
+    return float(dtw.distance_fast(np.ascontiguousarray(a, dtype=float), np.ascontiguousarray(b, dtype=float),
+                                   use_pruning=True))  # fmt: skip
 
 
 def time_offset_s(reference: np.ndarray, delayed: np.ndarray, dt_s: float, max_lag_s: float = 0.1) -> float:

@@ -3,11 +3,12 @@
 (app/simreal/residual.py), its Jacobian by forward differences whose runs go to the campaign
 backends in parallel.
 
-Parameters are solved for in units of their start values (u = θ / θ₀), so a step of DIFF_STEP is
-1 % of each. At the optimum, with J the Jacobian and s² = ‖r‖² / (m − p), the covariance is
-s² (JᵀJ)⁻¹ (the pseudo-inverse where JᵀJ is singular), the 95 % interval ±1.96 σ, and the
-correlation C_ij = cov_ij / (σ_i σ_j). A pair with |C_ij| > CORRELATED, a parameter whose σ
-exceeds NOT_IDENTIFIED of its value, or a JᵀJ whose condition number exceeds ILL_CONDITIONED is
+Parameters are solved for in units of their start values (u = θ / θ₀). At the optimum, with J
+the Jacobian and s² = ‖r‖² / (m − p) · τ (τ: the residual's correlation time in samples,
+``correlation_time``: neighbouring residuals are not independent), the covariance is s² (JᵀJ)⁻¹
+(the pseudo-inverse where JᵀJ is singular), the 95 % interval ±1.96 σ, and the correlation
+C_ij = cov_ij / (σ_i σ_j). A pair with |C_ij| > CORRELATED, a parameter whose σ exceeds
+NOT_IDENTIFIED of its value, or a JᵀJ whose condition number exceeds ILL_CONDITIONED is
 reported as not identifiable from these logs: the numbers are then not to be trusted.
 """
 
@@ -25,6 +26,7 @@ NOT_IDENTIFIED = 0.5
 ILL_CONDITIONED = 1e10
 Z95 = 1.959964
 DEFAULT_SPAN = 3.0  # bounds start / 3 .. start * 3 where none is given
+XTOL, FTOL = 1e-8, 1e-8  # the solver stops when a step moves u by less than XTOL or the cost by less than FTOL (relative)
 
 
 @dataclass(frozen=True)
@@ -148,7 +150,7 @@ def calibrate(base: dict, params: list[Parameter], backend: Backend, max_iterati
     with (runner(backend, base, None, work=residual_task) if parallel else _NoPool()) as pool:
         residuals.pool = pool if parallel else None
         result = least_squares(residuals, u0, jac=residuals.jacobian, bounds=(lower, upper), method="trf",
-                               x_scale=1.0, max_nfev=max_iterations, xtol=1e-4, ftol=1e-6)  # fmt: skip
+                               x_scale=1.0, max_nfev=max_iterations, xtol=XTOL, ftol=FTOL)  # fmt: skip
         jac = residuals.jacobian(result.x)  # at the optimum, whatever the solver last held
     fit = statistics(result.x * residuals.scale, residuals.scale, jac, result.fun, params)
     fit.cost_start, fit.cost = 0.5 * float(r0 @ r0), float(result.cost)
@@ -164,12 +166,23 @@ class _NoPool:
         return None
 
 
+def correlation_time(residual: np.ndarray) -> float:
+    """How many consecutive residuals count as one independent one: (1 + ρ) / (1 − ρ) for the
+    lag-1 autocorrelation ρ of an AR(1) sequence (1 for white residuals; the low-passed, smooth
+    mismatch of a replay is far from white)."""
+    energy = float(residual @ residual)
+    if energy == 0.0:
+        return 1.0
+    rho = min(max(float(residual[:-1] @ residual[1:]) / energy, 0.0), 0.999)
+    return (1.0 + rho) / (1.0 - rho)
+
+
 def statistics(theta: np.ndarray, scale: np.ndarray, jac_u: np.ndarray, residual: np.ndarray,
                params: list[Parameter]) -> Fit:
     """Standard errors, correlation and identifiability warnings at the optimum theta (p,);
     jac_u (m, p) the Jacobian in start-value units, residual (m,)."""
     m, p = jac_u.shape
-    s2 = float(residual @ residual) / max(1, m - p)
+    s2 = float(residual @ residual) / max(1, m - p) * correlation_time(residual)
     jtj = jac_u.T @ jac_u
     cov_u = s2 * np.linalg.pinv(jtj)
     sigma = np.sqrt(np.clip(np.diag(cov_u), 0.0, None)) * scale

@@ -48,7 +48,8 @@ def comparison_markdown(gap: Gap | None, log: RobotLog, drive: str, status: str,
     for name, g in {**gap.joints, **gap.trunk}.items():
         lines.append(f"| {name} | {g.rmse:.4g} | {g.max_abs:.4g} | {g.frechet:.4g} | {g.dtw:.4g} |")
     lines += ["", "Angles in rad; Fréchet on the (time [s], value) curves; DTW the root of the summed squared "
-              "differences along the warping path (dtaidistance).", "",
+              "differences along the warping path (dtaidistance); nan: those libraries are not installed "
+              "(pip install 'legsim[simreal]').", "",
               "![joints](plots/overlay_joints.png)"]  # fmt: skip
     if gap.trunk:
         lines.append("![attitude](plots/overlay_attitude.png)")

@@ -1,0 +1,85 @@
+"""``legsim calibrate`` on synthetic robots: the twin with values the calibration does not know
+makes the log (a bench rig, robot.fixed_base, ideal encoders, no hysteresis or winding heating:
+the light version; benchmarks/bench_calibrate.py runs the issue's full cases), only the log goes
+to the calibration.
+
+- a chirp on one leg identifies motor resistance (from the drivers' voltage, V = R i + Ke N ω) and
+  rotor inertia 33 % off the defaults within 5 %, and calibrated.toml runs as a scenario (the
+  95 % intervals of the Jacobian are narrower than the error here: docs/sim-to-real.md says why);
+- the angles and the drivers' voltage cannot tell motor resistance from the torque constant
+  (only R / Kt shows): the report says so instead of a confident answer.
+"""
+
+import json
+import tomllib
+
+import numpy as np
+import pytest
+from cli_runner import legsim_inline
+from log_files import write_parquet
+
+from legsim.app.scenarios import load_config
+from legsim.app.simreal.excite import excitation
+from legsim.app.simreal.log import RobotLog
+from legsim.app.simreal.replay import replay_log
+from legsim.core.layout import QUADRUPED
+
+BENCH = ["robot.fixed_base=true", "sensors.encoder.enabled=false", "actuator.hysteresis.enabled=false",
+         "actuator.thermal.enabled=false"]  # fmt: skip
+TRUE = {"motor.resistance": 0.8, "robot.rotor_inertia": 8.0e-5}  # defaults 0.6 ohm, 6e-5 kg m²
+LOG_DT = ["sim.log_dt=0.001"]  # the robot logs at the control rate
+
+
+def _set_args(sets: list[str]) -> list[str]:
+    return [arg for s in sets for arg in ("--set", s)]
+
+
+def robot_log(folder, references: dict[str, np.ndarray], truth: dict[str, float], seed: int = 5):
+    """The synthetic robot's log of ``references`` (legsim columns at the control rate) as Parquet."""
+    sets = BENCH + LOG_DT + [f"{k}={v!r}" for k, v in truth.items()] + [f"sim.seed={seed}"]
+    time_s = references["time_s"]
+    _, cfg = load_config("default", sets, None, float(time_s[-1]))
+    log = RobotLog(time_s, {k: v for k, v in references.items() if k != "time_s"}, "references", 1.0 / cfg.sim.control_dt)
+    outcome = replay_log(cfg, log, "reference")
+    assert outcome.status == "ok"
+    return write_parquet(folder / "robot.parquet", outcome.columns)
+
+
+def test_chirp_identifies_resistance_and_rotor_inertia(tmp_path, capsys):
+    _, cfg = load_config("default", BENCH, None, None)
+    references, _ = excitation(cfg, ["FL_abad", "FL_hip", "FL_knee"], "chirp", 1.5, 0.3, 0.3, 3.0)
+    log = robot_log(tmp_path, references, TRUE)
+    out = tmp_path / "cal"
+    code, stdout, stderr = legsim_inline(["calibrate", str(log), "--params", "motor.resistance,robot.rotor_inertia",
+                                          "--workers", "1", "--max-iterations", "8", "--out", str(out),
+                                          *_set_args(BENCH)], capsys)  # fmt: skip
+    assert code in (0, None), stderr
+    assert stdout.strip().splitlines()[-1] == str(out)
+    fit = json.loads((out / "calibration.json").read_text())
+    for key, true in TRUE.items():
+        row = fit["parameters"][key]
+        assert row["value"] == pytest.approx(true, rel=0.05), (key, row)
+        assert 0 < row["sigma"] < 0.05 * true  # an interval is given, and it is narrow: the log determines it
+    assert fit["logs"][0]["joint_rmse_after_rad"] < fit["logs"][0]["joint_rmse_before_rad"]
+    calibrated = tomllib.loads((out / "calibrated.toml").read_text())
+    assert calibrated["motor"]["resistance"] == pytest.approx(fit["parameters"]["motor.resistance"]["value"])
+    _, cfg = load_config(str(out / "calibrated.toml"), [], None, None)  # loadable as a scenario (legsim run)
+    assert cfg.robot.fixed_base and cfg.robot.rotor_inertia == pytest.approx(fit["parameters"]["robot.rotor_inertia"]["value"])
+    report = (out / "report.md").read_text()
+    assert "| `motor.resistance` |" in report and (out / "plots" / "0_after" / "overlay_joints.png").exists()
+
+
+def test_voltage_alone_cannot_separate_resistance_from_torque_constant(tmp_path, capsys):
+    """Fitting the angles and the drivers' voltage only: the torque Kt N i is what the controller
+    commands whatever Kt, so the angles see neither; the voltage V = R τ / (Kt N) + Ke N ω sees
+    only R / Kt. The two are reported as inseparable instead of as two confident numbers."""
+    _, cfg = load_config("default", BENCH, None, None)
+    references, _ = excitation(cfg, ["FL_hip", "FL_knee"], "chirp", 1.0, 0.3, 0.5, 3.0)
+    log = robot_log(tmp_path, references, {"motor.resistance": 0.8})
+    out = tmp_path / "cal"
+    code, stdout, stderr = legsim_inline(["calibrate", str(log), "--params", "motor.resistance,motor.kt",
+                                          "--fit", "q_rad,voltage_V", "--workers", "1", "--max-iterations", "4",
+                                          "--out", str(out), *_set_args(BENCH)], capsys)  # fmt: skip
+    assert code in (0, None), stderr
+    assert "motor.resistance and motor.kt are correlated" in stdout
+    assert "cannot tell them apart" in (out / "report.md").read_text()
