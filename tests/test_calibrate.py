@@ -83,3 +83,37 @@ def test_voltage_alone_cannot_separate_resistance_from_torque_constant(tmp_path,
     assert code in (0, None), stderr
     assert "motor.resistance and motor.kt are correlated" in stdout
     assert "cannot tell them apart" in (out / "report.md").read_text()
+
+
+def test_bag_and_csv_logs_give_the_parquet_residual(tmp_path):
+    """The calibration sees a log only through its residual: the same robot log as Parquet, as a
+    ROS 2 MCAP bag (rosbags) and as a mapped CSV (renamed columns, degrees, a flipped sign) gives
+    the same residual, so the same calibration."""
+    from log_files import write_bag, write_mapped_csv
+
+    from legsim.app.scenarios import build_robot_config, read_scenario
+    from legsim.app.simreal.log import load_log
+    from legsim.app.simreal.residual import residual_task, signal_scales
+    from legsim.core.config.io import apply_override, parse_override
+
+    _, cfg = load_config("default", BENCH, None, None)
+    references, _ = excitation(cfg, ["FL_hip"], "chirp", 0.6, 0.2, 0.5, 3.0)
+    parquet = robot_log(tmp_path, references, {"motor.resistance": 0.8})
+    import pyarrow.parquet as pq
+
+    columns = {k: v.to_numpy() for k, v in zip(pq.read_table(parquet).column_names, pq.read_table(parquet).columns)}
+    csv, csv_map = write_mapped_csv(tmp_path, columns)
+    bag_map = write_bag(tmp_path / "robot_bag", columns)
+    _, raw = read_scenario("default")
+    for assignment in BENCH:
+        apply_override(raw, *parse_override(assignment))
+    dt = build_robot_config(raw).sim.control_dt
+    logs = {"parquet": load_log(parquet, QUADRUPED, dt), "csv": load_log(csv, QUADRUPED, dt, csv_map),
+            "bag": load_log(tmp_path / "robot_bag", QUADRUPED, dt, bag_map)}  # fmt: skip
+    residuals = {}
+    for name, log in logs.items():
+        base = {"raw": raw, "logs": [log], "drive": "reference", "fit": ["q_rad"],
+                "scales": signal_scales([logs["parquet"]], QUADRUPED, ["q_rad"])}  # fmt: skip
+        residuals[name] = residual_task(base, {"index": 0, "values": {"motor.resistance": 0.7}})["residual"]
+    np.testing.assert_allclose(residuals["bag"], residuals["parquet"], atol=1e-9)
+    np.testing.assert_allclose(residuals["csv"], residuals["parquet"], atol=1e-6)  # CSV text keeps ~15 digits
