@@ -148,3 +148,26 @@ def test_bad_log_one_line_exit_2_nothing_written(case, make, says, tmp_path, cap
         assert len(lines) == 1 and lines[0].startswith(("legsim: error: log", "legsim: error: column map")), lines
         assert says in lines[0], lines[0]
     assert not out.exists()  # nothing written
+
+
+BAD_CALIBRATIONS = [
+    (["--params", "motor.resistanse"], "--params motor.resistanse: not a config key"),
+    (["--params", "robot.source"], "--params robot.source: not a number"),
+    (["--params", "motor.resistance=2:1"], "need LO < HI"),
+    (["--params", "motor.resistance=a:b"], "expected KEY=LO:HI"),
+    (["--params", "actuator.friction.coulomb_torque=0.1:0.5"], "the upper bounds together are not a valid config"),
+    (["--params", "motor.resistance", "--fit", "q_rad,speed"], "--fit 'q_rad,speed': allowed"),
+    (["--params", "motor.resistance", "--fit", "voltage_V"], "not every log holds voltage_V"),
+    (["--params", "motor.resistance", "--drive", "torque"], "--drive torque needs"),
+]
+
+
+@pytest.mark.parametrize("args, says", BAD_CALIBRATIONS, ids=[c[1][:30] for c in BAD_CALIBRATIONS])
+def test_bad_calibration_arguments_one_line_exit_2(args, says, tmp_path, capsys, log_200hz):
+    log_200hz = {k: v for k, v in log_200hz.items() if "tau" not in k}
+    path = write_parquet(tmp_path / "t.parquet", log_200hz)
+    out = tmp_path / "cal"
+    code, stdout, stderr = legsim_inline(["calibrate", str(path), *args, "--out", str(out)], capsys)
+    assert code == 2 and stdout == "" and len(stderr.strip().splitlines()) == 1, stderr
+    assert says in stderr, stderr
+    assert not out.exists()
