@@ -21,6 +21,7 @@ from legsim.app.simreal.residual import residual_task
 from legsim.core.errors import LegsimInputError
 
 DIFF_STEP = 0.05  # forward-difference step, of each start value (smaller ones see the stiction events jump)
+STEP_GROWTH, MAX_STEP = 4.0, 0.8  # a step that changes nothing grows by this, up to this
 CORRELATED = 0.95
 NOT_IDENTIFIED = 0.5
 ILL_CONDITIONED = 1e10
@@ -128,12 +129,26 @@ class Residuals:
         return self.run([np.asarray(u, dtype=float)])[0]
 
     def jacobian(self, u: np.ndarray, *_args) -> np.ndarray:
+        """(m, p) forward differences at u; a column the step leaves at zero (a value the model
+        rounds, as a bus delay to whole physics steps) is tried again with STEP_GROWTH times the
+        step, up to MAX_STEP."""
         u = np.asarray(u, dtype=float)
-        steps = [DIFF_STEP * (1.0 if u_i * s + DIFF_STEP * s <= p.upper else -1.0)
-                 for u_i, s, p in zip(u, self.scale, self.params)]  # fmt: skip
-        points = [u] + [u + h * np.eye(len(u))[i] for i, h in enumerate(steps)]
-        base, *moved = self.run(points)
-        return np.column_stack([(r - base) / h for r, h in zip(moved, steps)])
+        base = self(u)
+        jac = np.zeros((len(base), len(u)))
+        steps = np.full(len(u), DIFF_STEP)
+        todo = list(range(len(u)))
+        while todo:
+            signed = {i: steps[i] * self._direction(u, i, steps[i]) for i in todo}
+            moved = self.run([u + h * np.eye(len(u))[i] for i, h in signed.items()])
+            for (i, h), r in zip(signed.items(), moved):
+                jac[:, i] = (r - base) / h
+            todo = [i for i in todo if not np.any(jac[:, i]) and steps[i] * STEP_GROWTH <= MAX_STEP]
+            steps[todo] *= STEP_GROWTH
+        return jac
+
+    def _direction(self, u: np.ndarray, i: int, step: float) -> float:
+        """+1, or -1 where a step up would leave the upper bound."""
+        return 1.0 if (u[i] + step) * self.scale[i] <= self.params[i].upper else -1.0
 
 
 def calibrate(base: dict, params: list[Parameter], backend: Backend, max_iterations: int = 20) -> Fit:
@@ -192,18 +207,21 @@ def statistics(theta: np.ndarray, scale: np.ndarray, jac_u: np.ndarray, residual
     corr = np.nan_to_num(corr, nan=1.0)
     np.fill_diagonal(corr, 1.0)
     keys = [q.key for q in params]
-    warnings = []
+    no_effect = ~np.any(jac_u, axis=0)
+    sigma = np.where(no_effect, np.inf, sigma)  # nothing in the logs bounds it
+    warnings = [f"{key} changes none of the fitted signals: not identifiable from these logs"
+                for key, none in zip(keys, no_effect) if none]
     singular = np.linalg.svd(jac_u, compute_uv=False)
     if singular[-1] <= 0 or (singular[0] / singular[-1]) ** 2 > ILL_CONDITIONED:
         warnings.append(f"JᵀJ is ill-conditioned (condition number {(singular[0] / max(singular[-1], 1e-300)) ** 2:.3g}): "
                         "the logs do not determine every parameter")  # fmt: skip
     for i in range(p):
         for j in range(i + 1, p):
-            if abs(corr[i, j]) > CORRELATED:
+            if abs(corr[i, j]) > CORRELATED and not (no_effect[i] or no_effect[j]):
                 warnings.append(f"{keys[i]} and {keys[j]} are correlated (r = {corr[i, j]:+.3f}): these logs cannot "
                                 "tell them apart; excite them differently (other speeds, loads) or fix one")  # fmt: skip
-    for key, value, sd in zip(keys, theta, sigma):
-        if not np.isfinite(sd) or sd > NOT_IDENTIFIED * abs(value):
+    for key, value, sd, none in zip(keys, theta, sigma, no_effect):
+        if not none and (not np.isfinite(sd) or sd > NOT_IDENTIFIED * abs(value)):
             warnings.append(f"{key} is not identifiable from these logs (σ = {sd:.3g} against {value:.4g})")
     return Fit({k: float(v) for k, v in zip(keys, theta)}, {k: float(s) for k, s in zip(keys, sigma)}, corr, 0.0, 0.0,
                warnings)  # fmt: skip
