@@ -134,13 +134,16 @@ def calibrate_command(
                                                      "and after.")] = None,
     workers: Annotated[Optional[int], typer.Option("--workers", help="Local processes (default: every core).")] = None,
     ray: Annotated[Optional[str], typer.Option("--ray", metavar="ADDRESS", help="Run the residuals on Ray.")] = None,
-    max_iterations: Annotated[int, typer.Option("--max-iterations", help="Solver evaluations at most.")] = 20,
+    max_iterations: Annotated[int, typer.Option("--max-iterations", help="Solver evaluations (least_squares) or "
+                                                "generations (cma) at most.")] = 20,
+    solver: Annotated[str, typer.Option("--solver", help="least_squares (trust-region reflective) or cma (CMA-ES, "
+                                        "for residuals that jump).")] = "least_squares",
 ) -> None:
     """Identify config keys from robot logs by least squares on the replay; write calibrated.toml
     (loadable by `legsim run`), report.md and calibration.json into OUT (its path is the last line)."""
     from legsim.app.simreal.calibration_run import prepare_calibration, run_calibration
 
     job = prepare_calibration(logs, params, out, scenario, drive, columns, sets or [], fit, validate, workers, ray,
-                              max_iterations)  # fmt: skip
+                              max_iterations, solver)  # fmt: skip
     for line in run_calibration(job):
         typer.echo(line)

@@ -1,7 +1,7 @@
 """``legsim calibrate``: numeric config keys identified from robot logs by bounded least squares
-(scipy.optimize.least_squares, trust-region reflective) on the replay residual
-(app/simreal/residual.py), its Jacobian by forward differences whose runs go to the campaign
-backends in parallel.
+(scipy.optimize.least_squares, trust-region reflective; or CMA-ES through ``cma`` where the
+residual jumps) on the replay residual (app/simreal/residual.py), its Jacobian by forward
+differences whose runs go to the campaign backends in parallel.
 
 Parameters are solved for in units of their start values (u = θ / θ₀). At the optimum, with J
 the Jacobian and s² = ‖r‖² / (m − p) · τ (τ: the residual's correlation time in samples,
@@ -27,6 +27,7 @@ NOT_IDENTIFIED = 0.5
 ILL_CONDITIONED = 1e10
 Z95 = 1.959964
 DEFAULT_SPAN = 3.0  # bounds start / 3 .. start * 3 where none is given
+CMA_SIGMA, CMA_SEED = 0.2, 1  # CMA-ES's initial step (of each start value) and its generator's seed
 XTOL, FTOL = 1e-8, 1e-8  # the solver stops when a step moves u by less than XTOL or the cost by less than FTOL (relative)
 
 
@@ -151,11 +152,16 @@ class Residuals:
         return 1.0 if (u[i] + step) * self.scale[i] <= self.params[i].upper else -1.0
 
 
-def calibrate(base: dict, params: list[Parameter], backend: Backend, max_iterations: int = 20) -> Fit:
-    """Fit ``params`` on the logs of ``base`` (app/simreal/residual.py); the start point runs in
-    this process first (it loads the compiled kernels the forked workers then inherit)."""
-    from scipy.optimize import least_squares
+SOLVERS = ("least_squares", "cma")
 
+
+def calibrate(base: dict, params: list[Parameter], backend: Backend, max_iterations: int = 20,
+              solver: str = "least_squares") -> Fit:
+    """Fit ``params`` on the logs of ``base`` (app/simreal/residual.py) with ``solver``:
+    least_squares (trust-region reflective, max_iterations residual evaluations besides the
+    Jacobians) or cma (CMA-ES, for residuals that jump: max_iterations generations, each
+    population evaluated in one parallel batch). The start point runs in this process first (it
+    loads the compiled kernels the forked workers then inherit)."""
     residuals = Residuals(base, params, backend)
     u0 = np.ones(len(params))
     r0 = residuals(u0)
@@ -164,13 +170,33 @@ def calibrate(base: dict, params: list[Parameter], backend: Backend, max_iterati
     parallel = backend.ray is not None or backend.workers > 1
     with (runner(backend, base, None, work=residual_task) if parallel else _NoPool()) as pool:
         residuals.pool = pool if parallel else None
-        result = least_squares(residuals, u0, jac=residuals.jacobian, bounds=(lower, upper), method="trf",
-                               x_scale=1.0, max_nfev=max_iterations, xtol=XTOL, ftol=FTOL)  # fmt: skip
-        jac = residuals.jacobian(result.x)  # at the optimum, whatever the solver last held
-    fit = statistics(result.x * residuals.scale, residuals.scale, jac, result.fun, params)
-    fit.cost_start, fit.cost = 0.5 * float(r0 @ r0), float(result.cost)
-    fit.evaluations, fit.status = residuals.evaluations, str(result.message)
+        if solver == "cma":
+            u, message = _cma(residuals, u0, lower, upper, max_iterations)
+        else:
+            from scipy.optimize import least_squares
+
+            result = least_squares(residuals, u0, jac=residuals.jacobian, bounds=(lower, upper), method="trf",
+                                   x_scale=1.0, max_nfev=max_iterations, xtol=XTOL, ftol=FTOL)  # fmt: skip
+            u, message = result.x, str(result.message)
+        jac = residuals.jacobian(u)  # at the optimum: the intervals and correlations
+        r = residuals(u)
+    fit = statistics(u * residuals.scale, residuals.scale, jac, r, params)
+    fit.cost_start, fit.cost = 0.5 * float(r0 @ r0), 0.5 * float(r @ r)
+    fit.evaluations, fit.status = residuals.evaluations, message
     return fit
+
+
+def _cma(residuals: Residuals, u0: np.ndarray, lower: np.ndarray, upper: np.ndarray, generations: int):
+    """CMA-ES (the cma package) on ½‖r(u)‖² within the bounds, from u0 with a step of CMA_SIGMA."""
+    import cma
+
+    options = {"bounds": [list(lower), list(upper)], "maxiter": generations, "seed": CMA_SEED, "verbose": -9}
+    es = cma.CMAEvolutionStrategy(list(u0), CMA_SIGMA, options)
+    while not es.stop():
+        candidates = [np.asarray(x, dtype=float) for x in es.ask()]
+        es.tell(candidates, [0.5 * float(r @ r) for r in residuals.run(candidates)])
+    best = np.asarray(es.result.xbest if es.result.xbest is not None else u0, dtype=float)
+    return best, "CMA-ES: " + ", ".join(f"{k} {v}" for k, v in es.stop().items())
 
 
 class _NoPool:

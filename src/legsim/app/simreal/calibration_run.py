@@ -3,11 +3,12 @@
 (app/simreal/calibrate.py), the before/after replays and the folder (app/simreal/calibration_report.py)."""
 
 import copy
+import importlib.util
 from dataclasses import dataclass
 from pathlib import Path
 
 from legsim.app.campaign.backend import Backend, default_workers
-from legsim.app.simreal.calibrate import Parameter, calibrate
+from legsim.app.simreal.calibrate import SOLVERS, Parameter, calibrate
 from legsim.app.simreal.log import RobotLog, load_log
 from legsim.app.simreal.replay import check_drive
 from legsim.app.simreal.residual import FIT_SIGNALS, available_signals, candidate_raw, signal_scales
@@ -29,11 +30,13 @@ class CalibrationJob:
     out: Path
     backend: Backend
     max_iterations: int
+    solver: str
 
 
 def prepare_calibration(log_paths: list[Path], param_specs: list[str], out: Path, scenario: str, drive: str,
                         columns: Path | None, sets: list[str], fit: str | None, validate: Path | None,
-                        workers: int | None, ray: str | None, max_iterations: int) -> CalibrationJob:
+                        workers: int | None, ray: str | None, max_iterations: int,
+                        solver: str = "least_squares") -> CalibrationJob:
     """Check every input (LegsimInputError on the first bad one); nothing is run or written."""
     from legsim.app.cli.options import check_out_dir
     from legsim.app.scenarios import build_robot_config, read_scenario
@@ -69,8 +72,12 @@ def prepare_calibration(log_paths: list[Path], param_specs: list[str], out: Path
         raise LegsimInputError(f"--workers {workers}: allowed 1 to {MAX_WORKERS}")
     if not 1 <= max_iterations <= 10_000:
         raise LegsimInputError(f"--max-iterations {max_iterations}: allowed 1 to 10000")
+    if solver not in SOLVERS:
+        raise LegsimInputError(f"--solver {solver!r}; allowed: {', '.join(SOLVERS)}")
+    if solver == "cma" and importlib.util.find_spec("cma") is None:
+        raise LegsimInputError("--solver cma needs the cma package (pip install 'legsim[simreal]')")
     backend = Backend(workers or default_workers(), ray)
-    return CalibrationJob(raw, layout, logs, validation, params, signals, drive, out, backend, max_iterations)
+    return CalibrationJob(raw, layout, logs, validation, params, signals, drive, out, backend, max_iterations, solver)
 
 
 def run_calibration(job: CalibrationJob) -> list[str]:
@@ -80,7 +87,7 @@ def run_calibration(job: CalibrationJob) -> list[str]:
 
     base = {"raw": job.raw, "logs": job.logs, "drive": job.drive, "fit": job.signals,
             "scales": signal_scales(job.logs, job.layout, job.signals)}  # fmt: skip
-    fit = calibrate(base, job.params, job.backend, job.max_iterations)
+    fit = calibrate(base, job.params, job.backend, job.max_iterations, job.solver)
     calibrated_raw = candidate_raw(job.raw, fit.values)
     checks = [_check("fit", log, job, calibrated_raw) for log in job.logs]
     if job.validation is not None:
