@@ -3,7 +3,7 @@
     python benchmarks/bench_calibrate.py hanging   # 20 s chirp on FL, five drive-train values 20-50 % off
     python benchmarks/bench_calibrate.py trot      # 10 s trot: trunk mass, contact k and c, command delay;
                                                    # held-out log at another speed on a 5° slope
-    python benchmarks/bench_calibrate.py all
+    python benchmarks/bench_calibrate.py all [MAX_ITERATIONS]   # the solver's evaluations (default 25)
 
 A "robot" is the twin with values the calibration does not know and every realism model of the
 default scenario on (sensor noise and bias, bus delays and jitter, hysteresis, heating); its
@@ -46,11 +46,14 @@ def truth_sets(truth: dict) -> list[str]:
     return [f"{k}={v!r}" for k, v in truth.items()]
 
 
+MAX_ITERATIONS = int(sys.argv[2]) if len(sys.argv) > 2 else 25
+
+
 def calibrate(logs: list[str], truth: dict, bounds: dict, scenario_sets: list[str], out: Path,
               validate: str | None = None) -> dict:
     params = ",".join(f"{k}={bounds[k]}" for k in truth)
     started = time.perf_counter()
-    legsim("calibrate", *logs, "--params", params, "--workers", "2", "--max-iterations", "25", "--out", str(out),
+    legsim("calibrate", *logs, "--params", params, "--workers", "2", "--max-iterations", str(MAX_ITERATIONS), "--out", str(out),
            *sets(scenario_sets), *(["--validate", validate] if validate else []))
     wall = time.perf_counter() - started
     fit = json.loads((out / "calibration.json").read_text())
