@@ -89,7 +89,7 @@ class JointPid(JointController):
 
     def __init__(self, gains: PidGains, torque_limit: np.ndarray, dt: float, schedule: GainSchedule | None = None):
         super().__init__(torque_limit, dt)
-        _check_gains(gains, self.n)
+        check_gains(gains, self.n)
         self.gains, self.schedule = gains, schedule
         self._base_gains = np.stack([gains.kp, gains.ki, gains.kd]).astype(float)
         self._gain_rows = self._base_gains.copy()
@@ -160,7 +160,7 @@ class JointPid(JointController):
         }
 
 
-def _check_gains(gains: PidGains, n: int) -> None:
+def check_gains(gains: PidGains, n: int) -> None:
     """Shapes and option names, before the kernel trusts them (numba does not bound-check)."""
     for name in ("kp", "ki", "kd"):
         if np.shape(getattr(gains, name)) != (n,):

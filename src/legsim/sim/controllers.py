@@ -14,6 +14,7 @@ from legsim.control.base import JointController
 from legsim.control.delay import ConstantVelocityPredictor, DelayCompensatedController, PhaseLead, SmithPredictor
 from legsim.control.eso import Ladrc, LinearEso
 from legsim.control.fopid import FopidGains, FractionalPid
+from legsim.control.numeric_pid import Float32Pid, QPid, pid_peaks_from_bounds, scaling_from_peaks
 from legsim.control.pid import JointPid, PidGains
 from legsim.control.schedule import GainSchedule
 from legsim.control.smc import JointSmc, SmcGains, TaskSmc, TaskSmcGains
@@ -110,7 +111,32 @@ def bus_mean_delay_s(cfg: Config) -> float:
     return sum(mean_age_s(bus, cfg.sim.physics_dt) for bus in (b.joint_state, b.command))
 
 
-def make_pid(cfg: Config, model: JointModel) -> JointPid:
+Q_BITS = {"q15": 16, "q31": 32}  # control.numeric -> word width
+
+
+def position_bound_rad(cfg: Config, model: JointModel) -> np.ndarray:
+    """(n,) |q| a joint reaches before the safety monitor stops the run [rad]: its range plus the
+    monitor's margin (the peak the fixed-point formats of positions are sized for)."""
+    return np.maximum(np.abs(model.q_lower), np.abs(model.q_upper)) + cfg.control.safety.position_margin_rad
+
+
+def make_pid(cfg: Config, model: JointModel) -> JointController:
+    """control.pid in the arithmetic of control.numeric: control/pid.py (float64), control/numeric_pid.py
+    (float32; Q15, Q31 with every signal's format sized for the bounds of pid_peaks_from_bounds)."""
+    pid, numeric, dt = _pid_gains(cfg, model), cfg.control.numeric, cfg.sim.control_dt
+    if numeric == "float32":
+        return Float32Pid(pid, model.torque_limit, dt)
+    if numeric in Q_BITS:
+        n = len(model.torque_limit)
+        peaks = pid_peaks_from_bounds(pid, model.torque_limit, position_bound_rad(cfg, model),
+                                      np.full(n, model.no_load_speed))
+        return QPid(pid, model.torque_limit, dt, scaling_from_peaks(peaks, Q_BITS[numeric]))
+    controller = JointPid(pid, model.torque_limit, dt, make_schedule(cfg))
+    controller.step_frequency_hz = model.step_frequency_hz
+    return controller
+
+
+def _pid_gains(cfg: Config, model: JointModel) -> PidGains:
     p = cfg.control.pid
     gains = PidGains(
         kp=model.per_kind(p.kp, "control.pid.kp"), ki=model.per_kind(p.ki, "control.pid.ki"), kd=model.per_kind(p.kd, "control.pid.kd"),
@@ -119,9 +145,7 @@ def make_pid(cfg: Config, model: JointModel) -> JointPid:
         derivative_filter_hz=_pid_filter_hz(p.derivative_filter_hz, cfg.sim.control_dt),
         derivative_filter_order=p.derivative_filter_order,
     )
-    pid = JointPid(gains, model.torque_limit, cfg.sim.control_dt, make_schedule(cfg))
-    pid.step_frequency_hz = model.step_frequency_hz
-    return pid
+    return gains
 
 
 AUTO_FILTER_FRACTION = 0.4  # unset PID D filter: this fraction of the control rate (0.8 x Nyquist)

@@ -43,7 +43,10 @@ CONTROLLERS = {
     "hybrid": "one controller walking, another standing",
 }
 HYBRID_PARTS = tuple(name for name in CONTROLLERS if name != "hybrid")
-QUADRUPED_ONLY = ("task_smc",)  # controllers on the quadruped's foot positions (its leg kinematics)
+QUADRUPED_ONLY = ("task_smc",)
+# control.numeric: the number formats a joint controller's arithmetic runs in (docs/fixed-point.md)
+NUMERIC_FORMATS = ("float64", "float32", "q15", "q31")
+REDUCED_NUMERIC = ("pid", "fopid")  # the controllers that run in all of them (fopid: Grünwald-Letnikov)  # controllers on the quadruped's foot positions (its leg kinematics)
 
 
 def controllers_for(layout: RobotLayout) -> list[str]:
@@ -254,6 +257,10 @@ class ControlConfig(Section):
     backlash_compensation: Bool = field(
         False, "-", "offset q_ref by (b/2)*tanh(tau/0.2 N*m) toward the loaded tooth (motor-side encoders, backlash on)"
     )
+    numeric: Literal[NUMERIC_FORMATS] = field(
+        "float64", "-", "arithmetic of the joint controller: float64 | float32 | q15 | q31 (fixed point as "
+        "CMSIS-DSP; pid and fopid with grunwald_letnikov)"
+    )
     pid: PidConfig = PidConfig()
     smc: SmcConfig = SmcConfig()
     task_smc: TaskSmcConfig = TaskSmcConfig()
@@ -285,6 +292,23 @@ class ControlConfig(Section):
         if self.delay_compensation != "none" and "task_smc" in kinds:
             raise ValueError(f"control.delay_compensation = \"{self.delay_compensation}\" corrects joint positions; "
                              "task_smc works on foot positions: use it with pid, smc, adrc, fopid or hybrid of these")
+        return self
+
+    @model_validator(mode="after")
+    def _numeric_supported(self):
+        numeric = self.numeric
+        if numeric == "float64":
+            return self
+        head = f'control.numeric = "{numeric}"'
+        if self.joint not in REDUCED_NUMERIC:
+            raise ValueError(f'{head}: control.joint = "{self.joint}" runs in float64 only ({numeric} is available '
+                             f"for {', '.join(REDUCED_NUMERIC)})")
+        if self.joint == "fopid" and self.fopid.method != "grunwald_letnikov":
+            raise ValueError(f'{head}: control.fopid.method = "{self.fopid.method}" runs in float64 only '
+                             '(grunwald_letnikov runs in every format)')
+        if self.joint == "pid" and self.pid.schedule.enabled:
+            raise ValueError(f"{head}: control.pid.schedule runs in float64 only (the gains are fixed numbers in "
+                             "the other formats)")
         return self
 
     @model_validator(mode="after")
