@@ -226,12 +226,12 @@ def _step_oustaloup(law, state, torque, ops, q_ref, q, tau_ff):
 
 
 @njit(cache=True)
-def _clip(value, limit):
+def clip_symmetric(value, limit):
     return min(max(value, -limit), limit)
 
 
 @njit(cache=True)
-def _pushes_out(value, push, limit):
+def pushes_out(value, push, limit):
     """|value| beyond ±limit and push moving it further out."""
     return abs(value) > limit and value * push > 0.0
 
@@ -246,13 +246,13 @@ def _control_law(j, e, derivative, integral_free, integral_gain, tau_ff, law, st
     state[D_FILTERED, j] = a * state[D_FILTERED, j] + (1.0 - a) * derivative
     rest = kp * e + kd * state[D_FILTERED, j] + tau_ff
     v = e + k_b / ki * state[WINDUP, j] if back_calc and ki != 0.0 else e
-    if _pushes_out(ki * integral_free, ki * v, integral_limit):
+    if pushes_out(ki * integral_free, ki * v, integral_limit):
         v = 0.0
-    term = _clip(ki * (integral_free + integral_gain * v), integral_limit)
-    if not back_calc and _pushes_out(rest + term, e, torque_limit):
+    term = clip_symmetric(ki * (integral_free + integral_gain * v), integral_limit)
+    if not back_calc and pushes_out(rest + term, e, torque_limit):
         v = 0.0
-        term = _clip(ki * integral_free, integral_limit)
-    torque[j] = _clip(rest + term, torque_limit)
+        term = clip_symmetric(ki * integral_free, integral_limit)
+    torque[j] = clip_symmetric(rest + term, torque_limit)
     state[WINDUP, j] = torque[j] - (rest + term)
     state[INTEGRAL_TERM, j] = term
     return v

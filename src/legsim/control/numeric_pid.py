@@ -206,7 +206,7 @@ def _q_law(gains: PidGains, torque_limit, dt: float, scaling: QPidScaling, sos) 
 
 
 @njit(cache=True)
-def _track(memory, row, j, x, bits):
+def track_signal(memory, row, j, x, bits):
     """Peak |x| and full-scale count of signal ``row`` at joint j."""
     magnitude = -x if x < 0 else x
     if magnitude > memory.peaks[row, j]:
@@ -262,13 +262,13 @@ def _q_pid_step(law, memory, q_ref, qd_ref, q, qd, tau_ff):
         memory.integral[j] = integral
         memory.torque[j] = torque
         memory.out[j] = fp.to_float(torque, f_u)
-        _track(memory, POSITION, j, qm, b)
-        _track(memory, VELOCITY, j, rate, b)
-        _track(memory, ERROR, j, e, b)
-        _track(memory, P_TERM, j, p, b)
-        _track(memory, D_TERM, j, d, b)
-        _track(memory, INTEGRAL, j, integral, b)
-        _track(memory, TORQUE, j, unsat, b)
+        track_signal(memory, POSITION, j, qm, b)
+        track_signal(memory, VELOCITY, j, rate, b)
+        track_signal(memory, ERROR, j, e, b)
+        track_signal(memory, P_TERM, j, p, b)
+        track_signal(memory, D_TERM, j, d, b)
+        track_signal(memory, INTEGRAL, j, integral, b)
+        track_signal(memory, TORQUE, j, unsat, b)
     return error_sq
 
 

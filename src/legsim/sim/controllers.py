@@ -14,6 +14,7 @@ from legsim.control.base import JointController
 from legsim.control.delay import ConstantVelocityPredictor, DelayCompensatedController, PhaseLead, SmithPredictor
 from legsim.control.eso import Ladrc, LinearEso
 from legsim.control.fopid import FopidGains, FractionalPid
+from legsim.control.numeric_fopid import Float32Fopid, QFopid, fopid_peaks_from_bounds, fopid_scaling_from_peaks
 from legsim.control.numeric_pid import Float32Pid, QPid, pid_peaks_from_bounds, scaling_from_peaks
 from legsim.control.pid import JointPid, PidGains
 from legsim.control.schedule import GainSchedule
@@ -210,7 +211,19 @@ def bus_delay_steps(cfg: Config) -> int:
     return int(np.ceil(steps * cfg.sim.physics_dt / cfg.sim.control_dt - 1e-9))
 
 
-def make_fopid(cfg: Config, model: JointModel) -> FractionalPid:
+def make_fopid(cfg: Config, model: JointModel) -> JointController:
+    """control.fopid in the arithmetic of control.numeric: control/fopid.py (float64) or
+    control/numeric_fopid.py (float32; Q15, Q31 sized for fopid_peaks_from_bounds)."""
+    gains, numeric, dt = _fopid_gains(cfg, model), cfg.control.numeric, cfg.sim.control_dt
+    if numeric == "float32":
+        return Float32Fopid(gains, model.torque_limit, dt)
+    if numeric in Q_BITS:
+        peaks = fopid_peaks_from_bounds(gains, model.torque_limit, position_bound_rad(cfg, model), dt)
+        return QFopid(gains, model.torque_limit, dt, fopid_scaling_from_peaks(peaks, Q_BITS[numeric]))
+    return FractionalPid(gains, model.torque_limit, dt)
+
+
+def _fopid_gains(cfg: Config, model: JointModel) -> FopidGains:
     f = cfg.control.fopid
     gains = FopidGains(
         kp=model.per_kind(f.kp, "control.fopid.kp"), ki=model.per_kind(f.ki, "control.fopid.ki"), kd=model.per_kind(f.kd, "control.fopid.kd"), lam=f.lam, mu=f.mu,
@@ -219,7 +232,7 @@ def make_fopid(cfg: Config, model: JointModel) -> FractionalPid:
         integral_limit=f.integral_limit, anti_windup=f.anti_windup, back_calculation_gain=f.back_calculation_gain,
         derivative_on=f.derivative_on,
     )
-    return FractionalPid(gains, model.torque_limit, cfg.sim.control_dt)
+    return gains
 
 
 def make_hybrid(cfg: Config, model: JointModel) -> HybridController:
