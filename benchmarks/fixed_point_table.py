@@ -7,7 +7,9 @@ recorded peaks (one bit of headroom). Printed per run: status, fell, joint RMSE 
 against float64, electrical energy, and for the Q runs each signal's format and headroom and the
 steps it spent at full scale (overflow). The figures of docs/fixed-point.md:
 
-    .venv/bin/python benchmarks/fixed_point_table.py [--duration 10] [--controllers pid fopid]
+    .venv/bin/python benchmarks/fixed_point_table.py [--duration 10] [--controllers pid fopid] [--set KEY=VALUE ...]
+
+(--set as for ``legsim run``, e.g. ``--set control.pid.ki=20`` to put the integrator to work.)
 """
 
 import argparse
@@ -18,7 +20,7 @@ from legsim.control.fopid import D_FILTERED, D_OPERATOR, I_FREE, INTEGRAL_TERM, 
 from legsim.control.numeric_fopid import FOPID_SIGNALS, QFopid, fopid_scaling_from_peaks
 from legsim.control.numeric_pid import PID_SIGNALS, QPid, scaling_from_peaks
 from legsim.control.pid import JointPid
-from legsim.core.config.io import build_config
+from legsim.core.config.io import apply_override, build_config, parse_override
 from legsim.sim.controllers import find_wrapped
 from legsim.sim.loop import Loop
 from legsim.sim.rig import assemble
@@ -64,10 +66,13 @@ def fopid_probe(fopid: FractionalPid, peaks: np.ndarray):
     fopid.step = probed
 
 
-def run(controller: str, numeric: str, duration_s: float, peaks: np.ndarray | None = None):
-    """One default-scenario run; float64 fills ``peaks`` (recorded), Q runs take formats from
-    ``peaks`` when given. Returns (summary, signal report or None)."""
-    cfg = build_config({"control": {"joint": controller, "numeric": numeric}, "sim": {"duration_s": duration_s}})
+def run(controller: str, numeric: str, duration_s: float, overrides: list[str], peaks: np.ndarray | None = None):
+    """One default-scenario run with the ``--set`` overrides; float64 fills ``peaks`` (recorded),
+    Q runs take formats from ``peaks`` when given. Returns (summary, signal report or None)."""
+    raw = {"control": {"joint": controller, "numeric": numeric}, "sim": {"duration_s": duration_s}}
+    for assignment in overrides:
+        apply_override(raw, *parse_override(assignment))
+    cfg = build_config(raw)
     rig = assemble(cfg)
     loop = Loop(rig, np.random.default_rng(cfg.sim.seed))
     q_controller = find_wrapped(rig.controller, (QPid, QFopid))
@@ -103,20 +108,21 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=10.0, help="simulated time per run [s]")
     parser.add_argument("--controllers", nargs="+", default=["pid", "fopid"])
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="config override")
     args = parser.parse_args()
     for controller in args.controllers:
         n_signals = len(PID_SIGNALS if controller == "pid" else FOPID_SIGNALS)
         peaks = np.zeros((n_signals, 12))
-        base, _ = run(controller, "float64", args.duration, peaks)
+        base, _ = run(controller, "float64", args.duration, args.set, peaks)
         reports = {}
-        print(f"\n## {controller}, {args.duration:g} s\n\n| numeric | status | fell (at s) | joint RMSE [rad] | "
+        print(f"\n## {controller}, {args.duration:g} s {' '.join(args.set)}\n\n| numeric | status | fell (at s) | joint RMSE [rad] | "
               "vs float64 | energy [J] | distance [m] |\n|---|---|---|---|---|---|---|")
         print_row("float64", base, base["joint_rmse_rad"])
-        summary, _ = run(controller, "float32", args.duration)
+        summary, _ = run(controller, "float32", args.duration, args.set)
         print_row("float32", summary, base["joint_rmse_rad"])
         for numeric in ("q31", "q15"):
             for scaling, given in (("bounds", None), ("recorded", peaks)):
-                summary, reports[numeric, scaling] = run(controller, numeric, args.duration, given)
+                summary, reports[numeric, scaling] = run(controller, numeric, args.duration, args.set, given)
                 print_row(f"{numeric}, {scaling} scaling", summary, base["joint_rmse_rad"])
         for (numeric, scaling), report in reports.items():
             print_signals(f"{controller} {numeric} {scaling}", report)

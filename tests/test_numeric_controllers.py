@@ -107,18 +107,18 @@ def test_float32_pid_is_the_law_in_float32_bit_for_bit():
 @pytest.mark.parametrize("anti_windup, ki", [("clamping", 0.0), ("clamping", 20.0), ("back_calculation", 20.0)])
 def test_fopid_formats_follow_float64(anti_windup, ki):
     """The GL FOPID (N = 100, D low-pass): float32 and Q31 within 1e-4 N·m of float64 (seen:
-    4.9e-5, 2.3e-5); Q15 within 2 N·m (seen: 1.54): D^μ multiplies the error's resolution (2^-11 rad
-    in the bounds' format) by kd·dt^-μ = 3.5·1000^0.85 = 1240 N·m/rad."""
+    4.9e-5, 8.9e-6); Q15 within 1 N·m (seen: 0.60): kd·dt^-μ = 3.5·1000^0.85 = 1240 N·m/rad
+    multiplies the resolution of the D sum (2^-15 in the bounds' format) and of the error (2^-13)."""
     gains = FopidGains(kp=np.full(N, 80.0), ki=np.full(N, ki), kd=np.full(N, 3.5), lam=0.9, mu=0.85,
                        integral_limit=5.0, anti_windup=anti_windup, derivative_filter_hz=200.0)
-    peaks = fopid_peaks_from_bounds(gains, TORQUE_LIMIT, POSITION_BOUND, DT)
+    peaks = fopid_peaks_from_bounds(gains, TORQUE_LIMIT, POSITION_BOUND, VELOCITY_BOUND, DT)
     tau = _torques({"f64": FractionalPid(gains, TORQUE_LIMIT, DT), "f32": Float32Fopid(gains, TORQUE_LIMIT, DT),
                     "q31": QFopid(gains, TORQUE_LIMIT, DT, fopid_scaling_from_peaks(peaks, 32)),
                     "q15": QFopid(gains, TORQUE_LIMIT, DT, fopid_scaling_from_peaks(peaks, 16))})
     assert np.mean(np.abs(tau["f64"]) == 10.0) > 0.05
     assert np.abs(tau["f32"] - tau["f64"]).max() < 1e-4
     assert np.abs(tau["q31"] - tau["f64"]).max() < 1e-4
-    assert np.abs(tau["q15"] - tau["f64"]).max() < 2.0
+    assert np.abs(tau["q15"] - tau["f64"]).max() < 1.0
 
 
 def test_q_formats_sized_for_the_peak():

@@ -19,6 +19,8 @@ from legsim.control.fractional import (
     gl_weights,
     oustaloup_zpk,
 )
+from legsim.control.numeric_fopid import Float32Fopid, QFopid
+from legsim.control.numeric_pid import Float32Pid, QPid
 from legsim.control.pid import JointPid, PidGains
 from legsim.control.schedule import GainSchedule
 from legsim.control.shaping import DeadBand, FirstOrderLag, RateLimiter, dead_band
@@ -26,9 +28,9 @@ from legsim.control.smc import JointSmc, SmcGains, TaskSmc, TaskSmcGains, reachi
 from legsim.control.supervisor import HybridController, SafetyMonitor
 
 __all__ = [
-    "ConstantVelocityPredictor", "DeadBand", "DelayCompensatedController", "FirstOrderLag", "FopidGains", "FractionalPid", "GainSchedule",
+    "ConstantVelocityPredictor", "DeadBand", "DelayCompensatedController", "FirstOrderLag", "Float32Fopid", "Float32Pid", "FopidGains", "FractionalPid", "GainSchedule",
     "GrunwaldLetnikov", "HybridController", "JointController", "JointFeedback", "JointPid", "JointReference",
-    "JointSmc", "Ladrc", "LinearEso", "OustaloupOperator", "PhaseLead", "PidGains", "RateLimiter",
+    "JointSmc", "Ladrc", "LinearEso", "OustaloupOperator", "PhaseLead", "PidGains", "QFopid", "QPid", "RateLimiter",
     "SafetyMonitor", "SmcGains", "SmithPredictor", "SosFilter", "TaskSmc",
     "TaskSmcGains", "butterworth_lowpass", "dead_band", "eso_gains", "gl_weights", "gravity_feedforward",
     "notch", "oustaloup_zpk", "reaching_time",

@@ -153,6 +153,7 @@ def absolute(a, bits):
 
 @njit(cache=True)
 def clip(x, lo, hi):
+    """lo if x < lo, hi if x > hi, else x (for integers and, in the float32 kernels, floats)."""
     if x < lo:
         return lo
     if x > hi:
@@ -227,6 +228,15 @@ def pid_q15_step(a0, a1, a2, state, x):
 
 
 @njit(cache=True)
+def _df1_push(state, s, j, x, y):
+    """Stage s of channel j moves on: (x1, x2, y1, y2) <- (x, x1, y, y1)."""
+    state[s, 1, j] = state[s, 0, j]
+    state[s, 0, j] = x
+    state[s, 3, j] = state[s, 2, j]
+    state[s, 2, j] = y
+
+
+@njit(cache=True)
 def biquad_df1_q15(coeffs, state, post_shift, j, x):
     """arm_biquad_cascade_df1_q15 for one sample x of channel j: coeffs (S, 6) int64 rows (b0, 0, b1,
     b2, a1, a2), state (S, 4, n) int64 rows (x1, x2, y1, y2) (updated); returns the last stage's y."""
@@ -235,10 +245,7 @@ def biquad_df1_q15(coeffs, state, post_shift, j, x):
         acc = (coeffs[s, 0] * x + coeffs[s, 2] * state[s, 0, j] + coeffs[s, 3] * state[s, 1, j]
                + coeffs[s, 4] * state[s, 2, j] + coeffs[s, 5] * state[s, 3, j])
         y = saturate(wrap(acc >> shift, 32), 16)
-        state[s, 1, j] = state[s, 0, j]
-        state[s, 0, j] = x
-        state[s, 3, j] = state[s, 2, j]
-        state[s, 2, j] = y
+        _df1_push(state, s, j, x, y)
         x = y
     return x
 
@@ -252,10 +259,7 @@ def biquad_df1_q31(coeffs, state, post_shift, j, x):
         acc = (coeffs[s, 0] * x + coeffs[s, 1] * state[s, 0, j] + coeffs[s, 2] * state[s, 1, j]
                + coeffs[s, 3] * state[s, 2, j] + coeffs[s, 4] * state[s, 3, j])
         y = wrap(acc >> shift, 32)
-        state[s, 1, j] = state[s, 0, j]
-        state[s, 0, j] = x
-        state[s, 3, j] = state[s, 2, j]
-        state[s, 2, j] = y
+        _df1_push(state, s, j, x, y)
         x = y
     return x
 

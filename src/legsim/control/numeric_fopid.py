@@ -40,7 +40,7 @@ from legsim.control.fopid import (
     clip_symmetric, pushes_out,
 )
 from legsim.control.fractional import gl_advance, gl_sum, gl_weights
-from legsim.control.numeric_pid import signal_report, track_signal
+from legsim.control.numeric_pid import signal_report, track_signals
 from legsim.control.pid import ANTI_WINDUP_BACK_CALCULATION, DERIVATIVE_ON, DERIVATIVE_ON_ERROR
 from legsim.core.kernel_args import bind, kernel_call
 
@@ -61,11 +61,14 @@ class QFopidScaling:
 
 
 def fopid_peaks_from_bounds(gains: FopidGains, torque_limit: np.ndarray, position_bound: np.ndarray,
-                            dt: float) -> np.ndarray:
-    """(9, n) peaks no run exceeds but by saturation: |q| ≤ position_bound [rad]; e, x ≤ twice
-    that, v as well plus (k_b/ki)·5·τ_max with back-calculation (τ − u up to τ_max + 4·τ_max); the GL
-    sums ≤ Σ|w|·their input; the D term and u up to 4·τ_max; the integral term up to integral_limit
-    (4·τ_max if unbounded)."""
+                            velocity_bound: np.ndarray, dt: float) -> np.ndarray:
+    """(9, n) peaks no run exceeds but by saturation: |q| ≤ position_bound [rad], |q̇| ≤
+    velocity_bound [rad/s]; e, x ≤ twice the position bound, v as well plus (k_b/ki)·5·τ_max with
+    back-calculation (τ − u up to τ_max + 4·τ_max); the D sum by Abel summation,
+    |Σ w_k x_(t−k)| ≤ Σ_k |S_k|·Δ + |S_(N−1)|·max|x| with S_k = Σ_(i≤k) w_i and Δ the most x moves in
+    a step (2·velocity bound·dt: q_ref and q both move), far below Σ|w|·max|x| since S_k → 0 for
+    0 < μ < 1; the I sum ≤ Σ|w|·max|v|; the D term and u up to 4·τ_max; the integral term up to
+    integral_limit (4·τ_max if unbounded)."""
     tau4 = 4.0 * np.asarray(torque_limit, dtype=float)
     position = np.asarray(position_bound, dtype=float)
     error = 2.0 * position
@@ -73,7 +76,9 @@ def fopid_peaks_from_bounds(gains: FopidGains, torque_limit: np.ndarray, positio
     ki = np.broadcast_to(np.asarray(gains.ki, dtype=float), error.shape)
     if gains.anti_windup == "back_calculation":
         v = error + np.where(ki > 0.0, gains.back_calculation_gain / np.where(ki > 0.0, ki, 1.0), 0.0) * 1.25 * tau4
-    d_sum = np.abs(gl_weights(gains.mu, gains.memory)).sum() * error
+    partial_sums = np.cumsum(gl_weights(gains.mu, gains.memory))
+    step = 2.0 * np.asarray(velocity_bound, dtype=float) * dt
+    d_sum = np.abs(partial_sums[:-1]).sum() * step + abs(partial_sums[-1]) * error
     i_sum = np.abs(gl_weights(-gains.lam, gains.memory)).sum() * v
     d_term = np.minimum(np.asarray(gains.kd, dtype=float) * dt ** (-gains.mu) * d_sum, tau4)
     integral = np.minimum(np.full_like(tau4, gains.integral_limit), tau4)
@@ -250,15 +255,7 @@ def _q_gl_step(law, memory, q_ref, q, tau_ff):
         state[TERM, j] = term
         memory.i_history[upcoming, j] = v
         memory.out[j] = fp.to_float(torque, f_u)
-        track_signal(memory, POSITION, j, qm, b)
-        track_signal(memory, ERROR, j, e, b)
-        track_signal(memory, D_INPUT, j, x, b)
-        track_signal(memory, D_SUM, j, d_sum, b)
-        track_signal(memory, D_TERM, j, d_op, b)
-        track_signal(memory, I_INPUT, j, v, b)
-        track_signal(memory, I_SUM, j, i_sum, b)
-        track_signal(memory, INTEGRAL, j, term, b)
-        track_signal(memory, TORQUE, j, total, b)
+        track_signals(memory, j, (qm, e, x, d_sum, d_op, v, i_sum, term, total), b)  # FOPID_SIGNALS' order
     return error_sq
 
 

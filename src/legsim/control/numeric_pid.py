@@ -206,13 +206,15 @@ def _q_law(gains: PidGains, torque_limit, dt: float, scaling: QPidScaling, sos) 
 
 
 @njit(cache=True)
-def track_signal(memory, row, j, x, bits):
-    """Peak |x| and full-scale count of signal ``row`` at joint j."""
-    magnitude = -x if x < 0 else x
-    if magnitude > memory.peaks[row, j]:
-        memory.peaks[row, j] = magnitude
-    if x >= fp.word_max(bits) or x <= fp.word_min(bits):
-        memory.full_scale_steps[row, j] += 1
+def track_signals(memory, j, values, bits):
+    """Peak |x| and full-scale count of every signal at joint j, values (signals,) in their rows' order."""
+    for row in range(len(values)):
+        x = values[row]
+        magnitude = -x if x < 0 else x
+        if magnitude > memory.peaks[row, j]:
+            memory.peaks[row, j] = magnitude
+        if x >= fp.word_max(bits) or x <= fp.word_min(bits):
+            memory.full_scale_steps[row, j] += 1
 
 
 @njit(cache=True)
@@ -262,13 +264,7 @@ def _q_pid_step(law, memory, q_ref, qd_ref, q, qd, tau_ff):
         memory.integral[j] = integral
         memory.torque[j] = torque
         memory.out[j] = fp.to_float(torque, f_u)
-        track_signal(memory, POSITION, j, qm, b)
-        track_signal(memory, VELOCITY, j, rate, b)
-        track_signal(memory, ERROR, j, e, b)
-        track_signal(memory, P_TERM, j, p, b)
-        track_signal(memory, D_TERM, j, d, b)
-        track_signal(memory, INTEGRAL, j, integral, b)
-        track_signal(memory, TORQUE, j, unsat, b)
+        track_signals(memory, j, (qm, rate, e, p, d, integral, unsat), b)  # PID_SIGNALS' order
     return error_sq
 
 
@@ -338,15 +334,6 @@ class Float32Pid(JointController):
 
 
 @njit(cache=True)
-def _clip32(x, lo, hi):
-    if x < lo:
-        return lo
-    if x > hi:
-        return hi
-    return x
-
-
-@njit(cache=True)
 def _pid_step_f32(law, integral, integrating, torque, inputs):
     """control.pid._pid_step in float32 on inputs (6, n) rows q_ref, qd_ref, q, qd, tau_ff, rate;
     writes torque (n,); returns Σ e² [rad²] (accumulated in float64, a metric, not the law)."""
@@ -362,16 +349,16 @@ def _pid_step_f32(law, integral, integrating, torque, inputs):
         inside = abs(error) <= separation
         if inside and not integrating[j] and ki > 0:  # bumpless re-entry
             integral[j] = torque[j] - ((kp * error + derivative) + tau_ff[j])
-            integral[j] = _clip32(integral[j], -integral_limit, integral_limit)
+            integral[j] = fp.clip(integral[j], -integral_limit, integral_limit)
         integrating[j] = inside
         unsat = ((kp * error + integral[j]) + derivative) + tau_ff[j]
         limit = torque_limit[j]
-        torque[j] = _clip32(unsat, -limit, limit)
+        torque[j] = fp.clip(unsat, -limit, limit)
         if not inside:
             continue
         if law.anti_windup == ANTI_WINDUP_BACK_CALCULATION:
             integral[j] = integral[j] + (ki * error + k_b * (torque[j] - unsat)) * dt
         elif law.anti_windup == ANTI_WINDUP_NONE or not (torque[j] != unsat and error * unsat > 0):
             integral[j] = integral[j] + (ki * error) * dt
-        integral[j] = _clip32(integral[j], -integral_limit, integral_limit)
+        integral[j] = fp.clip(integral[j], -integral_limit, integral_limit)
     return error_sq

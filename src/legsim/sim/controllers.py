@@ -218,7 +218,8 @@ def make_fopid(cfg: Config, model: JointModel) -> JointController:
     if numeric == "float32":
         return Float32Fopid(gains, model.torque_limit, dt)
     if numeric in Q_BITS:
-        peaks = fopid_peaks_from_bounds(gains, model.torque_limit, position_bound_rad(cfg, model), dt)
+        peaks = fopid_peaks_from_bounds(gains, model.torque_limit, position_bound_rad(cfg, model),
+                                        np.full(len(model.torque_limit), model.no_load_speed), dt)
         return QFopid(gains, model.torque_limit, dt, fopid_scaling_from_peaks(peaks, Q_BITS[numeric]))
     return FractionalPid(gains, model.torque_limit, dt)
 

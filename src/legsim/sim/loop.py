@@ -185,7 +185,9 @@ class Loop:
         kind the robot does not have)."""
         pid = find_wrapped(self.controller, JointPid)
         if pid is None:
-            raise LegsimInputError(f"gain change: control.joint = {self.rig.cfg.control.joint} (live gains: pid)")
+            control = self.rig.cfg.control
+            raise LegsimInputError(f"gain change: control.joint = {control.joint}, control.numeric = {control.numeric} "
+                                   "(live gains: pid in float64)")
         if joint_kind not in self.layout.joint_kinds:
             raise LegsimInputError(f"joint kind {joint_kind!r}: the {self.layout.name}'s are "
                                    f"{', '.join(self.layout.joint_kinds)}")
