@@ -8,9 +8,12 @@ from scipy import signal
 
 from legsim.control import fixed_point as fp
 
-dsp = pytest.importorskip("cmsisdsp", reason="the CMSIS-DSP oracle: pip install cmsisdsp (the test extra)")
-
 N_SAMPLES = 100_000
+
+
+@pytest.fixture
+def dsp():
+    return pytest.importorskip("cmsisdsp", reason="the CMSIS-DSP oracle: pip install cmsisdsp (the test extra)")
 
 
 def _inputs(rng, bits: int) -> np.ndarray:
@@ -24,7 +27,7 @@ def _inputs(rng, bits: int) -> np.ndarray:
 
 
 @pytest.mark.parametrize("bits", [fp.Q15_BITS, fp.Q31_BITS])
-def test_pid_matches_cmsis(bits):
+def test_pid_matches_cmsis(bits, dsp):
     """y[n] = y[n−1] + A0 x[n] + A1 x[n−1] + A2 x[n−2], A0 = Kp + Ki + Kd, A1 = −Kp − 2Kd, A2 = Kd,
     with CMSIS's accumulator, shift and saturation (Q15) or wrap-around (Q31)."""
     rng = np.random.default_rng(bits)
@@ -48,7 +51,7 @@ def test_pid_matches_cmsis(bits):
 
 
 @pytest.mark.parametrize("bits", [fp.Q15_BITS, fp.Q31_BITS])
-def test_biquad_cascade_matches_cmsis(bits):
+def test_biquad_cascade_matches_cmsis(bits, dsp):
     """Two stages of a 4th-order Butterworth  as scipy designs it, quantised by
     fp.biquad_coefficients: y = Σ b x + a1 y[n−1] + a2 y[n−2] per stage, CMSIS's accumulator."""
     rng = np.random.default_rng(bits + 1)
@@ -74,3 +77,24 @@ def test_biquad_cascade_matches_cmsis(bits):
     assert np.any(np.abs(exact) > full_scale)  # the output overflowed: Q15 saturates, Q31 wraps
     if bits == fp.Q15_BITS:
         assert np.any(np.abs(ours) >= full_scale - 1)
+
+
+def test_rescale_and_from_float_are_exact():
+    """rescale(x, s) = sat(floor(x·2^−s)) and from_float = sat(nearest, ties away from zero),
+    against Python's exact integers and fractions, shifts −70..70 included."""
+    from fractions import Fraction
+    import math
+
+    rng = np.random.default_rng(7)
+    for bits in (fp.Q15_BITS, fp.Q31_BITS):
+        lo, hi = -(1 << (bits - 1)), (1 << (bits - 1)) - 1
+        for x, s in zip(rng.integers(-(1 << 62), 1 << 62, 3000), rng.integers(-70, 71, 3000)):
+            x, s = int(x) >> int(rng.integers(0, 62)), int(s)  # magnitudes of every size
+            exact = x >> s if s >= 0 else x << -s
+            assert fp.rescale(x, s, bits) == min(max(exact, lo), hi), (x, s)
+        for v in np.concatenate([rng.normal(0, 3, 2000), np.arange(-8, 8) + 0.5, [1e30, -1e30, 0.0]]):
+            f = int(rng.integers(-4, 40))
+            scaled = Fraction(float(v)) * Fraction(2) ** f
+            nearest = math.floor(abs(scaled) + Fraction(1, 2)) * (1 if scaled >= 0 else -1)
+            assert fp.from_float(float(v), f, bits) == min(max(nearest, lo), hi), (v, f)
+    assert fp.from_float(float("nan"), 10, 32) == 0

@@ -24,7 +24,8 @@ Operations (C names of the export in brackets)
   built without ARM_MATH_ROUNDING. s ≥ 63 gives 0 or −1 (the sign), never a C shift by ≥ 64.
 - ``rescale(x, s, B)`` [q_rescale]: x · 2^(−s) into a word of B bits, saturated:
   s ≥ 0: saturate(shift_right(x, s), B); s < 0 (a left shift by k = −s): computed without overflow
-  as  x > (2^(B−1) − 1) >> k → 2^(B−1) − 1;  x < 0 and −x > 2^(B−1) >> k → −2^(B−1);  else x · 2^k.
+  as  x > (2^(B−1) − 1) >> k → 2^(B−1) − 1;  x < 0 and −x > 2^(B−1) >> k → −2^(B−1);  else x · 2^k
+  (0 when k ≥ 63, where only x = 0 is left: no shift by 64 or more).
   Moving a value from f_from to f_to fractional bits is rescale(X, f_from − f_to, B).
 - ``add(a, b, B)`` [q_add] = saturate(a + b, B), ``sub(a, b, B)`` [q_sub] = saturate(a − b, B): the
   int64 sum of two words is exact (CMSIS __QADD / __QADD16 / __QSUB).
@@ -127,6 +128,8 @@ def rescale(x, s, bits):
         return hi
     if x < 0 and -x > shift_right(hi + 1, k):
         return word_min(bits)
+    if k >= 63:  # only x = 0 is left, and a shift by >= 64 is undefined (in C and LLVM)
+        return np.int64(0)
     return x << k
 
 
