@@ -10,20 +10,27 @@ steps it spent at full scale (overflow). The figures of docs/fixed-point.md:
     .venv/bin/python benchmarks/fixed_point_table.py [--duration 10] [--controllers pid fopid] [--set KEY=VALUE ...]
 
 (--set as for ``legsim run``, e.g. ``--set control.pid.ki=20`` to put the integrator to work.)
+``--cost`` prints instead each format's cost of one 12-joint control step [µs] (the controller
+alone, the fastest of 5 repeats of 20000 steps on a recorded-like input).
 """
 
 import argparse
+import time
 
 import numpy as np
 
+from legsim.control.base import JointFeedback, JointReference
 from legsim.control.fopid import D_FILTERED, D_OPERATOR, I_FREE, INTEGRAL_TERM, WINDUP, FractionalPid
 from legsim.control.numeric_fopid import FOPID_SIGNALS, QFopid, fopid_scaling_from_peaks
 from legsim.control.numeric_pid import PID_SIGNALS, QPid, scaling_from_peaks
 from legsim.control.pid import JointPid
 from legsim.core.config.io import apply_override, build_config, parse_override
-from legsim.sim.controllers import find_wrapped
+from legsim.sim.controllers import find_wrapped, make_controller
 from legsim.sim.loop import Loop
 from legsim.sim.rig import assemble
+
+
+NUMERIC = ("float64", "float32", "q31", "q15")
 
 
 def pid_probe(pid: JointPid, peaks: np.ndarray):
@@ -89,6 +96,27 @@ def run(controller: str, numeric: str, duration_s: float, overrides: list[str], 
     return summary, None if q_controller is None else q_controller.signal_report()
 
 
+def step_cost_us(controller: str, numeric: str, steps: int = 20000, repeats: int = 5) -> float:
+    """Fastest mean wall time of one 12-joint step of the controller alone [µs]."""
+    cfg = build_config({"control": {"joint": controller, "numeric": numeric, "safety": {"enabled": False}}})
+    rig = assemble(cfg)
+    c = make_controller(cfg, rig.joint_model)
+    n = len(rig.joint_model.inertia)
+    ref, fb, tau_ff = JointReference.zeros(n), JointFeedback.zeros(n), np.zeros(n)
+    t = np.arange(steps)[:, None] * cfg.sim.control_dt
+    phase = np.linspace(0.0, np.pi, n)[None, :]
+    refs, measured = 0.2 * np.sin(2 * np.pi * 2.5 * t + phase), 0.2 * np.sin(2 * np.pi * 2.5 * (t - 0.01) + phase)
+    best = np.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for k in range(steps):
+            ref.q[:] = refs[k]
+            fb.q[:] = measured[k]
+            c.step(ref, fb, tau_ff)
+        best = min(best, (time.perf_counter() - start) / steps * 1e6)
+    return best
+
+
 def print_row(label: str, summary: dict, rmse_ref: float) -> None:
     rmse = summary["joint_rmse_rad"]
     print(f"| {label} | {summary['status']} | {'yes' if summary['fell'] else 'no'} "
@@ -109,7 +137,14 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=10.0, help="simulated time per run [s]")
     parser.add_argument("--controllers", nargs="+", default=["pid", "fopid"])
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="config override")
+    parser.add_argument("--cost", action="store_true", help="print each format's cost per control step")
     args = parser.parse_args()
+    if args.cost:
+        print("| controller | " + " | ".join(NUMERIC) + " |\n|---|" + "---|" * len(NUMERIC))
+        for controller in args.controllers:
+            print(f"| {controller} | " + " | ".join(f"{step_cost_us(controller, numeric):.1f} µs"
+                                                  for numeric in NUMERIC) + " |")
+        return
     for controller in args.controllers:
         n_signals = len(PID_SIGNALS if controller == "pid" else FOPID_SIGNALS)
         peaks = np.zeros((n_signals, 12))
