@@ -271,7 +271,7 @@ def _q_pid_step(law, memory, q_ref, qd_ref, q, qd, tau_ff):
 # --- float32 -----------------------------------------------------------------------------------
 
 class Float32PidLaw(NamedTuple):
-    """control.pid.PidLaw in float32: gains (3, n), torque_limit (n,), scalars (4,) = dt,
+    """control.pid.PidLaw in float32: gains (3, n), torque_limit (n,), scalars (5,) = dt,
     integral_limit, back_calculation_gain, separation_rad, reference_weight (1 on the error, 0 on
     the measurement), all float32; anti_windup (control.pid's code)."""
 
