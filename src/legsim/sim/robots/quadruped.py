@@ -14,10 +14,13 @@ from legsim.core.layout import LEGS, QUADRUPED
 from legsim.physics.actuation.motor import MotorParams
 from legsim.physics.plant import Plant
 from legsim.sim.robots.robot import Robot, Start
-from legsim.task.quadruped.gait import GaitParams
+from legsim.core.gaits import GAIT_PATTERNS
+from legsim.task.quadruped.cpg import CpgClock
+from legsim.task.quadruped.gaits import gait_params
 from legsim.task.quadruped.kinematics import leg_fk, leg_ik, leg_jacobian
 from legsim.task.quadruped.locomotion import QuadrupedPlanner
 from legsim.task.quadruped.planner import PlannerParams, TrotPlanner
+from legsim.task.quadruped.swing import PROFILES
 
 
 class QuadrupedRobot(Robot):
@@ -41,7 +44,7 @@ class QuadrupedRobot(Robot):
         return cfg.control.torque_limit if cfg.control.torque_limit is not None else self.motor(cfg).peak_torque
 
     def step_frequency_hz(self, cfg: Config) -> float:
-        return cfg.gait.step_frequency_hz
+        return cfg.gait.pattern().step_frequency_hz
 
     def start(self, cfg: Config, plant: Plant) -> Start:
         trot = trot_planner(cfg, self.description, plant.terrain.height if cfg.terrain.perception else None)
@@ -49,7 +52,9 @@ class QuadrupedRobot(Robot):
         c = cfg.sensors.calibration
         planner = QuadrupedPlanner(trot, feet_h, self.description.legs, cfg.sim.planner_dt, cfg.gait.kind,
                                    c.duration_s if c.enabled else 0.0, cfg.gait.body_height,
-                                   cfg.cond_monitor.enabled and cfg.cond_monitor.damped_ik)
+                                   cfg.cond_monitor.enabled and cfg.cond_monitor.damped_ik,
+                                   {cfg.gait.kind: cfg.gait.pattern()},
+                                   tuple((c.at_s, c.kind, c.pattern()) for c in cfg.gait.schedule))
         return Start(planner, qpos)
 
     def feet_in_trunk(self, q_rad: np.ndarray, qd_rad_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -79,12 +84,19 @@ def trot_planner(cfg: Config, description, ground_height=None) -> TrotPlanner:
     """The trot planner; ground_height: world xy (k, 2) -> heights (k,) [m], a perfect terrain
     map (``terrain.perception``), or None for a blind planner."""
     g = cfg.gait
+    pattern = g.pattern() if g.kind != "stand" else GAIT_PATTERNS["trot"]  # stand: walks trot if told to
     params = PlannerParams(
-        gait=GaitParams(g.step_frequency_hz, g.duty_factor),
+        gait=gait_params(pattern),
         body_height=g.body_height,
         step_height=g.step_height,
         stance_width=g.stance_width,
         raibert_gain=g.raibert_gain,
         max_step_length=g.max_step_length,
+        swing_profile=PROFILES.index(g.swing_profile),
     )
-    return TrotPlanner(params, description.legs, cfg.sim.planner_dt, ground_height)
+    planner = TrotPlanner(params, description.legs, cfg.sim.planner_dt, ground_height)
+    if g.clock == "cpg":
+        planner.phase_clock = CpgClock(params.gait, cfg.sim.planner_dt, g.cpg.oscillator, g.cpg.coupling,
+                                       terrain_adaptive=g.cpg.terrain_factor)
+        planner.reset()
+    return planner

@@ -3,10 +3,13 @@
 - the posture planner (all four feet down, task/quadruped/posture.py) from the start until walking
   starts: during the start-up calibration, for the whole run with ``gait.kind = "stand"``, and after
   a lie-down;
-- the trot planner (task/quadruped/planner.py) from ``walk_from_s`` on, on its own clock (it starts at
-  phase 0 with the feet where the posture has them);
-- a gait change while running: "stand" ramps from the trot's feet to the standing footholds over
-  STAND_RAMP_S; "trot" walks again (not before the start-up calibration has ended);
+- the gait planner (task/quadruped/planner.py) from ``walk_from_s`` on, on its own clock (it starts at
+  phase 0 with the feet where the posture has them), running any of the walking gaits of
+  core/gaits.py (crawl, trot, pace, bound, gallop, pronk);
+- a gait change while running (``gait.schedule``, the live view through Loop.set_gait): "stand"
+  ramps from the gait's feet to the standing footholds over STAND_RAMP_S; a walking gait while
+  standing walks again with it (not before the start-up calibration has ended); one walking gait to
+  another blends the phases over a cycle (task/quadruped/gaits.py);
 - a leg failure with ``leg_failure_response = "lie_down"``: the trunk ramps down to the lie height
   with all feet down, and the robot does not walk again;
 - the cond(M) monitor's legs above the threshold plan with the damped numeric IK (both planners).
@@ -18,37 +21,51 @@ own yaw ψ) and yaw rate, and perceives the terrain under the trunk's true pose.
 import numpy as np
 
 from legsim.core.errors import LegsimInputError
+from legsim.core.gaits import GAIT_KINDS, GaitPattern
 from legsim.core.leg_geometry import LegGeometry
-from legsim.core.rotations import rot_z, world_yaw_rate
+from legsim.core.rotations import quat_to_rot, rot_z, world_yaw_rate
 from legsim.task.plan import Plan, PlannerView
+from legsim.task.quadruped.cpg import CpgClock
 from legsim.task.quadruped.damped_ik import DampedLegIk
+from legsim.task.quadruped.gaits import gait_params, gait_params_of_table
+from legsim.task.quadruped.kinematics import leg_fk
 from legsim.task.quadruped.planner import TrotPlanner
 from legsim.task.quadruped.posture import PosturePlanner
 
-GAITS = ("trot", "stand")
+GAITS = GAIT_KINDS
 STAND_RAMP_S = 0.5  # [s] a change to "stand" while trotting: from the trot's feet to the standing footholds
 
 
 class QuadrupedPlanner:
     """trot: the trot planner; feet_h: (4, 3) standing foot centres, heading frame [m]; geo: the
-    legs; dt: planner period [s]; gait: "trot" or "stand"; calibration_s: how long the robot
-    stands still first [s]; body_height: the standing trunk height [m]; damped_ik: whether the
-    legs the cond(M) monitor switches plan with the damped numeric IK."""
+    legs; dt: planner period [s]; gait: one of GAITS; calibration_s: how long the robot stands
+    still first [s]; body_height: the standing trunk height [m]; damped_ik: whether the legs the
+    cond(M) monitor switches plan with the damped numeric IK; patterns: the pattern of each gait
+    (with the config's overrides; default core/gaits.py's table); schedule: gait changes
+    (at_s [s], kind, pattern or None for the kind's)."""
 
     def __init__(self, trot: TrotPlanner, feet_h: np.ndarray, geo: LegGeometry, dt: float, gait: str,
-                 calibration_s: float, body_height: float, damped_ik: bool):
+                 calibration_s: float, body_height: float, damped_ik: bool,
+                 patterns: dict[str, GaitPattern] | None = None,
+                 schedule: tuple[tuple[float, str, GaitPattern | None], ...] = ()):
         self.trot, self.feet_h, self.geo, self.dt = trot, feet_h, geo, dt
+        self.patterns = patterns or {}
+        self.schedule = list(schedule)
+        self.gait = gait
         self.calibration_s, self.body_height = calibration_s, body_height
         if damped_ik and geo.analytic:  # legs of another layout are solved numerically already
             trot.damped_ik = DampedLegIk(geo)
         self.posture = self._new_posture()
-        self.walk_from_s = calibration_s if gait == "trot" else np.inf
+        self.walk_from_s = calibration_s if gait != "stand" else np.inf
         self.trot_t0: float | None = None  # when the trot planner started [s]
         self.plan: Plan | None = None
         self.lying = False
 
     def update(self, view: PlannerView) -> Plan:
         t = view.time_s
+        while self.schedule and t >= self.schedule[0][0]:
+            _, kind, pattern = self.schedule.pop(0)
+            self._switch(kind, t, pattern)
         if t < self.walk_from_s:
             self.plan = self.posture.update(t)
             return self.plan
@@ -58,6 +75,8 @@ class QuadrupedPlanner:
         state = view.state
         v_heading = rot_z(state.base_rpy[2]).T @ state.base_linvel_w
         yaw_rate = world_yaw_rate(state.base_quat, state.base_angvel_b)
+        if isinstance(self.trot.phase_clock, CpgClock) and self.plan is not None:
+            self._sense_terrain(state)
         plan = self.trot.update(t - self.trot_t0, v_heading, yaw_rate, view.command, view.perceived_pos_w,
                                 view.perceived_yaw)
         plan.time_s += self.trot_t0
@@ -65,19 +84,32 @@ class QuadrupedPlanner:
         return plan
 
     def set_gait(self, kind: str, t_s: float) -> str:
-        """'stand': while trotting, ramp from the trot's feet to the standing footholds, then stay;
-        'trot': walk again from the standing footholds (the trot planner restarts, the command
-        ramps up again). The current gait, or trot after a lie-down, changes nothing."""
+        """'stand': while walking, ramp from the gait's feet to the standing footholds, then stay;
+        a walking gait while standing: walk again with it from the standing footholds (the gait
+        planner restarts, the command ramps up again); while walking: blend to it over a cycle.
+        The current gait, or any walking gait after a lie-down, changes nothing."""
         if kind not in GAITS:
             raise LegsimInputError(f"gait {kind!r}: the quadruped's gaits are {', '.join(GAITS)}")
-        trotting = t_s >= self.walk_from_s
+        return self._switch(kind, t_s, self.patterns.get(kind))
+
+    def _switch(self, kind: str, t_s: float, pattern: GaitPattern | None) -> str:
+        """set_gait's change to ``kind`` with ``pattern`` (None: the table's)."""
+        params = gait_params(pattern) if pattern is not None else gait_params_of_table(kind)
+        walking = t_s >= self.walk_from_s
         if kind == "stand":
-            if trotting:
+            if walking:
                 self.posture = self._new_posture()
                 self.posture.lower_to(self.body_height, t_s, STAND_RAMP_S, self.plan.foot_h)
             self.walk_from_s = np.inf
-        elif not trotting and not self.lying:
+        elif self.lying:
+            return f"gait {kind}"
+        elif walking:
+            if kind != self.gait:
+                self.trot.change_gait(params)
+        else:
+            self.trot.phase_clock.start(params)
             self.walk_from_s, self.trot_t0 = max(t_s, self.calibration_s), None
+        self.gait = kind
         return f"gait {kind}"
 
     def leg_failed(self, t_s: float, joints: np.ndarray, response: str, lie_height_m: float = 0.15,
@@ -100,6 +132,16 @@ class QuadrupedPlanner:
             return False
         damped.switched[:] = above
         return True
+
+    def _sense_terrain(self, state) -> None:
+        """The CPG's terrain factor from the measured stance feet (leg kinematics, turned by the
+        estimated roll and pitch) scales its frequency and the step height."""
+        geo, stance = self.geo, self.plan.stance
+        feet_b = leg_fk(state.q.reshape(-1, 3), geo) + geo.hip_pos_b
+        tilt = rot_z(state.base_rpy[2]).T @ quat_to_rot(state.base_quat)  # roll and pitch only
+        feet_w = feet_b[stance] @ tilt.T
+        factor = self.trot.phase_clock.sense_terrain(feet_w)
+        self.trot.step_height[0] = self.trot.params.step_height * factor
 
     def _new_posture(self) -> PosturePlanner:
         return PosturePlanner(self.feet_h, self.geo, self.dt, self.trot.damped_ik)

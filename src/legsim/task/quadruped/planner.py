@@ -1,10 +1,13 @@
-"""Trot planner: gait clock, stance and swing foot targets, foot placement and leg IK.
+"""Gait planner (every gait on one phase variable; the trot by default): gait clock, stance and swing foot targets, foot placement and leg IK.
 
 Targets are planned in the heading frame H (origin at the trunk centre, z up, x along the trunk's
 heading) with the ground assumed ``body_height`` below the trunk centre, and handed to the IK as
 trunk-frame targets, so the stance legs hold the trunk parallel to that ground. Stance feet move backwards at the commanded velocity; swing
-feet follow the cycloid of :mod:`legsim.task.quadruped.swing` from their lift-off point to the Raibert
-touch-down point with zero velocity relative to the ground at both ends.
+feet follow the swing profile of :mod:`legsim.task.quadruped.swing` (``gait.swing_profile``, the
+cycloid by default) from their lift-off point to the Raibert touch-down point with zero velocity
+relative to the ground at both ends. The phases come from ``phase_clock`` (the fixed clock of
+:mod:`legsim.task.quadruped.gaits`, which also blends gait changes, or the CPG of
+:mod:`legsim.task.quadruped.cpg`) and any gait's offsets and duty factor, not only the trot's.
 
 Perception (optional, ``ground_height``: a perfect terrain map, world xy -> ground height): the
 ground is then not a plane ``body_height`` below the trunk but the terrain itself. The planner
@@ -30,10 +33,11 @@ from legsim.core.leg_geometry import LegGeometry
 from legsim.task.plan import Plan
 from legsim.task.quadruped.foothold import FootholdSelector
 from legsim.task.quadruped.gait import GaitParams, is_stance, leg_phase, swing_progress_of
+from legsim.task.quadruped.gaits import FixedClock
 from legsim.task.quadruped.damped_ik import DampedLegIk
 from legsim.task.quadruped.kinematics import leg_ik, leg_ik_rows, reach_limits
 from legsim.task.quadruped.placement import raibert_touchdown, yaw_velocity
-from legsim.task.quadruped.swing import swing_point
+from legsim.task.quadruped.swing import CYCLOID, profile_point
 
 GROUND_FILTER_S = 0.15  # [s] time constant of the reference ground height under the trunk
 
@@ -41,7 +45,8 @@ GROUND_FILTER_S = 0.15  # [s] time constant of the reference ground height under
 @dataclass(frozen=True)
 class PlannerParams:
     """gait: phase schedule; body_height: trunk centre above ground [m]; step_height: swing apex
-    [m]; stance_width: extra lateral foot offset [m]; raibert_gain [s]; max_step_length [m]."""
+    [m]; stance_width: extra lateral foot offset [m]; raibert_gain [s]; max_step_length [m];
+    swing_profile: index into swing.PROFILES."""
 
     gait: GaitParams
     body_height: float
@@ -49,6 +54,7 @@ class PlannerParams:
     stance_width: float
     raibert_gain: float
     max_step_length: float
+    swing_profile: int = CYCLOID
 
 
 class TrotPlanner:
@@ -69,6 +75,7 @@ class TrotPlanner:
         self._ik8 = (twice(geo.side * geo.abad_offset), geo.thigh_length, geo.shank_length, twice(d_min), twice(d_max))
         self._hip8, self._q_lower8, self._q_upper8 = twice(geo.hip_pos_b), twice(geo.q_lower), twice(geo.q_upper)
         self.damped_ik: DampedLegIk | None = None  # legs it has switched plan with it (analytic legs only)
+        self.phase_clock = FixedClock(params.gait, dt)  # the phase source (task/quadruped/gaits.py, cpg.py)
         self.reset()
 
     def reset(self, foot_h: np.ndarray | None = None) -> None:
@@ -87,13 +94,16 @@ class TrotPlanner:
     def _bind_tick(self) -> None:
         """_plan_tick on this planner's buffers, bound once per reset (core.kernel_args.bind): the
         tick's inputs are copied into them, its outputs out of them."""
-        p, gait = self.params, self.params.gait
-        self._clock = GaitClock(np.zeros(1), np.asarray(gait.phase_offset, dtype=float), float(gait.step_frequency_hz),
-                                float(gait.duty_factor), float(gait.stance_duration_s), float(gait.swing_duration_s),
-                                float(self.dt))
+        p = self.params
+        self.phase_clock.start(self.phase_clock.gait)
+        self._clock = GaitClock(np.zeros(1), self.phase_clock.offsets.copy(), np.zeros(1), np.zeros(1), np.zeros(1),
+                                np.zeros(1), float(self.dt))
+        self._write_clock()
+        self.step_height = np.array([float(p.step_height)])  # [m] the swing apex (the CPG's terrain factor scales it)
         self._motion = Motion(np.zeros(3), np.zeros(1), np.zeros(3), np.zeros(1))
-        placement = Placement(self.nominal_h, float(p.raibert_gain), float(p.max_step_length), float(p.step_height),
-                              self.touchdown_dz, self.touchdown_shift)
+        placement = Placement(self.nominal_h, float(p.raibert_gain), float(p.max_step_length),
+                              self.step_height, self.touchdown_dz, self.touchdown_shift,
+                              int(p.swing_profile))
         anchors = LegAnchors(self.stance, self.stance_pos_h, self.liftoff_h, self.touchdown_h)
         self._feet, self._new_stance = np.empty((8, 3)), np.empty(4, dtype=np.bool_)
         self._tick = bind(_plan_tick, self._clock, self._motion, placement, anchors, self._feet, self._new_stance)
@@ -105,14 +115,12 @@ class TrotPlanner:
         """v_heading: (3,) measured trunk velocity in the heading frame [m/s]; yaw_rate: measured
         [rad/s]; command: (3,) vx, vy [m/s], yaw rate [rad/s]; base_pos_w (3,) [m] and yaw [rad]:
         the trunk's pose, used with ``ground_height`` (ignored without it)."""
-        p, gait = self.params, self.params.gait
-        # the phase from an integer tick count: accumulating f·dt drifts and makes uneven steps
-        phase = round(self.tick * gait.step_frequency_hz * self.dt, 9)
+        phase = self.phase_clock.advance(self.tick)  # from an integer tick count (gaits.FixedClock)
+        self._write_clock()
         if self.ground_height is not None and base_pos_w is not None:
             travel_h = np.outer(self._time_to_touchdown(phase), [command[0], command[1]])
             self._perceive(np.asarray(base_pos_w, dtype=float), float(yaw), travel_h)
         motion = self._motion
-        self._clock.phase[0] = phase
         motion.v_cmd[0], motion.v_cmd[1], motion.yaw_rate[0] = command[0], command[1], command[2]
         motion.v_measured[:], motion.yaw_measured[0] = v_heading, yaw_rate
         self._tick()
@@ -124,12 +132,23 @@ class TrotPlanner:
             q = self.joint_targets(feet)
         return Plan(time_s, q[:4].reshape(-1), ((q[4:] - q[:4]) / self.dt).reshape(-1), stance, foot_h=feet[:4])
 
+    def change_gait(self, gait: GaitParams) -> None:
+        """Blend to ``gait`` from this tick on (the phase clock's change)."""
+        self.phase_clock.change(gait, self.tick)
+
+    def _write_clock(self) -> None:
+        """The phase clock's phase, offsets, frequency and duty into the tick's GaitClock buffers."""
+        source, clock = self.phase_clock, self._clock
+        clock.phase[0], clock.phase_offset[:] = source.phase, source.offsets
+        clock.frequency[0], clock.duty[0] = source.frequency, source.duty
+        clock.stance_s[0] = source.duty / source.frequency
+        clock.swing_s[0] = (1.0 - source.duty) / source.frequency
+
     def _time_to_touchdown(self, phase: float) -> np.ndarray:
         """(4,) time left until each swing leg touches down (0 in stance) [s]."""
-        gait = self.params.gait
+        clock = self._clock
         left = np.empty(4)
-        _swing_time_left(phase, np.asarray(gait.phase_offset, dtype=float), gait.duty_factor, gait.swing_duration_s,
-                         left)
+        _swing_time_left(phase, clock.phase_offset, clock.duty[0], clock.swing_s[0], left)
         return left
 
     def _perceive(self, base_pos_w: np.ndarray, yaw: float, travel_h: np.ndarray) -> None:
@@ -167,16 +186,16 @@ class TrotPlanner:
 
 
 class GaitClock(NamedTuple):
-    """The gait: phase (1,) this tick's [cycles] (written each tick), phase_offset (4,) per leg
-    [cycles], frequency [Hz], duty (stance fraction) [-], stance_s and swing_s durations [s], dt the
-    planner tick [s]."""
+    """The gait, written each tick from the phase clock: phase (1,) [cycles], phase_offset (4,) per
+    leg [cycles], frequency (1,) [Hz], duty (1,) (stance fraction) [-], stance_s and swing_s (1,)
+    durations [s]; dt the planner tick [s]."""
 
     phase: np.ndarray
     phase_offset: np.ndarray
-    frequency: float
-    duty: float
-    stance_s: float
-    swing_s: float
+    frequency: np.ndarray
+    duty: np.ndarray
+    stance_s: np.ndarray
+    swing_s: np.ndarray
     dt: float
 
 
@@ -192,15 +211,17 @@ class Motion(NamedTuple):
 
 class Placement(NamedTuple):
     """Where feet land: nominal (4, 3) footholds [m], raibert_gain [s], max_step [m], step_height
-    [m] (swing apex), touchdown_dz (4,) ground height at each touch-down point relative to the
-    planning plane [m], touchdown_shift (4,) foothold shift along the heading frame's x [m]."""
+    (1,) [m] (swing apex), touchdown_dz (4,) ground height at each touch-down point relative to the
+    planning plane [m], touchdown_shift (4,) foothold shift along the heading frame's x [m];
+    profile: the swing profile (index into swing.PROFILES)."""
 
     nominal: np.ndarray
     raibert_gain: float
     max_step: float
-    step_height: float
+    step_height: np.ndarray
     touchdown_dz: np.ndarray
     touchdown_shift: np.ndarray
+    profile: int
 
 
 class LegAnchors(NamedTuple):
@@ -217,7 +238,7 @@ class LegAnchors(NamedTuple):
 def _plan_tick(clock, motion, placement, anchors, feet, stance):
     """One planner tick (GaitClock, Motion, Placement) on the per-leg LegAnchors (updated in
     place): writes stance (4,) and feet (8, 3), the targets now (rows 0-3) and one tick later."""
-    phase, phase_offset, duty, dt = clock.phase[0], clock.phase_offset, clock.duty, clock.dt
+    phase, phase_offset, duty, dt = clock.phase[0], clock.phase_offset, clock.duty[0], clock.dt
     v_cmd, yaw_rate = motion.v_cmd, motion.yaw_rate[0]
     stance_prev, stance_pos, liftoff, touchdown = anchors
     for i in range(4):
@@ -227,7 +248,7 @@ def _plan_tick(clock, motion, placement, anchors, feet, stance):
         elif stance[i] and not stance_prev[i]:
             stance_pos[i] = touchdown[i]
     touchdown[:] = raibert_touchdown(
-        placement.nominal, v_cmd, yaw_rate, motion.v_measured, motion.yaw_measured[0], clock.stance_s,
+        placement.nominal, v_cmd, yaw_rate, motion.v_measured, motion.yaw_measured[0], clock.stance_s[0],
         placement.raibert_gain, placement.max_step,
     )
     touchdown[:, 0] += placement.touchdown_shift
@@ -239,9 +260,10 @@ def _plan_tick(clock, motion, placement, anchors, feet, stance):
             stance_pos[i] = feet[i + 4]
             continue
         land_vel = -(v_cmd + yaw_velocity(touchdown[i], yaw_rate))  # at rest on the ground on landing
-        for row, ahead in ((i, 0.0), (i + 4, clock.frequency * dt)):
+        for row, ahead in ((i, 0.0), (i + 4, clock.frequency[0] * dt)):
             progress = swing_progress_of(leg_phase(phase, phase_offset[i]) + ahead, duty)
-            feet[row] = swing_point(liftoff[i], touchdown[i], progress, placement.step_height, land_vel, clock.swing_s)
+            feet[row] = profile_point(placement.profile, liftoff[i], touchdown[i], progress, placement.step_height[0],
+                                      land_vel, clock.swing_s[0])
 
 
 @njit(cache=True)

@@ -1,0 +1,69 @@
+"""docs/gaits.md's tables: each gait of core/gaits.py on a robot, flat ground, at the gait's
+default speed (command.vx = its speed_mps): status, mean speed against the ramped command,
+footfall phase offsets from the contact columns against the gait's, feet down, the stability
+margin, peak |τ| against the limit and the real-time factor.
+
+    .venv/bin/python benchmarks/gaits_table.py [--duration 10] [--robot builtin:default ...]
+        [--gaits trot pace ...] [--set KEY=VALUE ...]
+
+Prints a markdown table (about 1 min of wall time per 10 s run on one core).
+"""
+
+import argparse
+
+import numpy as np
+
+from legsim.analysis.gait_pattern import feet_down_fraction, footfall_phase_offsets, phase_offset_error
+from legsim.app.scenarios import load_config
+from legsim.core.gaits import GAIT_PATTERNS, WALKING_GAITS, footfall_offsets
+from legsim.core.layout import LEGS
+from legsim.sim.loop import run
+
+SETTLE_S = 3.0  # [s] footfalls and margins counted from here (calibration, command ramp, first steps)
+
+
+def measure(gait: str, robot: str, duration_s: float, sets: list[str]) -> dict:
+    """One run's figures (the table's columns)."""
+    pattern = GAIT_PATTERNS[gait]
+    _, cfg = load_config("default", [f"gait.kind=\"{gait}\"", f"command.vx={pattern.speed_mps}",
+                                     f"robot.source=\"{robot}\"", *sets], 0, duration_s)
+    outcome = run(cfg, np.random.default_rng(cfg.sim.seed))
+    c, s = outcome.columns, outcome.summary
+    t = np.asarray(c["time_s"])
+    contact = np.column_stack([np.asarray(c[f"{leg}_contact"]) > 0 for leg in LEGS])
+    late = t >= SETTLE_S
+    freq = cfg.gait.pattern().step_frequency_hz
+    offsets = footfall_phase_offsets(t, contact, freq, SETTLE_S)
+    error = phase_offset_error(offsets, footfall_offsets(cfg.gait.pattern().offsets()))
+    tau = np.column_stack([np.asarray(c[k]) for k in c if k.endswith("_tau_cmd_Nm")])
+    margin = np.asarray(c["stability_margin_m"])[late] if "stability_margin_m" in c else np.full(1, np.nan)
+    return {
+        "status": outcome.status, "speed": s["mean_speed_mps"], "command": s["commanded_speed_mps"],
+        "offsets": offsets, "offset_error": float(np.nanmax(error)) if np.isfinite(error).any() else np.nan,
+        "three_down": feet_down_fraction(contact[late], 3), "margin_p05": float(np.nanpercentile(margin, 5)),
+        "margin_ok": float(np.mean(margin >= cfg.gait.stability_margin_m)),
+        "peak_tau": float(np.abs(tau).max()), "rtf": s.get("realtime_factor") or np.nan,
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=10.0)
+    parser.add_argument("--robot", nargs="*", default=["builtin:default"])
+    parser.add_argument("--gaits", nargs="*", default=list(WALKING_GAITS))
+    parser.add_argument("--set", nargs="*", default=[], dest="sets")
+    args = parser.parse_args()
+    print("| robot | gait | status | speed / command [m/s] | footfall offsets FL FR RL RR [cycles] | max offset "
+          "error | ≥3 feet down | margin 5th pct [m] | margin ≥ target | peak τ [N·m] | RTF |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for robot in args.robot:
+        for gait in args.gaits:
+            m = measure(gait, robot, args.duration, args.sets)
+            offsets = " ".join(f"{o:.2f}" for o in m["offsets"])
+            print(f"| {robot} | {gait} | {m['status']} | {m['speed']:.3f} / {m['command']:.3f} | {offsets} | "
+                  f"{m['offset_error']:.3f} | {m['three_down']:.0%} | {m['margin_p05']:.3f} | {m['margin_ok']:.0%} | "
+                  f"{m['peak_tau']:.1f} | {m['rtf']:.2f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()

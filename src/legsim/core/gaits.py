@@ -1,0 +1,66 @@
+"""The quadruped's gaits on one phase variable: each gait's default step frequency, duty factor,
+phase offsets and speed (seed 004 §4.1: crawl, trot, pace, gallop; pronk and bound added).
+
+Leg i (FL, FR, RL, RR) is at phase φ_i = (φ + offset_i) mod 1 and in stance while φ_i < duty, so it
+touches down when φ = −offset_i: its footfall comes (offset_FL − offset_i) mod 1 of a cycle after
+FL's. The patterns:
+
+- crawl: a lateral-sequence static walk (LH, LF, RH, RF: RL, FL, RR, FR), footfalls a quarter
+  cycle apart, duty 0.8 so only one foot is in the air at a time;
+- trot: diagonal pairs (FL, RR) and (FR, RL) half a cycle apart;
+- pace: lateral pairs (FL, RL) and (FR, RR) half a cycle apart;
+- bound: the front pair and the rear pair half a cycle apart;
+- gallop: transverse (the rear pair, then the front pair, each pair's footfalls 0.1 cycle
+  apart in the same order, left first: RL, RR, FL, FR);
+- pronk: all four together, with a flight phase;
+- stand: all four down (no clock).
+
+Plain data (core may not import the task layer): task/quadruped/gaits.py builds the planner's
+gait from it and core/config/gait.py documents it in ``legsim config``.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class GaitPattern:
+    """step_frequency_hz [Hz]; duty_factor: stance fraction [-]; phase_offset (4,) [cycles],
+    FL, FR, RL, RR; speed_mps: the forward speed it is tuned for [m/s]."""
+
+    step_frequency_hz: float
+    duty_factor: float
+    phase_offset: tuple[float, float, float, float]
+    speed_mps: float
+
+    def offsets(self) -> np.ndarray:
+        return np.array(self.phase_offset, dtype=float)
+
+
+GAIT_PATTERNS: dict[str, GaitPattern] = {
+    "stand": GaitPattern(2.5, 0.5, (0.0, 0.0, 0.0, 0.0), 0.0),
+    "crawl": GaitPattern(0.8, 0.8, (0.0, 0.5, 0.25, 0.75), 0.1),
+    "trot": GaitPattern(2.5, 0.5, (0.0, 0.5, 0.5, 0.0), 0.5),
+    "pace": GaitPattern(2.5, 0.5, (0.0, 0.5, 0.0, 0.5), 0.4),
+    "bound": GaitPattern(2.5, 0.5, (0.0, 0.0, 0.5, 0.5), 0.5),
+    "gallop": GaitPattern(2.5, 0.5, (0.0, 0.9, 0.5, 0.4), 0.5),
+    "pronk": GaitPattern(2.5, 0.6, (0.0, 0.0, 0.0, 0.0), 0.3),
+}
+GAIT_KINDS = tuple(GAIT_PATTERNS)
+WALKING_GAITS = tuple(kind for kind in GAIT_KINDS if kind != "stand")
+
+
+def footfall_offsets(phase_offset: np.ndarray) -> np.ndarray:
+    """(4,) footfall times relative to FL's [cycles] in [0, 1) of a gait with these offsets (4,)."""
+    offsets = np.asarray(phase_offset, dtype=float)
+    return (offsets[0] - offsets) % 1.0
+
+
+def gait_table_text() -> str:
+    """One line per gait for ``legsim config``: 'trot 2.5 Hz duty 0.5 offsets [0, 0.5, 0.5, 0] 0.5 m/s'."""
+    return "; ".join(
+        f"{kind} {p.step_frequency_hz:g} Hz, duty {p.duty_factor:g}, offsets {[float(o) for o in p.phase_offset]}, "
+        f"{p.speed_mps:g} m/s"
+        for kind, p in GAIT_PATTERNS.items() if kind != "stand"
+    )
