@@ -1,9 +1,10 @@
 """docs/gaits.md's tables: each gait of core/gaits.py on a robot, flat ground, at the gait's
-default speed (command.vx = its speed_mps): status, mean speed against the ramped command,
+default speed (command.vx = its speed_mps): status, mean forward speed against the command
+after SETTLE_S,
 footfall phase offsets from the contact columns against the gait's, feet down, the stability
 margin, peak |τ| against the limit and the real-time factor.
 
-    .venv/bin/python benchmarks/gaits_table.py [--duration 10] [--robot builtin:default ...]
+    .venv/bin/python benchmarks/gaits_table.py [--duration 10] [--robot builtin:quadruped ...]
         [--gaits trot pace ...] [--set KEY=VALUE ...]
 
 Prints a markdown table (about 1 min of wall time per 10 s run on one core).
@@ -22,6 +23,13 @@ from legsim.sim.loop import run
 SETTLE_S = 3.0  # [s] footfalls and margins counted from here (calibration, command ramp, first steps)
 
 
+def forward_speed(t: np.ndarray, x: np.ndarray, window: np.ndarray) -> float:
+    """Mean forward speed over the window [m/s]: the x displacement over its time (path length
+    would count the crawl's sway and every gait's wobble as speed)."""
+    first, last = np.flatnonzero(window)[[0, -1]]
+    return float((x[last] - x[first]) / (t[last] - t[first]))
+
+
 def measure(gait: str, robot: str, duration_s: float, sets: list[str]) -> dict:
     """One run's figures (the table's columns)."""
     pattern = GAIT_PATTERNS[gait]
@@ -38,7 +46,8 @@ def measure(gait: str, robot: str, duration_s: float, sets: list[str]) -> dict:
     tau = np.column_stack([np.asarray(c[k]) for k in c if k.endswith("_tau_cmd_Nm")])
     margin = np.asarray(c["stability_margin_m"])[late] if "stability_margin_m" in c else np.full(1, np.nan)
     return {
-        "status": outcome.status, "speed": s["mean_speed_mps"], "command": s["commanded_speed_mps"],
+        "status": outcome.status, "speed": forward_speed(t, np.asarray(c["base_pos_w_x_m"]), late),
+        "command": float(np.mean(np.asarray(c["command_vx_mps"])[late])),
         "offsets": offsets, "offset_error": float(np.nanmax(error)) if np.isfinite(error).any() else np.nan,
         "three_down": feet_down_fraction(contact[late], 3), "margin_p05": float(np.nanpercentile(margin, 5)),
         "margin_ok": float(np.mean(margin >= cfg.gait.stability_margin_m)),
@@ -49,7 +58,7 @@ def measure(gait: str, robot: str, duration_s: float, sets: list[str]) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=10.0)
-    parser.add_argument("--robot", nargs="*", default=["builtin:default"])
+    parser.add_argument("--robot", nargs="*", default=["builtin:quadruped"])
     parser.add_argument("--gaits", nargs="*", default=list(WALKING_GAITS))
     parser.add_argument("--set", nargs="*", default=[], dest="sets")
     args = parser.parse_args()

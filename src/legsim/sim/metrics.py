@@ -6,6 +6,7 @@ import numpy as np
 
 from legsim import __version__
 from legsim.core.constants import GRAVITY
+from legsim.task.support import STABLE_TOLERANCE_M
 
 MIN_DISTANCE_FOR_COT = 0.05  # [m]; below this (or without a speed command) the cost of transport is null
 MIN_COMMAND_FOR_COT = 0.01  # [m/s]
@@ -78,8 +79,25 @@ def summarize(columns, acc: Accumulators, *, total_mass, status, fell_at_s, seed
         **wall_clock_fields(sim_time, wall_s, compile_s),
         "seed": seed,
         "legsim_version": __version__,
-        **balance_statistics(columns),
+        **(balance_statistics(columns) or gait_stability_statistics(columns)),
     }
+
+
+def gait_stability_statistics(columns: dict[str, np.ndarray]) -> dict:
+    """For a run without a ZMP plan (the quadruped's gaits): after SETTLE_S, the share of samples
+    whose gait-fitting margin (``stability_margin_m``: the COM projection's for static gaits, the
+    capture point's for dynamic ones, sim/recorder.py) is at least −STABLE_TOLERANCE_M (the
+    replay's "stable"), its 5th percentile (each sample clipped to ±1 m) and the share of samples
+    judged dynamically; nothing without the column."""
+    if "stability_margin_m" not in columns:
+        return {}
+    settled = columns["time_s"] >= SETTLE_S
+    if not settled.any():
+        return {}
+    margin = np.clip(np.nan_to_num(columns["stability_margin_m"][settled], nan=-1.0), -1.0, 1.0)
+    return {"stable_fraction": float(np.mean(margin >= -STABLE_TOLERANCE_M)),
+            "stability_margin_p05_m": float(np.percentile(margin, 5)),
+            "dynamic_indicator_fraction": float(np.mean(columns["stability_dynamic"][settled] > 0))}
 
 
 def balance_statistics(columns: dict[str, np.ndarray]) -> dict:

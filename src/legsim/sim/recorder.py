@@ -9,7 +9,12 @@ Per foot (the layout's legs), from its contact points: position = their mean, fo
 normal force = Σ F·n, contact = the highest mode of its points (0 none, 1 stick, 2 slip).
 Balance, for every robot: the whole robot's COM, the centre of pressure of the vertical contact
 forces (the measured ZMP on level ground), the planner's COM and ZMP references (NaN when it has
-none) and the ZMP's margin in the support polygon of the loaded feet (task/balance.py).
+none) and the ZMP's margin in the support polygon of the loaded feet (task/balance.py); and the
+stability indicator that fits the gait (``stability_margin_m``, its kind in ``stability_dynamic``):
+for static gaits (standing, the crawl, the biped's walk) the COM projection's margin in that
+polygon, for dynamic ones (the trot and every gait with two feet or fewer down) the capture
+point's, ξ = c + ċ/ω with ω = √(g/z), z the COM's height above the loaded feet and ċ the trunk's
+velocity (task/balance.py's capture_point; negative: ξ outside, the distance to the polygon).
 """
 
 from typing import NamedTuple
@@ -19,7 +24,7 @@ from numba import njit
 
 from legsim.core.kernel_args import bind
 from legsim.core.layout import RobotLayout
-from legsim.task.balance import center_of_pressure, support_margin
+from legsim.task.balance import capture_point, center_of_pressure, support_margin
 
 AXES = ("x", "y", "z")
 JOINT_SIGNALS = ("q_rad", "qd_radps", "qref_rad", "tau_cmd_Nm", "tau_Nm", "current_A", "voltage_V")
@@ -46,7 +51,8 @@ def column_groups(layout: RobotLayout) -> dict[str, list[str]]:
         "joints": [f"{joint}_{signal}" for signal in JOINT_SIGNALS for joint in joints],
         "feet": [f"{leg}_{signal}" for leg in legs for signal in FOOT_SIGNALS],
         "balance": [f"com_w_{a}_m" for a in AXES] + ["com_ref_w_x_m", "com_ref_w_y_m", "zmp_w_x_m", "zmp_w_y_m",
-                                                       "zmp_ref_w_x_m", "zmp_ref_w_y_m", "support_margin_m"],
+                                                       "zmp_ref_w_x_m", "zmp_ref_w_y_m", "support_margin_m",
+                                                       "stability_margin_m", "stability_dynamic"],
         "robot_side": [f"est_base_{a}_rad" for a in ("roll", "pitch", "yaw")]
         + [f"est_base_vel_w_{a}_mps" for a in AXES]
         + [f"imu_gyro_b_{a}_radps" for a in AXES]
@@ -71,7 +77,7 @@ class RowSources(NamedTuple):
     modes (n_points,) and the points on the ground (n_points, 3) [m]; the whole robot's COM (3,)
     [m]; the robot side: estimated roll, pitch, yaw (3,), velocity (3,), delivered gyro and
     specific force (3,), encoder angles and the drivers' received torque commands (n_joints,);
-    cond(M) per leg (n_feet,)."""
+    cond(M) per leg (n_feet,); dynamic_balance (1,) 1.0 where the plan's gait is dynamic."""
 
     base_pos_w: np.ndarray
     base_quat: np.ndarray
@@ -102,6 +108,7 @@ class RowSources(NamedTuple):
     q_meas: np.ndarray
     motor_cmd: np.ndarray
     cond_m: np.ndarray
+    dynamic_balance: np.ndarray
 
 
 class Recorder:
@@ -173,11 +180,12 @@ def _write_feet(row, at, per_foot, s):
 
 @njit(cache=True)
 def _write_balance(row, at, per_foot, s):
-    """COM (3), COM reference (2), measured ZMP (2), ZMP reference (2), support margin (1)."""
+    """COM (3), COM reference (2), measured ZMP (2), ZMP reference (2), support margin (1),
+    stability margin (1) and its kind (1)."""
     zmp, _ = center_of_pressure(s.contact_point_w, s.contact_force_w)
     n_points = s.point_pos_w.shape[0]
     polygon = np.empty((n_points, 2))
-    m = 0
+    m, ground_z = 0, 0.0
     for foot in range(n_points // per_foot):
         load = 0.0
         for p in range(foot * per_foot, (foot + 1) * per_foot):
@@ -185,10 +193,17 @@ def _write_balance(row, at, per_foot, s):
         if load > LOADED_FOOT_N:
             for p in range(foot * per_foot, (foot + 1) * per_foot):
                 polygon[m, 0], polygon[m, 1] = s.point_pos_w[p, 0], s.point_pos_w[p, 1]
+                ground_z += s.contact_point_w[p, 2]
                 m += 1
     row[at:at + 3] = s.com_w
     row[at + 3:at + 5] = s.com_ref_w
     row[at + 5], row[at + 6] = zmp[0], zmp[1]
     row[at + 7:at + 9] = s.zmp_ref_w
     row[at + 9] = support_margin(polygon[:m], zmp[0], zmp[1])
-    return at + 10
+    point = s.com_w[:2].copy()
+    if s.dynamic_balance[0] > 0.0 and m > 0:
+        height = max(s.com_w[2] - ground_z / m, 1e-3)
+        point = capture_point(s.com_w[:2], s.base_linvel_w[:2], height)
+    row[at + 10] = support_margin(polygon[:m], point[0], point[1])
+    row[at + 11] = s.dynamic_balance[0]
+    return at + 12

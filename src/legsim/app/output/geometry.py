@@ -5,9 +5,13 @@ against it and the ZMP.
 
 The stability indicator depends on the feet (``stability_indicator``):
 
-- point feet (the quadruped): the COM ground projection on the support polygon of the feet in
-  contact, the hull of the feet (static stability); the ZMP is the centre of pressure of the
-  feet's vertical forces (task/support.py).
+- point feet (the quadruped): the indicator that fits the gait, as the run logged it
+  (``stability_margin_m``, sim/recorder.py): standing and the crawl (static gaits) the COM ground
+  projection on the support polygon of the loaded feet; the trot and the other dynamic gaits the
+  capture point ξ = c + ċ/ω on it (a COM over the polygon says little while the robot falls from
+  one diagonal onto the other; ξ says whether it can still stop there). Each row names its own
+  (``dynamic``); the ZMP is the centre of pressure of the feet's vertical forces (task/support.py).
+  Runs logged before that column: the COM projection on the hull of the feet in contact.
 - flat soles (the biped: several contact points per foot): the measured ZMP (the run's centre of
   pressure, ``zmp_w_*``) inside the support polygon of the loaded soles, the hull of their
   contact points (a sole's corners, recomputed at the logged pose: the sites the recorder read);
@@ -28,6 +32,7 @@ from legsim.sim.robots.registry import build_robot
 from legsim.task.support import STABLE_TOLERANCE_M, convex_hull, is_stable, support_series
 
 AXES = "xyz"
+GAIT_STABILITY_COLUMNS = ("stability_margin_m", "stability_dynamic")
 
 
 @dataclass(frozen=True)
@@ -44,12 +49,13 @@ class StabilityIndicator:
 
 
 COM_ON_POLYGON = StabilityIndicator("com", "COM projection", -STABLE_TOLERANCE_M, "on", "outside")
+CAPTURE_POINT = StabilityIndicator("com", "capture point", -STABLE_TOLERANCE_M, "on", "outside")
 ZMP_IN_POLYGON = StabilityIndicator("zmp", "ZMP (COP)", INSIDE_MARGIN_M, "inside", "at the edge of or outside")
 
 
 def stability_indicator(layout: RobotLayout) -> StabilityIndicator:
     """The ZMP's margin for flat soles (several contact points per foot), the COM projection's for
-    point feet (issue 16 revisits the quadruped's)."""
+    point feet (rows of dynamic gaits: CAPTURE_POINT's, ``RunGeometry.dynamic``)."""
     return ZMP_IN_POLYGON if layout.points_per_foot > 1 else COM_ON_POLYGON
 
 
@@ -60,7 +66,8 @@ class RunGeometry:
     ``foot_force_w`` (n, f, 3) [N], ``in_contact`` (n, f) bool, ``hulls`` support polygon per row
     (h, 2) [m], ``margin_m`` (n,) the indicator's margin, ``stable`` (n,) bool, ``zmp_xy`` (n, 2)
     [m], ``joint_power_W`` (n, j) τ·q̇ (> 0: the motor drives the joint, < 0: it brakes/regenerates);
-    ``desc`` the robot's description (``total_mass`` [kg])."""
+    ``desc`` the robot's description (``total_mass`` [kg]); ``dynamic`` (n,) bool: rows judged by
+    the capture point (CAPTURE_POINT) instead of ``indicator``."""
 
     t: np.ndarray
     poses: RunPoses
@@ -76,11 +83,13 @@ class RunGeometry:
     desc: object
     layout: RobotLayout
     indicator: StabilityIndicator
+    dynamic: np.ndarray
 
 
 def geometry_columns(layout: RobotLayout) -> list[str]:
     """The time-series columns that run_geometry, the replay (app/views/replay.py) and the video
-    (app/views/video.py) read from a run's timeseries.parquet."""
+    (app/views/video.py) need from a run's timeseries.parquet (GAIT_STABILITY_COLUMNS are read
+    where the run logged them)."""
     per_joint = [f"{j}_{signal}" for j in layout.joint_names for signal in ("q_rad", "qd_radps", "tau_Nm", "qref_rad")]
     per_leg = [f"{leg}_{signal}" for leg in layout.legs for signal in ("contact", "foot_force_n_N", *(
         f"foot_{kind}_w_{a}_{unit}" for kind, unit in (("pos", "m"), ("force", "N")) for a in AXES))]
@@ -101,15 +110,19 @@ def run_geometry(columns: dict[str, np.ndarray], cfg: Config) -> RunGeometry:
     forces = np.stack([np.column_stack([columns[f"{leg}_foot_force_w_{a}_N"] for a in AXES]) for leg in legs], 1)
     forces = np.nan_to_num(forces[keep])
     contact = np.column_stack([columns[f"{leg}_contact"] for leg in legs])[keep] > 0
+    dynamic = np.zeros(len(contact), dtype=bool)
     if indicator is ZMP_IN_POLYGON:
         hulls, margins, zmp, stable = _zmp_support(columns, keep, layout, poses.point_pos_w, forces)
     else:
         hulls, margins, zmp = support_series(feet[..., :2], contact, forces[..., 2], poses.com_w[:, :2])
+        if all(name in columns for name in GAIT_STABILITY_COLUMNS):  # the gait's indicator, as logged
+            margins = np.asarray(columns["stability_margin_m"], dtype=float)[keep]
+            dynamic = np.asarray(columns["stability_dynamic"])[keep] > 0
         stable = is_stable(margins)
     power = np.column_stack([columns[f"{j}_tau_Nm"] * columns[f"{j}_qd_radps"] for j in layout.joint_names])[keep]
     return RunGeometry(
         np.asarray(columns["time_s"])[keep], poses, feet, forces, contact, hulls, margins, stable, zmp,
-        np.nan_to_num(power), terrain, robot.description, layout, indicator,
+        np.nan_to_num(power), terrain, robot.description, layout, indicator, dynamic,
     )  # fmt: skip
 
 

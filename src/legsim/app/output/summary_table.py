@@ -36,7 +36,7 @@ def summary_rows(summary: dict) -> list[tuple[str, str, str]]:
         ("safety stop", _safety(s), ""),
         ("foot slip", _num(s.get("foot_slip_m"), ".3f"), "m"),
         ("real-time factor", _num(s.get("realtime_factor"), ".2f"), "x"),
-    ] + _zmp_rows(s)
+    ] + _zmp_rows(s) + _gait_stability_rows(s)
 
 
 def _zmp_rows(s: dict) -> list[tuple[str, str, str]]:
@@ -47,6 +47,19 @@ def _zmp_rows(s: dict) -> list[tuple[str, str, str]]:
     return [
         ("ZMP inside support polygon", _num(_percent(s.get("zmp_inside_fraction")), ".2f"), "% of time"),
         ("ZMP margin min / mean", f"{_num(margin_mm[0], '.1f')} / {_num(margin_mm[1], '.1f')}", "mm"),
+    ]
+
+
+def _gait_stability_rows(s: dict) -> list[tuple[str, str, str]]:
+    """The gait-fitting stability indicator's rows (the quadruped's); none without it."""
+    if "stable_fraction" not in s:
+        return []
+    dynamic = s.get("dynamic_indicator_fraction") or 0.0
+    judged = "capture point" if dynamic >= 0.5 else "COM projection"
+    margin_mm = None if s.get("stability_margin_p05_m") is None else 1000.0 * s["stability_margin_p05_m"]
+    return [
+        (f"stable ({judged})", _num(_percent(s.get("stable_fraction")), ".1f"), "% of time"),
+        ("stability margin 5th pct", _num(margin_mm, ".1f"), "mm"),
     ]
 
 

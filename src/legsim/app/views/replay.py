@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from legsim.app.views.meshes import geom_mesh
-from legsim.app.output.geometry import RunGeometry
+from legsim.app.output.geometry import CAPTURE_POINT, RunGeometry
 from legsim.app.output.tracked_joints import tracked_joints
 from legsim.core.config import Config
 from legsim.core.constants import GRAVITY
@@ -119,6 +119,7 @@ def _frame(geo: RunGeometry, i: int, lift_m: float) -> dict:
         "power": _r(geo.joint_power_W[i], 2),
         "stable": bool(geo.stable[i]),
         "margin_m": float(np.round(margin, DECIMALS)) if np.isfinite(margin) else None,
+        "indicator": CAPTURE_POINT.name if geo.dynamic[i] else geo.indicator.name,
     }
 
 

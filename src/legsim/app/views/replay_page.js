@@ -171,7 +171,7 @@
     stability.dataset.stable = stable ? "true" : "false";
     const m = frame.margin_m === null ? "no support" : "margin " + (100 * frame.margin_m).toFixed(1) + " cm";
     const where = stable ? D.stability.on : D.stability.off;
-    stability.textContent = (stable ? "stable: " : "UNSTABLE: ") + D.stability.name + " " + where +
+    stability.textContent = (stable ? "stable: " : "UNSTABLE: ") + frame.indicator + " " + where +
       " the support polygon (" + m + ")";
     frame.power.forEach(function (p, n) {
       const bar = powerBars[n].children[1];

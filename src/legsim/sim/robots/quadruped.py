@@ -15,6 +15,7 @@ from legsim.physics.actuation.motor import MotorParams
 from legsim.physics.plant import Plant
 from legsim.sim.robots.robot import Robot, Start
 from legsim.core.gaits import GAIT_PATTERNS
+from legsim.task.quadruped.com_plan import CrawlComPlanner
 from legsim.task.quadruped.cpg import CpgClock
 from legsim.task.quadruped.gaits import gait_params
 from legsim.task.quadruped.kinematics import leg_fk, leg_ik, leg_jacobian
@@ -95,6 +96,9 @@ def trot_planner(cfg: Config, description, ground_height=None) -> TrotPlanner:
         swing_profile=PROFILES.index(g.swing_profile),
     )
     planner = TrotPlanner(params, description.legs, cfg.sim.planner_dt, ground_height)
+    if "crawl" in (g.kind, *(c.kind for c in g.schedule)):  # the crawl's ZMP-constrained sway
+        planner.body_sway = CrawlComPlanner(g.body_height, g.stability_margin_m, cfg.sim.planner_dt)
+        planner.body_sway.active = g.kind == "crawl"
     if g.clock == "cpg":
         planner.phase_clock = CpgClock(params.gait, cfg.sim.planner_dt, g.cpg.oscillator, g.cpg.coupling,
                                        terrain_adaptive=g.cpg.terrain_factor)

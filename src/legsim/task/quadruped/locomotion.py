@@ -33,6 +33,7 @@ from legsim.task.quadruped.planner import TrotPlanner
 from legsim.task.quadruped.posture import PosturePlanner
 
 GAITS = GAIT_KINDS
+STATIC_GAITS = ("stand", "crawl")  # judged by the COM projection; the others by the capture point
 STAND_RAMP_S = 0.5  # [s] a change to "stand" while trotting: from the trot's feet to the standing footholds
 
 
@@ -80,6 +81,7 @@ class QuadrupedPlanner:
         plan = self.trot.update(t - self.trot_t0, v_heading, yaw_rate, view.command, view.perceived_pos_w,
                                 view.perceived_yaw)
         plan.time_s += self.trot_t0
+        plan.dynamic_balance = self.gait not in STATIC_GAITS
         self.plan = plan
         return plan
 
@@ -110,6 +112,8 @@ class QuadrupedPlanner:
             self.trot.phase_clock.start(params)
             self.walk_from_s, self.trot_t0 = max(t_s, self.calibration_s), None
         self.gait = kind
+        if self.trot.body_sway is not None:
+            self.trot.body_sway.active = kind == "crawl"
         return f"gait {kind}"
 
     def leg_failed(self, t_s: float, joints: np.ndarray, response: str, lie_height_m: float = 0.15,

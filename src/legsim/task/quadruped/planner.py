@@ -76,6 +76,7 @@ class TrotPlanner:
         self._hip8, self._q_lower8, self._q_upper8 = twice(geo.hip_pos_b), twice(geo.q_lower), twice(geo.q_upper)
         self.damped_ik: DampedLegIk | None = None  # legs it has switched plan with it (analytic legs only)
         self.phase_clock = FixedClock(params.gait, dt)  # the phase source (task/quadruped/gaits.py, cpg.py)
+        self.body_sway = None  # a com_plan.CrawlComPlanner: the trunk's planned sway (crawl), or None
         self.reset()
 
     def reset(self, foot_h: np.ndarray | None = None) -> None:
@@ -89,6 +90,8 @@ class TrotPlanner:
         self.ground_ref = None  # h_ref [m], set by the first perceiving update
         self.touchdown_dz = np.zeros(4)  # touch-down ground height relative to h_ref [m]
         self.touchdown_shift = np.zeros(4)  # foothold shift along the heading off terrain edges [m]
+        if self.body_sway is not None:
+            self.body_sway.reset()
         self._bind_tick()
 
     def _bind_tick(self) -> None:
@@ -126,11 +129,26 @@ class TrotPlanner:
         self._tick()
         feet, stance = self._feet.copy(), self._new_stance.copy()
         self.stance[:], self.tick = stance, self.tick + 1
+        sway = self._sway(time_s, stance, command)
+        feet[:, :2] -= sway
         q = self.joint_targets(feet)
         if _roll_compensation(feet, q, stance, self.geo.foot_radius):  # the stance feet roll
             self.stance_pos_h[stance] = feet[4:][stance]
+            if self.body_sway is not None:  # the anchors stay on the nominal trunk
+                self.stance_pos_h[stance, :2] += sway[4]
             q = self.joint_targets(feet)
         return Plan(time_s, q[:4].reshape(-1), ((q[4:] - q[:4]) / self.dt).reshape(-1), stance, foot_h=feet[:4])
+
+    def _sway(self, time_s: float, stance: np.ndarray, command: np.ndarray) -> np.ndarray | float:
+        """(8, 2) the planned trunk sway now (rows 0-3) and one tick later (rows 4-7) [m]
+        (com_plan.py), or 0.0 without a body-sway planner."""
+        if self.body_sway is None:
+            return 0.0
+        clock = self.phase_clock
+        self.body_sway.plan(time_s, clock.phase, clock.offsets, clock.duty, clock.frequency, stance,
+                            self.stance_pos_h, self.nominal_h, np.asarray(command[:2], dtype=float))
+        now, ahead = self.body_sway.offset(time_s), self.body_sway.offset(time_s + self.dt)
+        return np.repeat(np.stack([now, ahead]), 4, axis=0)
 
     def change_gait(self, gait: GaitParams) -> None:
         """Blend to ``gait`` from this tick on (the phase clock's change)."""
