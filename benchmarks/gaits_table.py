@@ -26,7 +26,10 @@ SETTLE_S = 3.0  # [s] footfalls and margins counted from here (calibration, comm
 def forward_speed(t: np.ndarray, x: np.ndarray, window: np.ndarray) -> float:
     """Mean forward speed over the window [m/s]: the x displacement over its time (path length
     would count the crawl's sway and every gait's wobble as speed)."""
-    first, last = np.flatnonzero(window)[[0, -1]]
+    rows = np.flatnonzero(window)
+    if len(rows) < 2:
+        return np.nan
+    first, last = rows[[0, -1]]
     return float((x[last] - x[first]) / (t[last] - t[first]))
 
 
@@ -44,13 +47,14 @@ def measure(gait: str, robot: str, duration_s: float, sets: list[str]) -> dict:
     offsets = footfall_phase_offsets(t, contact, freq, SETTLE_S)
     error = phase_offset_error(offsets, footfall_offsets(cfg.gait.pattern().offsets()))
     tau = np.column_stack([np.asarray(c[k]) for k in c if k.endswith("_tau_cmd_Nm")])
-    margin = np.asarray(c["stability_margin_m"])[late] if "stability_margin_m" in c else np.full(1, np.nan)
+    margin = np.clip(np.nan_to_num(np.asarray(c["stability_margin_m"])[late], nan=-1.0), -1.0, 1.0)
     return {
         "status": outcome.status, "speed": forward_speed(t, np.asarray(c["base_pos_w_x_m"]), late),
-        "command": float(np.mean(np.asarray(c["command_vx_mps"])[late])),
+        "command": float(np.mean(np.asarray(c["command_vx_mps"])[late])) if late.any() else np.nan,
         "offsets": offsets, "offset_error": float(np.nanmax(error)) if np.isfinite(error).any() else np.nan,
-        "three_down": feet_down_fraction(contact[late], 3), "margin_p05": float(np.nanpercentile(margin, 5)),
-        "margin_ok": float(np.mean(margin >= cfg.gait.stability_margin_m)),
+        "three_down": feet_down_fraction(contact[late], 3) if late.any() else np.nan,
+        "margin_p05": float(np.percentile(margin, 5)) if late.any() else np.nan,
+        "margin_ok": float(np.mean(margin >= cfg.gait.stability_margin_m)) if late.any() else np.nan,
         "peak_tau": float(np.abs(tau).max()), "rtf": s.get("realtime_factor") or np.nan,
     }
 

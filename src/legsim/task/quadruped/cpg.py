@@ -29,7 +29,7 @@ import numpy as np
 from numba import njit
 
 from legsim.task.quadruped.gait import GaitParams
-from legsim.task.quadruped.gaits import FixedClock
+from legsim.task.quadruped.gaits import FixedClock, wrapped
 
 OSCILLATORS = ("kuramoto", "hopf", "van_der_pol")
 N_LEGS = 4
@@ -138,19 +138,22 @@ class CpgClock(FixedClock):
         self._tick = 0
 
     def change(self, gait: GaitParams, tick: int) -> None:
-        """The new pattern becomes the coupling's target at once (the network moves the phases);
-        duty and frequency blend over a cycle as in the fixed clock."""
-        offsets_now = self.offsets.copy()
+        """The coupling's target offsets, duty and frequency blend to the new gait's over a cycle
+        as in the fixed clock (the network follows the moving target: a target switched at once
+        can put a leg pair exactly on the unstable anti-phase equilibrium, trot to pace, where
+        sin(π) = 0 and nothing moves it)."""
+        target_now = self.target / (2 * np.pi)
         super().change(gait, tick)
         t0, ticks, _, _, duty0, f0 = self._blend
-        self._blend = (t0, ticks, offsets_now, np.zeros(N_LEGS), duty0, f0)
-        self.target = 2 * np.pi * np.asarray(gait.phase_offset, dtype=float)
+        self._blend = (t0, ticks, target_now, wrapped(np.asarray(gait.phase_offset, dtype=float) - target_now),
+                       duty0, f0)
 
     def advance(self, tick: int) -> float:
         """Integrates the network to ``tick``; phase 0 and offsets = the legs' phases, so the
         planner's (φ + offset_i) mod 1 is leg i's oscillator phase."""
         if self._blend is not None:
-            super().advance(tick)
+            super().advance(tick)  # the blended offsets are the target's
+            self.target = 2 * np.pi * self.offsets
         steps = max(1, round(self.dt / SUBSTEP_S))
         h = self.dt / steps
         omega = 2 * np.pi * self.frequency * self.frequency_scale

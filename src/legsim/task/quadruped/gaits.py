@@ -40,7 +40,7 @@ class FixedClock:
         self.gait = gait
         self.offsets = np.asarray(gait.phase_offset, dtype=float).copy()
         self.duty, self.frequency = float(gait.duty_factor), float(gait.step_frequency_hz)
-        self._anchor_tick, self._anchor_phase = 0, 0.0
+        self._anchor_tick, self._anchor_phase, self._last_tick = 0, 0.0, 0
         self._blend: tuple | None = None  # (start tick, ticks, offsets0, Δ, duty0, f0)
         self.phase = 0.0
 
@@ -57,13 +57,14 @@ class FixedClock:
         updates offsets (4,), duty and frequency."""
         if self._blend is None:
             self.phase = self._anchor_phase + round((tick - self._anchor_tick) * self.frequency * self.dt, 9)
+            self._last_tick = tick
             return self.phase
         t0, ticks, offsets0, delta, duty0, f0 = self._blend
         w = min(1.0, (tick - t0) / ticks)
         self.offsets = offsets0 + w * delta
         self.duty = duty0 + w * (self.gait.duty_factor - duty0)
-        if tick > t0:
-            self.phase += self.frequency * self.dt
+        self.phase += (tick - self._last_tick) * self.frequency * self.dt
+        self._last_tick = tick
         self.frequency = f0 + w * (self.gait.step_frequency_hz - f0)
         if w >= 1.0:  # blended: back on an integer count from here
             self.offsets = np.asarray(self.gait.phase_offset, dtype=float) % 1.0
