@@ -15,6 +15,10 @@ FL's. The patterns:
 - pronk: all four together, with a flight phase;
 - stand: all four down (no clock).
 
+The dynamic gaits' frequencies and duty factors are the ones of a sweep on the default robot
+with joint PD and Raibert placement (docs/gaits.md): at 2.5 Hz and duty 0.5 the pace and the
+bound fall within 5 s and the gallop stalls; 3.5 Hz with a little double support (0.55) holds them.
+
 Plain data (core may not import the task layer): task/quadruped/gaits.py builds the planner's
 gait from it and core/config/gait.py documents it in ``legsim config``.
 """
@@ -42,10 +46,10 @@ GAIT_PATTERNS: dict[str, GaitPattern] = {
     "stand": GaitPattern(2.5, 0.5, (0.0, 0.0, 0.0, 0.0), 0.0),
     "crawl": GaitPattern(0.8, 0.8, (0.0, 0.5, 0.25, 0.75), 0.1),
     "trot": GaitPattern(2.5, 0.5, (0.0, 0.5, 0.5, 0.0), 0.5),
-    "pace": GaitPattern(2.5, 0.5, (0.0, 0.5, 0.0, 0.5), 0.4),
-    "bound": GaitPattern(2.5, 0.5, (0.0, 0.0, 0.5, 0.5), 0.5),
-    "gallop": GaitPattern(2.5, 0.5, (0.0, 0.9, 0.5, 0.4), 0.5),
-    "pronk": GaitPattern(2.5, 0.6, (0.0, 0.0, 0.0, 0.0), 0.3),
+    "pace": GaitPattern(3.5, 0.55, (0.0, 0.5, 0.0, 0.5), 0.3),
+    "bound": GaitPattern(3.5, 0.55, (0.0, 0.0, 0.5, 0.5), 0.5),
+    "gallop": GaitPattern(3.5, 0.55, (0.0, 0.9, 0.5, 0.4), 0.5),
+    "pronk": GaitPattern(3.0, 0.7, (0.0, 0.0, 0.0, 0.0), 0.2),
 }
 GAIT_KINDS = tuple(GAIT_PATTERNS)
 WALKING_GAITS = tuple(kind for kind in GAIT_KINDS if kind != "stand")

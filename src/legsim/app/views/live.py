@@ -17,6 +17,7 @@ from legsim.app.views.meshes import geom_mesh
 from legsim.app.views.replay import terrain_grid
 from legsim.core.config import Config
 from legsim.core.errors import LegsimInputError
+from legsim.core.gaits import GAIT_KINDS
 from legsim.core.layout import layout_of
 from legsim.physics.render.poses import PoseProbe
 
@@ -109,7 +110,8 @@ def add_controls(server, session: LiveSession, cfg: Config) -> None:
                 handle = server.gui.add_number(f"{gain} {kind}", initial_value=initial, min=0.0, max=top, step=0.1)
                 handle.on_update(lambda event, g=gain, k=kind: put(Change("gain", {"joint_kind": k, g: event.target.value})))
     with server.gui.add_folder("Gait"):
-        gait = server.gui.add_dropdown("gait", options=("trot", "stand"), initial_value=cfg.gait.kind)
+        kinds = GAIT_KINDS if layout.name == "quadruped" else ("trot", "stand")  # the quadruped's: core/gaits.py
+        gait = server.gui.add_dropdown("gait", options=kinds, initial_value=cfg.gait.kind)
         gait.on_update(lambda event: put(Change("gait", {"gait": event.target.value})))
     with server.gui.add_folder("Velocity command"):
         for key, low, high in (("vx", -1.0, 1.0), ("vy", -0.5, 0.5), ("yaw_rate", -1.0, 1.0)):
