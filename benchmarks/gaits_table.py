@@ -1,5 +1,6 @@
 """docs/gaits.md's tables: each gait of core/gaits.py on a robot, flat ground, at the gait's
-default speed (command.vx = its speed_mps): status, mean forward speed against the command
+default speed (command.vx = its speed_mps, times the robot's own command over the trot's 0.5
+m/s for the zoo packs and files): status, mean forward speed against the command
 after SETTLE_S,
 footfall phase offsets from the contact columns against the gait's, feet down, the stability
 margin, peak |τ| against the limit and the real-time factor.
@@ -7,10 +8,12 @@ margin, peak |τ| against the limit and the real-time factor.
     .venv/bin/python benchmarks/gaits_table.py [--duration 10] [--robot builtin:quadruped ...]
         [--gaits trot pace ...] [--set KEY=VALUE ...]
 
-Prints a markdown table (about 1 min of wall time per 10 s run on one core).
+Prints a markdown table (about 10 s of wall time per 10 s run on one core). ROBOT: builtin:NAME or
+a robot file's path (the Unitree A1: pybullet_data's a1/a1.urdf, `--robot a1`).
 """
 
 import argparse
+import json
 
 import numpy as np
 
@@ -35,9 +38,10 @@ def forward_speed(t: np.ndarray, x: np.ndarray, window: np.ndarray) -> float:
 
 def measure(gait: str, robot: str, duration_s: float, sets: list[str]) -> dict:
     """One run's figures (the table's columns)."""
-    pattern = GAIT_PATTERNS[gait]
-    _, cfg = load_config("default", [f"gait.kind=\"{gait}\"", f"command.vx={pattern.speed_mps}",
-                                     f"robot.source=\"{robot}\"", *sets], 0, duration_s)
+    _, own = load_config("default", [f"robot.source={json.dumps(robot)}"], 0, duration_s)
+    vx = own.command.vx * GAIT_PATTERNS[gait].speed_mps / GAIT_PATTERNS["trot"].speed_mps
+    _, cfg = load_config("default", [f"gait.kind=\"{gait}\"", f"command.vx={vx:.4g}",
+                                     f"robot.source={json.dumps(robot)}", *sets], 0, duration_s)
     outcome = run(cfg, np.random.default_rng(cfg.sim.seed))
     c, s = outcome.columns, outcome.summary
     t = np.asarray(c["time_s"])
@@ -66,10 +70,15 @@ def main() -> None:
     parser.add_argument("--gaits", nargs="*", default=list(WALKING_GAITS))
     parser.add_argument("--set", nargs="*", default=[], dest="sets")
     args = parser.parse_args()
+    print(f"{args.duration:g} s runs, flat ground, seed 0")
     print("| robot | gait | status | speed / command [m/s] | footfall offsets FL FR RL RR [cycles] | max offset "
           "error | ≥3 feet down | margin 5th pct [m] | margin ≥ target | peak τ [N·m] | RTF |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for robot in args.robot:
+        if robot == "a1":
+            import pybullet_data
+
+            robot = f"{pybullet_data.getDataPath()}/a1/a1.urdf"
         for gait in args.gaits:
             m = measure(gait, robot, args.duration, args.sets)
             offsets = " ".join(f"{o:.2f}" for o in m["offsets"])

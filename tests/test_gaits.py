@@ -33,11 +33,11 @@ def test_each_gaits_footfalls_relative_to_FL(kind, footfalls):
 
 
 def test_crawl_lifts_one_foot_at_a_time():
-    """Duty 0.8 and footfalls a quarter cycle apart: never two feet in the air, so at least three
-    down all the time and all four down for 4 × (0.25 − 0.2) = 20 % of the cycle."""
+    """Duty 0.85 and footfalls a quarter cycle apart: never two feet in the air, so at least three
+    down all the time and all four down for 4 × (0.25 − 0.15) = 40 % of the cycle."""
     down = stance_table("crawl").sum(axis=1)
     assert down.min() == 3
-    assert np.mean(down == 4) == pytest.approx(0.2, abs=2e-3)
+    assert np.mean(down == 4) == pytest.approx(0.4, abs=2e-3)
 
 
 def test_pronk_has_a_flight_phase_and_bound_pairs_the_ends():

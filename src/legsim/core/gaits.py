@@ -6,7 +6,8 @@ touches down when φ = −offset_i: its footfall comes (offset_FL − offset_i) 
 FL's. The patterns:
 
 - crawl: a lateral-sequence static walk (LH, LF, RH, RF: RL, FL, RR, FR), footfalls a quarter
-  cycle apart, duty 0.8 so only one foot is in the air at a time;
+  cycle apart, duty 0.85 so only one foot is in the air at a time (and all four down 40 % of the
+  cycle, time for the sway to carry the COM across);
 - trot: diagonal pairs (FL, RR) and (FR, RL) half a cycle apart;
 - pace: lateral pairs (FL, RL) and (FR, RR) half a cycle apart;
 - bound: the front pair and the rear pair half a cycle apart;
@@ -44,7 +45,7 @@ class GaitPattern:
 
 GAIT_PATTERNS: dict[str, GaitPattern] = {
     "stand": GaitPattern(2.5, 0.5, (0.0, 0.0, 0.0, 0.0), 0.0),
-    "crawl": GaitPattern(0.8, 0.8, (0.0, 0.5, 0.25, 0.75), 0.1),
+    "crawl": GaitPattern(0.8, 0.85, (0.0, 0.5, 0.25, 0.75), 0.1),
     "trot": GaitPattern(2.5, 0.5, (0.0, 0.5, 0.5, 0.0), 0.5),
     "pace": GaitPattern(3.5, 0.55, (0.0, 0.5, 0.0, 0.5), 0.3),
     "bound": GaitPattern(3.5, 0.55, (0.0, 0.0, 0.5, 0.5), 0.5),

@@ -10,7 +10,7 @@ from legsim.core.config.base import (
     Section,
     field,
 )
-from legsim.core.gaits import GAIT_KINDS, GAIT_PATTERNS, GaitPattern, gait_table_text
+from legsim.core.gaits import GAIT_KINDS, GAIT_PATTERNS, WALKING_GAITS, GaitPattern, gait_table_text
 
 SWING_PROFILES = ("cycloid", "bezier", "quintic", "spline", "ellipse")
 OSCILLATORS = ("kuramoto", "hopf", "van_der_pol")
@@ -26,11 +26,13 @@ class PatternOverrides(Section):
     phase_offsets: Offsets | None = field(None, "cycles", "leg phase offsets FL, FR, RL, RR (a leg touches down "
                                           "-offset cycles after phase 0); unset: the gait's default")
 
-    def pattern(self) -> GaitPattern:
-        """The gait's pattern with these overrides."""
+    def pattern(self, frequency_scale: float = 1.0) -> GaitPattern:
+        """The gait's pattern with these overrides; the table's frequency times frequency_scale
+        where step_frequency_hz is unset."""
         base = GAIT_PATTERNS[self.kind]
+        default_hz = base.step_frequency_hz if frequency_scale == 1.0 else base.step_frequency_hz * frequency_scale
         return GaitPattern(
-            base.step_frequency_hz if self.step_frequency_hz is None else float(self.step_frequency_hz),
+            default_hz if self.step_frequency_hz is None else float(self.step_frequency_hz),
             base.duty_factor if self.duty_factor is None else float(self.duty_factor),
             base.phase_offset if self.phase_offsets is None else tuple(float(o) % 1.0 for o in self.phase_offsets),
             base.speed_mps,
@@ -51,6 +53,8 @@ class CpgConfig(Section):
 
 
 class GaitConfig(PatternOverrides):
+    frequency_scale: Num = field(1.0, "-", "the robot's time scale: multiplies every gait's default step frequency "
+                                 "(robot packs and imported files set it from their trot's)", gt=0, le=10)
     schedule: tuple[GaitChange, ...] = field((), "-", "gait changes while running, e.g. "
                                              "[{at_s = 4.0, kind = \"bound\"}]; times increasing")
     clock: Literal["fixed", "cpg"] = field("fixed", "-", "phase source: a fixed clock or a CPG (gait.cpg)")
@@ -63,6 +67,15 @@ class GaitConfig(PatternOverrides):
     stance_width: Num = field(0.0, "m", "extra lateral foot offset outward from the hip", ge=-0.2, le=0.5)
     raibert_gain: Num = field(0.03, "s", "velocity feedback in foot placement, k in k*(v - v_cmd)", ge=0, le=1)
     max_step_length: Num = field(0.16, "m", "bound on the foot-placement offset from the hip", gt=0, le=1)
+
+    def pattern(self, frequency_scale: float | None = None) -> GaitPattern:
+        """gait.kind's pattern with the overrides, on the robot's time scale (frequency_scale)."""
+        return super().pattern(self.frequency_scale if frequency_scale is None else frequency_scale)
+
+    def patterns(self) -> dict[str, GaitPattern]:
+        """Every walking gait's pattern on the robot's time scale, gait.kind's with its overrides."""
+        table = {kind: PatternOverrides(kind=kind).pattern(self.frequency_scale) for kind in WALKING_GAITS}
+        return table | ({self.kind: self.pattern()} if self.kind in WALKING_GAITS else {})
 
     @model_validator(mode="after")
     def _schedule_in_order(self):

@@ -14,7 +14,6 @@ from legsim.core.layout import LEGS, QUADRUPED
 from legsim.physics.actuation.motor import MotorParams
 from legsim.physics.plant import Plant
 from legsim.sim.robots.robot import Robot, Start
-from legsim.core.gaits import GAIT_PATTERNS
 from legsim.task.quadruped.com_plan import CrawlComPlanner
 from legsim.task.quadruped.cpg import CpgClock
 from legsim.task.quadruped.gaits import gait_params
@@ -54,8 +53,9 @@ class QuadrupedRobot(Robot):
         planner = QuadrupedPlanner(trot, feet_h, self.description.legs, cfg.sim.planner_dt, cfg.gait.kind,
                                    c.duration_s if c.enabled else 0.0, cfg.gait.body_height,
                                    cfg.cond_monitor.enabled and cfg.cond_monitor.damped_ik,
-                                   {cfg.gait.kind: cfg.gait.pattern()},
-                                   tuple((c.at_s, c.kind, c.pattern()) for c in cfg.gait.schedule))
+                                   cfg.gait.patterns(),
+                                   tuple((c.at_s, c.kind, c.pattern(cfg.gait.frequency_scale))
+                                         for c in cfg.gait.schedule))
         return Start(planner, qpos)
 
     def feet_in_trunk(self, q_rad: np.ndarray, qd_rad_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -85,7 +85,7 @@ def trot_planner(cfg: Config, description, ground_height=None) -> TrotPlanner:
     """The trot planner; ground_height: world xy (k, 2) -> heights (k,) [m], a perfect terrain
     map (``terrain.perception``), or None for a blind planner."""
     g = cfg.gait
-    pattern = g.pattern() if g.kind != "stand" else GAIT_PATTERNS["trot"]  # stand: walks trot if told to
+    pattern = g.patterns()[g.kind if g.kind != "stand" else "trot"]  # stand: walks trot if told to
     params = PlannerParams(
         gait=gait_params(pattern),
         body_height=g.body_height,

@@ -19,6 +19,7 @@ from typing import Any, Callable
 
 from pydantic import ValidationError
 
+from legsim.core.gaits import GAIT_PATTERNS
 from legsim.core.config import Config
 from legsim.core.config.base import check_path
 from legsim.core.config.control import ControlConfig, per_kind_values
@@ -71,7 +72,20 @@ def robot_defaults(raw: dict) -> dict:
         check_path("robot.source", source)
     except ValueError:
         return {}  # build_config reports the unusable path
-    return robot_kind(source).defaults(raw)
+    return as_frequency_scale(robot_kind(source).defaults(raw))
+
+
+def as_frequency_scale(defaults: dict) -> dict:
+    """A robot's own step frequency (its packs' and scaled files' ``gait.step_frequency_hz``, the
+    trot's at its size) as ``gait.frequency_scale`` = f / the table's trot frequency, so that every
+    gait of core/gaits.py runs on the robot's time scale (a 3 Hz trot pack crawls at 1.2 × 0.8 Hz,
+    not at 3 Hz); a user's gait.step_frequency_hz still sets the frequency itself."""
+    gait = defaults.get("gait")
+    if not isinstance(gait, dict) or "step_frequency_hz" not in gait:
+        return defaults
+    gait = dict(gait)
+    gait["frequency_scale"] = gait.pop("step_frequency_hz") / GAIT_PATTERNS["trot"].step_frequency_hz
+    return {**defaults, "gait": gait}
 
 
 def build_robot(cfg: Config, terrain):

@@ -15,7 +15,9 @@ p_nom + v·T_st/2 minus v·(time since its touch-down). The support polygon of k
 those feet; each edge (a → b, counter-clockwise, left normal n) gives n·(p_k − a) ≥ margin − s_k,
 and the same for the COM's projection d_k (the static margin: a ZMP inside alone lets the COM
 sit on the triangle's edge while it accelerates, and a slow crawl must also stand), with a slack
-s_k ≥ 0 (so a preview that cannot be met still has a solution, the slack's cost
+s_k ≥ 0 (the margin planned is gait.stability_margin_m + TRACKING_ALLOWANCE_M: the trunk follows
+the sway through the joint PD, a little behind; the COM is the trunk centre plus the measured
+offset of the whole robot's COM, ``com_offset``) (so a preview that cannot be met still has a solution, the slack's cost
 making it the closest one). With d̈_k = (d_(k+1) − 2d_k + d_(k−1))/Δ² (d_0 the offset now, d_(−1)
 one Δ before), minimise
 
@@ -37,6 +39,8 @@ PREVIEW_N = 30  # samples: 1.5 s, more than a crawl cycle
 SOLVE_EVERY = 5  # planner ticks between solves
 W_ACC, W_POS, W_SLACK = 1e-4, 1.0, 1e5  # cost weights [s^4, 1, 1/m^2-scaled]
 MAX_OFFSET_M = 0.08  # [m] bound on each component of the sway
+COM_FILTER_TICKS = 100  # planner ticks (1 s at 100 Hz) of the COM offset's low-pass
+TRACKING_ALLOWANCE_M = 0.0  # [m] planned beyond the margin: the joint PD trails the planned sway
 
 
 class CrawlComPlanner:
@@ -46,6 +50,7 @@ class CrawlComPlanner:
     def __init__(self, height_m: float, margin_m: float, planner_dt: float):
         self.height, self.margin, self.planner_dt = float(height_m), float(margin_m), float(planner_dt)
         self.active = True  # False: no support constraints, the sway returns to zero (other gaits)
+        self.com_offset = np.zeros(2)  # [m] the whole robot's COM from the trunk centre, heading frame
         self.reset()
 
     def reset(self) -> None:
@@ -54,6 +59,11 @@ class CrawlComPlanner:
         self._ticks = 0
         self.last_margin = np.nan  # the planned ZMP's margin at the first preview sample [m]
         self.solve_count = 0
+
+    def sense_com(self, com_from_trunk_h: np.ndarray) -> None:
+        """The measured COM (2,) [m] from the trunk centre, heading frame, low-passed over
+        COM_FILTER_TICKS planner ticks into com_offset (the legs' share moves it as they swing)."""
+        self.com_offset += (np.asarray(com_from_trunk_h) - self.com_offset) / COM_FILTER_TICKS
 
     def offset(self, t_s: float) -> np.ndarray:
         """d(t) (2,) [m] from the last plan's knots."""
@@ -70,8 +80,9 @@ class CrawlComPlanner:
         polygons = self._support_preview(phase, offsets, duty, frequency, stance_now, stance_pos, nominal, v_cmd)
         if not self.active:
             polygons = [np.zeros((0, 2))] * len(polygons)
+        polygons = [hull - self.com_offset for hull in polygons]  # the COM, not the trunk centre, inside
         d0, d_prev = self.offset(t_s), self.offset(t_s - PREVIEW_DT_S)
-        knots = solve_sway(polygons, d0, d_prev, self.height, self.margin)
+        knots = solve_sway(polygons, d0, d_prev, self.height, self.margin + TRACKING_ALLOWANCE_M)
         if knots is None:
             return
         self._knots_t = t_s + PREVIEW_DT_S * np.arange(PREVIEW_N + 1)

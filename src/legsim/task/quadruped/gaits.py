@@ -14,7 +14,7 @@ keeps running forwards (at 0.5 .. 1.5 times the rate), so no leg steps backwards
 
 import numpy as np
 
-from legsim.core.gaits import GAIT_PATTERNS, GaitPattern
+from legsim.core.gaits import GaitPattern
 from legsim.task.quadruped.gait import GaitParams
 
 
@@ -75,7 +75,3 @@ class FixedClock:
         """(4,) each leg's phase now [cycles, 0..1)."""
         return (self.phase + self.offsets) % 1.0
 
-
-def gait_params_of_table(kind: str) -> GaitParams:
-    """The GaitParams of a gait's defaults (core/gaits.py's table)."""
-    return gait_params(GAIT_PATTERNS[kind])

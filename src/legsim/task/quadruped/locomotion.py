@@ -27,7 +27,7 @@ from legsim.core.rotations import quat_to_rot, rot_z, world_yaw_rate
 from legsim.task.plan import Plan, PlannerView
 from legsim.task.quadruped.cpg import CpgClock
 from legsim.task.quadruped.damped_ik import DampedLegIk
-from legsim.task.quadruped.gaits import gait_params, gait_params_of_table
+from legsim.task.quadruped.gaits import gait_params
 from legsim.task.quadruped.kinematics import leg_fk
 from legsim.task.quadruped.planner import TrotPlanner
 from legsim.task.quadruped.posture import PosturePlanner
@@ -41,8 +41,8 @@ class QuadrupedPlanner:
     """trot: the trot planner; feet_h: (4, 3) standing foot centres, heading frame [m]; geo: the
     legs; dt: planner period [s]; gait: one of GAITS; calibration_s: how long the robot stands
     still first [s]; body_height: the standing trunk height [m]; damped_ik: whether the legs the
-    cond(M) monitor switches plan with the damped numeric IK; patterns: the pattern of each gait
-    (with the config's overrides; default core/gaits.py's table); schedule: gait changes
+    cond(M) monitor switches plan with the damped numeric IK; patterns: the pattern of each walking
+    gait (GaitConfig.patterns: the table on the robot's time scale, the config's overrides); schedule: gait changes
     (at_s [s], kind, pattern or None for the kind's)."""
 
     def __init__(self, trot: TrotPlanner, feet_h: np.ndarray, geo: LegGeometry, dt: float, gait: str,
@@ -76,6 +76,9 @@ class QuadrupedPlanner:
         state = view.state
         v_heading = rot_z(state.base_rpy[2]).T @ state.base_linvel_w
         yaw_rate = world_yaw_rate(state.base_quat, state.base_angvel_b)
+        if self.trot.body_sway is not None:  # the whole robot's COM from the trunk centre, heading frame
+            offset = rot_z(state.base_rpy[2]).T @ (view.com_w - state.base_pos_w)
+            self.trot.body_sway.sense_com(offset[:2])
         if isinstance(self.trot.phase_clock, CpgClock) and self.plan is not None:
             self._sense_terrain(state)
         plan = self.trot.update(t - self.trot_t0, v_heading, yaw_rate, view.command, view.perceived_pos_w,
@@ -95,8 +98,7 @@ class QuadrupedPlanner:
         return self._switch(kind, t_s, self.patterns.get(kind))
 
     def _switch(self, kind: str, t_s: float, pattern: GaitPattern | None) -> str:
-        """set_gait's change to ``kind`` with ``pattern`` (None: the table's)."""
-        params = gait_params(pattern) if pattern is not None else gait_params_of_table(kind)
+        """set_gait's change to ``kind`` with ``pattern`` (None: the kind's in ``patterns``)."""
         walking = t_s >= self.walk_from_s
         if kind == "stand":
             if walking:
@@ -105,12 +107,13 @@ class QuadrupedPlanner:
             self.walk_from_s = np.inf
         elif self.lying:
             return f"gait {kind}"
-        elif walking:
-            if kind != self.gait:
-                self.trot.change_gait(params)
         else:
-            self.trot.phase_clock.start(params)
-            self.walk_from_s, self.trot_t0 = max(t_s, self.calibration_s), None
+            params = gait_params(pattern if pattern is not None else self.patterns[kind])
+            if not walking:
+                self.trot.phase_clock.start(params)
+                self.walk_from_s, self.trot_t0 = max(t_s, self.calibration_s), None
+            elif kind != self.gait:
+                self.trot.change_gait(params)
         self.gait = kind
         if self.trot.body_sway is not None:
             self.trot.body_sway.active = kind == "crawl"
