@@ -71,8 +71,8 @@ def test_crawl_is_a_static_walk_on_its_lateral_sequence():
 
 @pytest.mark.parametrize("gait", ["trot", "bound"])
 def test_footfalls_follow_the_gaits_offsets(gait):
-    """Touch-downs (contact columns) relative to FL's within 0.05 cycle of the gait's, 6 s."""
-    cfg, outcome = walk(gait, 6.0)
+    """Touch-downs (contact columns) relative to FL's within 0.05 cycle of the gait's, 10 s."""
+    cfg, outcome = walk(gait, 10.0)
     assert outcome.status == "ok"
     c = outcome.columns
     offsets = footfall_phase_offsets(np.asarray(c["time_s"]), contacts(c), cfg.gait.pattern().step_frequency_hz, 3.0)
