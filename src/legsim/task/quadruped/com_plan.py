@@ -36,7 +36,7 @@ from legsim.core.constants import GRAVITY
 
 PREVIEW_DT_S = 0.05  # [s] Δ between preview samples
 PREVIEW_N = 30  # samples: 1.5 s, more than a crawl cycle
-SOLVE_EVERY = 5  # planner ticks between solves
+SOLVE_EVERY = 10  # planner ticks between solves (10 Hz)
 W_ACC, W_POS, W_SLACK = 1e-4, 1.0, 1e5  # cost weights [s^4, 1, 1/m^2-scaled]
 MAX_OFFSET_M = 0.08  # [m] bound on each component of the sway
 COM_FILTER_TICKS = 100  # planner ticks (1 s at 100 Hz) of the COM offset's low-pass
@@ -90,18 +90,25 @@ class CrawlComPlanner:
         self.solve_count += 1
 
     def _support_preview(self, phase, offsets, duty, frequency, stance_now, stance_pos, nominal, v_cmd):
-        """Per preview sample k = 1..N the support hull (h_k, 2) [m] (module docstring)."""
-        stance_s = duty / frequency
-        touchdown_xy = nominal[:, :2] + v_cmd * stance_s / 2
-        polygons = []
-        still = stance_now.copy()
-        for k in range(1, PREVIEW_N + 1):
-            leg_phase = (phase + frequency * k * PREVIEW_DT_S + offsets) % 1.0
-            standing = leg_phase < duty
-            still &= standing
-            feet = np.where(still[:, None], stance_pos[:, :2] - v_cmd * k * PREVIEW_DT_S,
-                            touchdown_xy - v_cmd * (leg_phase / frequency)[:, None])
-            polygons.append(quick_hull(feet[standing]))
+        """Per preview sample k = 1..N the support hull (h_k, 2) [m] (module docstring). Between
+        two samples with the same standing feet every foot moves by −v·Δ, so the hull is the
+        previous one moved, not recomputed."""
+        k = np.arange(1, PREVIEW_N + 1)[:, None]
+        leg_phase = (phase + frequency * PREVIEW_DT_S * k + offsets) % 1.0  # (N, 4)
+        standing = leg_phase < duty
+        still = np.logical_and.accumulate(standing, axis=0) & stance_now  # standing since now
+        touchdown_xy = nominal[:, :2] + v_cmd * (duty / frequency) / 2
+        step = v_cmd * PREVIEW_DT_S
+        polygons, previous = [], None
+        for n in range(PREVIEW_N):
+            if previous is not None and np.array_equal(standing[n], standing[n - 1]) \
+                    and np.array_equal(still[n], still[n - 1]):
+                previous = previous - step
+            else:
+                feet = np.where(still[n][:, None], stance_pos[:, :2] - step * (n + 1),
+                                touchdown_xy - v_cmd * (leg_phase[n] / frequency)[:, None])
+                previous = quick_hull(feet[standing[n]])
+            polygons.append(previous)
         return polygons
 
 
@@ -113,6 +120,7 @@ def _second_difference(n: int) -> np.ndarray:
 
 
 ACC = _second_difference(PREVIEW_N)
+LEFT = np.array([-1.0, 1.0])
 _EYE = np.eye(PREVIEW_N)
 P_QP = np.zeros((3 * PREVIEW_N, 3 * PREVIEW_N))  # the cost's Hessian, the same every solve
 for _axis in range(2):
@@ -143,8 +151,8 @@ def solve_sway(polygons: list[np.ndarray], d0: np.ndarray, d_prev: np.ndarray, h
         hull = polygons[k - 1]
         if len(hull) < 3:
             continue
-        edges = np.roll(hull, -1, axis=0) - hull
-        normal = np.column_stack([-edges[:, 1], edges[:, 0]]) / np.hypot(edges[:, 0], edges[:, 1])[:, None]
+        edges = hull[(np.arange(len(hull)) + 1) % len(hull)] - hull
+        normal = edges[:, ::-1] * LEFT / np.hypot(edges[:, 0], edges[:, 1])[:, None]  # (−e_y, e_x)/|e|
         samples.extend([k - 1] * len(hull))
         normals.append(normal)
         corners.append(hull)
