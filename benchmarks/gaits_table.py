@@ -78,7 +78,7 @@ def main() -> None:
         if robot == "a1":
             import pybullet_data
 
-            robot = f"{pybullet_data.getDataPath()}/a1/a1.urdf"
+            robot = f"{pybullet_data.getDataPath()}/a1/a1.urdf"  # printed as its full path
         for gait in args.gaits:
             m = measure(gait, robot, args.duration, args.sets)
             offsets = " ".join(f"{o:.2f}" for o in m["offsets"])
