@@ -69,7 +69,7 @@ def test_crawl_is_a_static_walk_on_its_lateral_sequence():
     assert np.ptp(y) > 0.02  # it sways
 
 
-@pytest.mark.parametrize("gait", ["trot", "bound"])
+@pytest.mark.parametrize("gait", ["trot", "pace", "bound"])
 def test_footfalls_follow_the_gaits_offsets(gait):
     """Touch-downs (contact columns) relative to FL's within 0.05 cycle of the gait's, 10 s."""
     cfg, outcome = walk(gait, 10.0)

@@ -18,7 +18,10 @@ FL's. The patterns:
 
 The dynamic gaits' frequencies and duty factors are the ones of a sweep on the default robot
 with joint PD and Raibert placement (docs/gaits.md): at 2.5 Hz and duty 0.5 the pace and the
-bound fall within 5 s and the gallop stalls; 3.5 Hz with a little double support (0.55) holds them.
+bound fall within 5 s and the gallop stalls; 3.5 Hz with a little double support (0.55) holds them,
+and the pace keeps its pattern at 4.5 Hz with two thirds of the step height (0.04 m by default);
+the pronk runs 3.5 Hz, duty 0.6, two thirds of the step height (at 3 Hz, duty 0.7 and the full
+height it makes 0.13 of its 0.2 m/s).
 
 Plain data (core may not import the task layer): task/quadruped/gaits.py builds the planner's
 gait from it and core/config/gait.py documents it in ``legsim config``.
@@ -32,12 +35,14 @@ import numpy as np
 @dataclass(frozen=True)
 class GaitPattern:
     """step_frequency_hz [Hz]; duty_factor: stance fraction [-]; phase_offset (4,) [cycles],
-    FL, FR, RL, RR; speed_mps: the forward speed it is tuned for [m/s]."""
+    FL, FR, RL, RR; speed_mps: the forward speed it is tuned for [m/s]; step_height_factor: times
+    gait.step_height [-]."""
 
     step_frequency_hz: float
     duty_factor: float
     phase_offset: tuple[float, float, float, float]
     speed_mps: float
+    step_height_factor: float = 1.0
 
     def offsets(self) -> np.ndarray:
         return np.array(self.phase_offset, dtype=float)
@@ -47,10 +52,10 @@ GAIT_PATTERNS: dict[str, GaitPattern] = {
     "stand": GaitPattern(2.5, 0.5, (0.0, 0.0, 0.0, 0.0), 0.0),
     "crawl": GaitPattern(0.8, 0.85, (0.0, 0.5, 0.25, 0.75), 0.1),
     "trot": GaitPattern(2.5, 0.5, (0.0, 0.5, 0.5, 0.0), 0.5),
-    "pace": GaitPattern(3.5, 0.55, (0.0, 0.5, 0.0, 0.5), 0.3),
+    "pace": GaitPattern(4.5, 0.55, (0.0, 0.5, 0.0, 0.5), 0.3, 2 / 3),
     "bound": GaitPattern(3.5, 0.55, (0.0, 0.0, 0.5, 0.5), 0.5),
     "gallop": GaitPattern(3.5, 0.55, (0.0, 0.9, 0.5, 0.4), 0.5),
-    "pronk": GaitPattern(3.0, 0.7, (0.0, 0.0, 0.0, 0.0), 0.2),
+    "pronk": GaitPattern(3.5, 0.6, (0.0, 0.0, 0.0, 0.0), 0.2, 2 / 3),
 }
 GAIT_KINDS = tuple(GAIT_PATTERNS)
 WALKING_GAITS = tuple(kind for kind in GAIT_KINDS if kind != "stand")
@@ -66,6 +71,6 @@ def gait_table_text() -> str:
     """One line per gait for ``legsim config``: 'trot 2.5 Hz duty 0.5 offsets [0, 0.5, 0.5, 0] 0.5 m/s'."""
     return "; ".join(
         f"{kind} {p.step_frequency_hz:g} Hz, duty {p.duty_factor:g}, offsets {[float(o) for o in p.phase_offset]}, "
-        f"{p.speed_mps:g} m/s"
+        f"{p.speed_mps:g} m/s" + (f", step height x {p.step_height_factor:.3g}" if p.step_height_factor != 1.0 else "")
         for kind, p in GAIT_PATTERNS.items() if kind != "stand"
     )

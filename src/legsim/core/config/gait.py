@@ -36,6 +36,7 @@ class PatternOverrides(Section):
             base.duty_factor if self.duty_factor is None else float(self.duty_factor),
             base.phase_offset if self.phase_offsets is None else tuple(float(o) % 1.0 for o in self.phase_offsets),
             base.speed_mps,
+            base.step_height_factor,
         )
 
 

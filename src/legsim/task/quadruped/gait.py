@@ -16,11 +16,13 @@ from legsim.core.layout import TROT_PHASE_OFFSET
 @dataclass(frozen=True)
 class GaitParams:
     """step_frequency_hz: cycles per second [Hz]; duty_factor: stance fraction [-];
-    phase_offset: (4,) leg phase offsets [cycles]."""
+    phase_offset: (4,) leg phase offsets [cycles]; step_height_factor: the gait's share of the
+    planner's step height [-]."""
 
     step_frequency_hz: float
     duty_factor: float
     phase_offset: np.ndarray = field(default_factory=TROT_PHASE_OFFSET.copy)
+    step_height_factor: float = 1.0
 
     @property
     def stance_duration_s(self) -> float:

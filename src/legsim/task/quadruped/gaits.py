@@ -20,7 +20,7 @@ from legsim.task.quadruped.gait import GaitParams
 
 def gait_params(pattern: GaitPattern) -> GaitParams:
     """The planner's GaitParams of a pattern (frequency, duty, offsets)."""
-    return GaitParams(pattern.step_frequency_hz, pattern.duty_factor, pattern.offsets())
+    return GaitParams(pattern.step_frequency_hz, pattern.duty_factor, pattern.offsets(), pattern.step_height_factor)
 
 
 def wrapped(delta_cycles: np.ndarray) -> np.ndarray:

@@ -148,7 +148,7 @@ class QuadrupedPlanner:
         tilt = rot_z(state.base_rpy[2]).T @ quat_to_rot(state.base_quat)  # roll and pitch only
         feet_w = feet_b[stance] @ tilt.T
         factor = self.trot.phase_clock.sense_terrain(feet_w)
-        self.trot.step_height[0] = self.trot.params.step_height * factor
+        self.trot.step_height[0] = self.trot.gait_step_height() * factor
 
     def _new_posture(self) -> PosturePlanner:
         return PosturePlanner(self.feet_h, self.geo, self.dt, self.trot.damped_ik)

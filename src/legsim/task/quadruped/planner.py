@@ -102,7 +102,7 @@ class TrotPlanner:
         self._clock = GaitClock(np.zeros(1), self.phase_clock.offsets.copy(), np.zeros(1), np.zeros(1), np.zeros(1),
                                 np.zeros(1), float(self.dt))
         self._write_clock()
-        self.step_height = np.array([float(p.step_height)])  # [m] the swing apex (the CPG's terrain factor scales it)
+        self.step_height = np.array([self.gait_step_height()])  # [m] the swing apex (the CPG's terrain factor scales it)
         self._motion = Motion(np.zeros(3), np.zeros(1), np.zeros(3), np.zeros(1))
         placement = Placement(self.nominal_h, float(p.raibert_gain), float(p.max_step_length),
                               self.step_height, self.touchdown_dz, self.touchdown_shift,
@@ -153,6 +153,12 @@ class TrotPlanner:
     def change_gait(self, gait: GaitParams) -> None:
         """Blend to ``gait`` from this tick on (the phase clock's change)."""
         self.phase_clock.change(gait, self.tick)
+        self.step_height[0] = self.gait_step_height()
+
+    def gait_step_height(self) -> float:
+        """The swing apex of the clock's gait: step_height × its step_height_factor [m]."""
+        factor = self.phase_clock.gait.step_height_factor
+        return float(self.params.step_height) if factor == 1.0 else float(self.params.step_height) * factor
 
     def _write_clock(self) -> None:
         """The phase clock's phase, offsets, frequency and duty into the tick's GaitClock buffers."""
