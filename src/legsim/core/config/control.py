@@ -43,6 +43,7 @@ CONTROLLERS = {
     "hybrid": "one controller walking, another standing",
 }
 HYBRID_PARTS = tuple(name for name in CONTROLLERS if name != "hybrid")
+C_EXPORTABLE = ("pid", "smc", "adrc", "fopid")  # controllers with a C export (control/codegen/, docs/deploy.md)
 QUADRUPED_ONLY = ("task_smc",)  # controllers on the quadruped's foot positions (its leg kinematics)
 
 
@@ -254,6 +255,10 @@ class ControlConfig(Section):
     backlash_compensation: Bool = field(
         False, "-", "offset q_ref by (b/2)*tanh(tau/0.2 N*m) toward the loaded tooth (motor-side encoders, backlash on)"
     )
+    implementation: Literal["python", "c"] = field(
+        "python", "-", "run the joint controller as the Python model, or as its C export compiled by the host cc "
+        "(software in the loop; pid, smc, adrc, fopid without delay compensation or gain schedule)"
+    )
     pid: PidConfig = PidConfig()
     smc: SmcConfig = SmcConfig()
     task_smc: TaskSmcConfig = TaskSmcConfig()
@@ -262,6 +267,18 @@ class ControlConfig(Section):
     hybrid: HybridConfig = HybridConfig()
     eso: EsoConfig = EsoConfig()
     safety: SafetyConfig = SafetyConfig()
+
+    @model_validator(mode="after")
+    def _c_exportable(self):
+        if self.implementation != "c":
+            return self
+        if self.joint not in C_EXPORTABLE:
+            raise ValueError(f"control.implementation = \"c\": control.joint = {self.joint} has no C export; "
+                             f"allowed: {', '.join(C_EXPORTABLE)}")
+        if self.delay_compensation != "none" or self.pid.schedule.enabled:
+            raise ValueError("control.implementation = \"c\" needs control.delay_compensation = \"none\" and "
+                             "control.pid.schedule.enabled = false (neither has a C export)")
+        return self
 
     @model_validator(mode="before")
     @classmethod
