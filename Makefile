@@ -14,18 +14,20 @@ $(STAMP): pyproject.toml
 run: $(STAMP)  ## trot the default quadruped 10 s and write a run folder under runs/
 	$(BIN)/legsim run
 
-system-deps:  ## the Debian packages the tests need (chromium, Mesa EGL): installs only what is missing
+system-deps:  ## the Debian packages the tests need (chromium, Mesa EGL, the Cortex-M4 toolchain, QEMU): installs only what is missing
 	@tools/system-deps.sh
 
-# Mesa EGL is installed by system-deps, so the video test must render rather than skip
+# Mesa EGL, gcc-arm-none-eabi and qemu-system-arm are installed by system-deps, so the video and
+# PIL tests must run rather than skip
 test: $(STAMP) system-deps  ## the test suite, on two processes
-	LEGSIM_REQUIRE_RENDERING=1 $(BIN)/python -m pytest -n 2
+	LEGSIM_REQUIRE_RENDERING=1 LEGSIM_REQUIRE_PIL=1 $(BIN)/python -m pytest -n 2
 
 bench: $(STAMP)  ## full stack vs bare MuJoCo speed, cost of each joint controller
 	$(BIN)/python benchmarks/bench_sim.py
 	$(BIN)/python benchmarks/bench_controllers.py
 	$(BIN)/python benchmarks/bench_realism.py
 	$(BIN)/python benchmarks/bench_biped.py
+	$(BIN)/python benchmarks/bench_c_export.py
 
 clean:
 	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache

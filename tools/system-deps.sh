@@ -2,9 +2,11 @@
 # Install the Debian packages the test suite needs, only those that are missing (idempotent):
 #   chromium                          the replay and live-view browser tests (Playwright drives it)
 #   libegl1 libegl-mesa0              offscreen OpenGL for `legsim video`
+#   gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
+#                                     the Cortex-M4F build and the PIL run of `legsim export pil`
 # Uses sudo only when not root; says in one line what it could not install, and fails then.
 set -uo pipefail
-wanted=(chromium libegl1 libegl-mesa0 "$@")
+wanted=(chromium libegl1 libegl-mesa0 gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm "$@")
 missing=()
 for pkg in "${wanted[@]}"; do
   dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from legsim.control.base import JointController
+from legsim.control.compiled import CompiledController
 from legsim.control.delay import ConstantVelocityPredictor, DelayCompensatedController, PhaseLead, SmithPredictor
 from legsim.control.eso import Ladrc, LinearEso
 from legsim.control.fopid import FopidGains, FractionalPid
@@ -58,7 +59,14 @@ def make_controller(cfg: Config, model: JointModel, kind: str | None = None) -> 
         controller = with_delay_compensation(cfg, model, controller)
     if outer and cfg.control.safety.enabled:
         controller = make_safety_monitor(cfg, model, controller)
+    if outer and cfg.control.implementation == "c":
+        controller = CompiledController(controller, numeric_format(cfg))
     return controller
+
+
+def numeric_format(cfg: Config) -> str:
+    """The joint controller's numeric format: control.numeric where the config has it, else float64."""
+    return getattr(cfg.control, "numeric", "float64")
 
 
 def with_delay_compensation(cfg: Config, model: JointModel, controller: JointController) -> JointController:
@@ -241,7 +249,15 @@ def find_wrapped(controller, kind):
     return None
 
 
+def find_monitor(controller):
+    """The safety monitor around ``controller``: a SafetyMonitor, or the CompiledController whose
+    C runs one (both have ``events`` and ``ignore``); None without one."""
+    if isinstance(controller, CompiledController):
+        return controller if controller.has_safety else None
+    return find_wrapped(controller, SafetyMonitor)
+
+
 def safety_events(controller) -> list[dict]:
     """The event log of the safety monitor around ``controller`` (empty without one)."""
-    monitor = find_wrapped(controller, SafetyMonitor)
+    monitor = find_monitor(controller)
     return [] if monitor is None else list(monitor.events)

@@ -33,7 +33,7 @@ from legsim.control.backlash import backlash_offset
 from legsim.control.base import JointFeedback, JointReference
 from legsim.control.feedforward import gravity_feedforward
 from legsim.control.pid import JointPid
-from legsim.control.supervisor import HybridController, SafetyMonitor
+from legsim.control.supervisor import HybridController
 from legsim.core.config import Config
 from legsim.core.errors import LegsimInputError, SimulationDiverged
 from legsim.core.rotations import body_z_axis, quat_to_rot
@@ -42,7 +42,7 @@ from legsim.physics.model.cache import ModelCache
 from legsim.realism.faults import FaultSchedule
 from legsim.sim.compile_watch import watch_compiles
 from legsim.sim.control_io import accumulate_torque, interpolate_reference, measure_joints
-from legsim.sim.controllers import bus_delay_steps, find_wrapped, make_velocity_observer, safety_events
+from legsim.sim.controllers import bus_delay_steps, find_monitor, find_wrapped, make_velocity_observer, safety_events
 from legsim.sim.fault_effects import apply_fault, push_force_w
 from legsim.sim.metrics import Accumulators, summarize
 from legsim.sim.recorder import Recorder, RowSources
@@ -212,7 +212,7 @@ class Loop:
     def leg_failed(self, t_s: float, joints: np.ndarray) -> None:
         """The failed joints leave the safety monitor's checks; the planner responds as
         control.safety.leg_failure_response says."""
-        monitor = find_wrapped(self.controller, SafetyMonitor)
+        monitor = find_monitor(self.controller)
         if monitor is not None:
             monitor.ignore(joints)
         s = self.rig.cfg.control.safety

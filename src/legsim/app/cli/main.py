@@ -3,7 +3,7 @@ console entry point ``main``.
 
 Bad input (a LegsimInputError or a usage error such as an unknown option) prints exactly one line
 ``legsim: error: <message>`` on stderr, exits 2 and writes nothing. The commands live in their own
-modules (run, analyze, robots, views, live, campaign, study), which never import this one."""
+modules (run, analyze, robots, views, live, campaign, study, export), which never import this one."""
 
 import os
 import sys
@@ -12,6 +12,7 @@ import typer
 
 from legsim.app.cli.analyze import analyze_app
 from legsim.app.cli.campaign import campaign_app, sweep_command, tune_command
+from legsim.app.cli.export import export_app
 from legsim.app.cli.live import live_command
 from legsim.app.cli.robots import check_model_command, robots_command
 from legsim.app.cli.run import compare_command, config_command, run_command, scenarios_command
@@ -39,7 +40,7 @@ COMMANDS = {
     "robots": robots_command, "check-model": check_model_command, "replay": replay_command, "video": video_command,
     "live": live_command, "sweep": sweep_command, "tune": tune_command,
 }
-GROUPS = {"analyze": analyze_app, "study": study_app, "campaign": campaign_app}
+GROUPS = {"analyze": analyze_app, "study": study_app, "campaign": campaign_app, "export": export_app}
 
 
 def _register(root: typer.Typer) -> None:
