@@ -4,6 +4,8 @@ for ``legsim export pil``, the PIL agreement."""
 
 import json
 
+import numpy as np
+
 from legsim.app.deploy.pil import PilResult
 from legsim.app.deploy.sil import ClosedLoop, relative_difference
 from legsim.app.deploy.target import TargetCost
@@ -77,14 +79,16 @@ def _sil_section(reference: ClosedLoop, candidate: ClosedLoop, numeric: str) -> 
     duration = len(reference.torques) * candidate.controller.dt
     equal = reference.torques.shape == candidate.torques.shape and (reference.torques == candidate.torques).all()
     relative = relative_difference(reference.torques, candidate.torques)
+    same_shape = reference.torques.shape == candidate.torques.shape
+    largest = float(np.max(np.abs(reference.torques - candidate.torques), initial=0.0)) if same_shape else float("inf")
     rmse_ratio = candidate.summary["joint_rmse_rad"] / max(reference.summary["joint_rmse_rad"], 1e-300)
     return ["## Software in the loop", "",
             f"The scenario, {duration:g} s closed loop, with the Python controller (float64) and with this C "
             f"(`{numeric}`, host cc {' '.join(HOST_FLAGS)}, loaded through cffi):", "",
             "| controller | status | joint RMSE [rad] | energy [J] | fell |", "| --- | --- | --- | --- | --- |",
             _summary_row("Python float64", reference), _summary_row(f"C {numeric}", candidate), "",
-            f"Torque commands: {'bit for bit equal' if equal else 'not bit for bit equal'}, largest relative "
-            f"difference {relative:.3g} over {len(candidate.torques)} control ticks; joint RMSE ratio "
+            f"Torque commands: {'bit for bit equal' if equal else 'not bit for bit equal'}, largest difference "
+            f"{largest:.3g} N·m (relative {relative:.3g}) over {len(candidate.torques)} control ticks; joint RMSE ratio "
             f"{rmse_ratio:.4f}. (A float32 controller closes a different loop: its difference is the numeric "
             "format's effect, not a defect.)", ""]
 
