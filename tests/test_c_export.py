@@ -134,7 +134,7 @@ def test_refused_controllers_and_formats_name_what_is_allowed():
     cfg = load_config("default", ['control.joint="hybrid"'], None, None)[1]
     with pytest.raises(ExportRefused, match="hybrid has no C export; exportable: control.joint = pid"):
         describe(make_controller(cfg, joint_model()))
-    with pytest.raises(ExportRefused, match="--numeric q15: the smc export supports float64, float32"):
+    with pytest.raises(ExportRefused, match="--numeric q15: the smc export of this controller supports float64, float32"):
         describe(controller("smc_adaptive"), "q15")
     with pytest.raises(ExportRefused, match="numeric format 'float16'"):
         describe(controller("pid"), "float16")
@@ -162,3 +162,37 @@ def test_float32_code_is_single_precision_throughout():
     literals = re.findall(r"(?<![\w.])(\d+\.\d*(?:e[-+]?\d+)?)(f?)", code)
     assert literals and all(suffix == "f" for _, suffix in literals)
     assert "fabsf(" in code and "copysignf(" in code and "fabs(" not in code.replace("fabsf(", "")
+
+
+def q_models():
+    """control/numeric_pid.py (the fixed-point work's Q models), or a skip naming it."""
+    return pytest.importorskip("legsim.control.numeric_pid",
+                               reason="the Q15/Q31 PID model (control/numeric_pid.py) is not in this tree")
+
+
+@pytest.mark.parametrize("bits", [32, 16])
+@pytest.mark.parametrize("variant", ["pid", "pid_back_calculation", "pid_plain"])
+def test_q_c_equals_the_python_q_pid_bit_for_bit(bits, variant, tmp_path):
+    """The Q31/Q15 PID in C (int64 arithmetic, floor shifts, CMSIS DF1 D filter) gives the integers of
+    numeric_pid.QPid on 2000 random ticks (saturating ones included) and compiles strictly for both
+    targets."""
+    numeric_pid = q_models()
+    cfg = load_config("default", VARIANTS[variant], None, None)[1]
+    model = joint_model()
+    gains = make_controller(cfg, model).inner.gains
+
+    def q_pid():
+        peaks = numeric_pid.pid_peaks_from_bounds(gains, model.torque_limit, np.full(N, 2.8), np.full(N, 21.3))
+        return numeric_pid.QPid(gains, model.torque_limit, 0.001, numeric_pid.scaling_from_peaks(peaks, bits))
+
+    numeric = f"q{bits - 1}"
+    write_sources(render(describe(q_pid(), numeric), numeric), tmp_path)
+    for compiler, extra in ((tool("cc"), []), (require("arm-none-eabi-gcc"), M4)):
+        done = subprocess.run([compiler, *STRICT_FLAGS, *extra, "-c", "legsim_ctrl.c", "-o", "lib.o"], cwd=tmp_path,
+                              capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr
+    python, compiled = q_pid(), CompiledController(q_pid(), numeric)
+    python.reset()
+    compiled.reset()
+    for ref, fb, tau_ff in random_ticks(np.random.default_rng(11), 2000, False):
+        assert np.array_equal(python.step(ref, fb, tau_ff), compiled.step(ref, fb, tau_ff))

@@ -80,7 +80,7 @@ def test_export_pil_end_to_end(tmp_path, capsys):
 
 @pytest.mark.parametrize("argv,message", [
     (["export", "pil", "default", "--controller", "lqr"], "--controller 'lqr': expected one of pid, smc, adrc, fopid"),
-    (["export", "c", "--numeric", "q15"], "--numeric q15: the pid export supports float64, float32"),
+    (["export", "c", "--set", 'control.joint="smc"', "--numeric", "q15"], "q15"),  # smc has no Q model
     (["export", "c", "--set", 'control.joint="hybrid"'], "hybrid has no C export"),
     (["export", "c", "--set", 'control.joint="hybrid"', "--set", 'control.implementation="c"'],
      "control.joint = hybrid has no C export; allowed: pid, smc, adrc, fopid"),
@@ -100,3 +100,16 @@ def test_existing_folder_and_missing_compiler_are_refused(tmp_path, capsys, monk
     monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
     code, _, stderr = legsim_inline(["export", "c", "--out", str(tmp_path / "new")], capsys)
     assert code == 2 and "install Debian's gcc" in stderr and not (tmp_path / "new").exists()
+
+
+@pytest.mark.parametrize("numeric", ["q31", "q15"])
+def test_q_pid_sil_and_pil_bit_for_bit(numeric, tmp_path):
+    """control.numeric = q31 / q15: the C in the loop gives the Python Q model's torques bit for bit
+    over 2 s of the default trot, and QEMU's M4F replays them bit for bit."""
+    pytest.importorskip("legsim.control.numeric_pid", reason="control.numeric (control/numeric_pid.py) is not in this tree")
+    require_pil_tools()
+    cfg = config("pid", f'control.numeric="{numeric}"')
+    python, sil = closed_loop(cfg, None), closed_loop(cfg, numeric, record=True)
+    assert python.status == sil.status == "ok" and np.array_equal(python.torques, sil.torques)
+    result = run_pil(sil, tmp_path)
+    assert result.steps == 2000 and result.bit_equal

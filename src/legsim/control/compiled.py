@@ -20,13 +20,13 @@ from legsim.control.codegen.render import GeneratedLibrary, render
 from legsim.control.codegen.toolchain import host_shared_object
 from legsim.control.supervisor import SafetyMonitor, _first_violation
 
-NUMPY_TYPES = {"float64": np.float64, "float32": np.float32}
+NUMPY_TYPES = {"float64": np.float64, "float32": np.float32, "q15": np.float64, "q31": np.float64}  # the interface
 INPUTS = ("q_ref", "qd_ref", "qdd_ref", "q", "qd", "tau_ff")
 
 
 class CompiledController(JointController):
     """``model`` (the Python controller) compiled from its C export in ``numeric``
-    ('float64' | 'float32'). ``library`` the generated source, ``has_safety`` whether the C runs
+    ('float64' | 'float32' | 'q15' | 'q31'). ``library`` the generated source, ``has_safety`` whether the C runs
     the safety monitor."""
 
     def __init__(self, model: JointController, numeric: str = "float64"):

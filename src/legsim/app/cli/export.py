@@ -8,7 +8,7 @@ import typer
 
 from legsim.app.cli.options import RobotOpt, ScenarioArg, SetOpt, check_out_dir, parse_number, robot_sets
 from legsim.app.scenarios import load_config
-from legsim.core.config.control import C_EXPORTABLE, CONTROLLERS
+from legsim.core.config.control import C_EXPORTABLE, CONTROLLERS, ControlConfig
 from legsim.core.errors import LegsimInputError
 
 export_app = typer.Typer(add_completion=False, help="The joint controller as C for a microcontroller; SIL and PIL checks.")
@@ -17,11 +17,17 @@ NumericOpt = Annotated[str, typer.Option(metavar="FORMAT", help="float64 | float
 NEW_OUT_HELP = "The export folder to create (must not exist)."
 
 
-def _config(scenario: str, sets: list[str] | None, robot: str | None, controller: str | None, duration_s: float | None):
+def _config(scenario: str, sets: list[str] | None, robot: str | None, controller: str | None, duration_s: float | None,
+            numeric: str):
+    """The scenario's config with --set, --robot, --controller and, for a Q format, control.numeric =
+    the format where the config has it (the Q models are built from it; float32 is exported from the
+    float64 model, the same operations rounded to float32)."""
     if controller is not None and controller not in CONTROLLERS:
         raise LegsimInputError(f"--controller {controller!r}: expected one of {', '.join(C_EXPORTABLE)} "
                                f"(the controllers with a C export)")
     joint = [] if controller is None else [f'control.joint="{controller}"']
+    if numeric in ("q15", "q31") and "numeric" in ControlConfig.model_fields:
+        joint.append(f'control.numeric="{numeric}"')
     return load_config(scenario, [*robot_sets(robot, None), *(sets or []), *joint], None, duration_s)
 
 
@@ -37,7 +43,7 @@ def export_c_command(
     """Write the scenario's joint controller as C (legsim_ctrl.h, legsim_ctrl.c) with report.md into --out."""
     from legsim.app.deploy.export_c import check_new_folder, export_c
 
-    name, cfg = _config(scenario, sets, robot, None, parse_number("--check-s", check_s, float))
+    name, cfg = _config(scenario, sets, robot, None, parse_number("--check-s", check_s, float), numeric)
     check_new_folder(out)
     check_out_dir(out.parent)
     typer.echo(str(export_c(cfg, name, out, numeric)))
@@ -57,7 +63,7 @@ def export_pil_command(
     from legsim.app.deploy.export_c import check_new_folder, export_pil
 
     source = Path(run) / "config.toml" if Path(run).is_dir() else run
-    name, cfg = _config(str(source), sets, None, controller, parse_number("--duration", duration, float))
+    name, cfg = _config(str(source), sets, None, controller, parse_number("--duration", duration, float), numeric)
     check_new_folder(out)
     check_out_dir(out.parent)
     typer.echo(str(export_pil(cfg, name, out, numeric)))

@@ -14,6 +14,7 @@ from legsim.control.codegen.render import render
 from legsim.control.codegen.toolchain import ToolMissing, tool, write_sources
 from legsim.core.config import Config
 from legsim.core.errors import LegsimInputError
+from legsim.sim.controllers import numeric_format
 from legsim.sim.rig import assemble
 
 
@@ -32,8 +33,8 @@ def export_c(cfg: Config, scenario: str, out: Path, numeric: str) -> Path:
     def fill(folder: Path) -> None:
         write_sources(library, folder)
         cost = _cost_if_possible(folder)
-        reference, candidate = closed_loop(cfg, None), closed_loop(cfg, numeric)
-        text = export_report(f"C export: {cfg.control.joint} of {scenario}", library, cost, reference, candidate)
+        runs = sil_runs(cfg, numeric)
+        text = export_report(f"C export: {cfg.control.joint} of {scenario}", library, cost, runs)
         (folder / "report.md").write_text(text, encoding="utf-8")
 
     return _publish(out, fill)
@@ -47,14 +48,26 @@ def export_pil(cfg: Config, scenario: str, out: Path, numeric: str) -> Path:
     describe(assemble(cfg).controller, numeric)  # refuses what has no export before anything runs
 
     def fill(folder: Path) -> None:
-        reference, candidate = closed_loop(cfg, None), closed_loop(cfg, numeric, record=True)
+        runs = sil_runs(cfg, numeric, record=True)
+        candidate = runs[f"C {numeric}"]
         pil = run_pil(candidate, folder)
         cost = target_cost(folder)
         text = export_report(f"PIL: {cfg.control.joint} of {scenario} on QEMU's STM32F405", candidate.controller.library,
-                             cost, reference, candidate, pil)
+                             cost, runs, pil)
         (folder / "report.md").write_text(text, encoding="utf-8")
 
     return _publish(out, fill)
+
+
+def sil_runs(cfg: Config, numeric: str, record: bool = False) -> dict:
+    """The report's closed-loop runs: the Python controller in float64, the Python model in the
+    config's control.numeric (when it is another), and the C in ``numeric`` (recorded if asked)."""
+    model_numeric = numeric_format(cfg)
+    runs = {f"Python {model_numeric}": closed_loop(cfg, None)}
+    if model_numeric != "float64":
+        control = cfg.control.model_copy(update={"numeric": "float64"})
+        runs = {"Python float64": closed_loop(cfg.model_copy(update={"control": control}), None)} | runs
+    return runs | {f"C {numeric}": closed_loop(cfg, numeric, record)}
 
 
 def _cost_if_possible(folder: Path):

@@ -22,9 +22,10 @@ FLOAT_RULES = (
 )
 
 
-def export_report(title: str, library: GeneratedLibrary, cost: TargetCost | None, reference: ClosedLoop,
-                  candidate: ClosedLoop, pil: PilResult | None = None, note: str = "") -> str:
-    """The markdown text. reference: the Python float64 run; candidate: the C in the export's format."""
+def export_report(title: str, library: GeneratedLibrary, cost: TargetCost | None, runs: dict[str, ClosedLoop],
+                  pil: PilResult | None = None, note: str = "") -> str:
+    """The markdown text. runs: label -> run, the Python float64 run first, the Python model the C
+    was generated from next (when it is another), the C in the export's format last."""
     spec = library.spec
     lines = [f"# {title}", "", f"- law: `{spec.law}`{' inside the safety monitor' if spec.safety else ''}, "
              f"{spec.n} joints at {1.0 / spec.dt:g} Hz", f"- numeric format: `{library.numeric}`",
@@ -32,9 +33,9 @@ def export_report(title: str, library: GeneratedLibrary, cost: TargetCost | None
     if note:
         lines.append(f"- {note}")
     lines += ["", "## Parameters", "", "| parameter | value |", "| --- | --- |", *_parameter_rows(spec.summary), "",
-              "## Numeric format", "", FLOAT_RULES, "", "Q15/Q31 scalings: none (a floating-point export).", ""]
+              "## Numeric format", "", FLOAT_RULES, "", *_scaling_lines(spec), ""]
     lines += _cost_section(cost)
-    lines += _sil_section(reference, candidate, library.numeric)
+    lines += _sil_section(runs, library.numeric)
     if pil is not None:
         lines += _pil_section(pil)
     return "\n".join(lines) + "\n"
@@ -69,28 +70,44 @@ def _cost_section(cost: TargetCost | None) -> list[str]:
             f"{', '.join(cost.undefined) or 'none'}; of malloc/free/printf and other I/O: {forbidden}.", ""]
 
 
+def _scaling_lines(spec) -> list[str]:
+    """The Q formats (fractional bits per signal and joint) of a fixed-point export."""
+    frac = next((f.value for f in spec.params if f.name == "frac"), None)
+    if frac is None:
+        return ["Q15/Q31 scalings: none (a floating-point export)."]
+    names = ("position", "velocity", "error", "P term", "D term", "integral", "torque")
+    rows = ["Q scalings (fractional bits f per joint: x = X·2^(−f); headroom over the bound the format "
+            "was sized for: one bit, control/numeric_pid.py), the integers in int64 with floor shifts and saturation:",
+            "", "| signal | f per joint |", "| --- | --- |"]
+    return rows + [f"| {name} | {', '.join(str(int(v)) for v in row)} |" for name, row in zip(names, frac)]
+
+
 def _summary_row(label: str, run: ClosedLoop) -> str:
     s = run.summary
     return (f"| {label} | {run.status} | {s['joint_rmse_rad']:.5f} | {s['energy_J']:.1f} | "
             f"{'yes' if run.status == 'fell' else 'no'} |")
 
 
-def _sil_section(reference: ClosedLoop, candidate: ClosedLoop, numeric: str) -> list[str]:
+def _sil_section(runs: dict[str, ClosedLoop], numeric: str) -> list[str]:
+    labels = list(runs)
+    model_label, candidate = labels[-2], runs[labels[-1]]
+    reference, float64 = runs[model_label], runs[labels[0]]
     duration = len(reference.torques) * candidate.controller.dt
     equal = reference.torques.shape == candidate.torques.shape and (reference.torques == candidate.torques).all()
     relative = relative_difference(reference.torques, candidate.torques)
     same_shape = reference.torques.shape == candidate.torques.shape
     largest = float(np.max(np.abs(reference.torques - candidate.torques), initial=0.0)) if same_shape else float("inf")
-    rmse_ratio = candidate.summary["joint_rmse_rad"] / max(reference.summary["joint_rmse_rad"], 1e-300)
+    rmse_ratio = candidate.summary["joint_rmse_rad"] / max(float64.summary["joint_rmse_rad"], 1e-300)
     return ["## Software in the loop", "",
-            f"The scenario, {duration:g} s closed loop, with the Python controller (float64) and with this C "
+            f"The scenario, {duration:g} s closed loop, with the Python controller and with this C "
             f"(`{numeric}`, host cc {' '.join(HOST_FLAGS)}, loaded through cffi):", "",
             "| controller | status | joint RMSE [rad] | energy [J] | fell |", "| --- | --- | --- | --- | --- |",
-            _summary_row("Python float64", reference), _summary_row(f"C {numeric}", candidate), "",
-            f"Torque commands: {'bit for bit equal' if equal else 'not bit for bit equal'}, largest difference "
-            f"{largest:.3g} N·m (relative {relative:.3g}) over {len(candidate.torques)} control ticks; joint RMSE ratio "
-            f"{rmse_ratio:.4f}. (A float32 controller closes a different loop: its difference is the numeric "
-            "format's effect, not a defect.)", ""]
+            *(_summary_row(label, run) for label, run in runs.items()), "",
+            f"Torque commands of the C against {model_label}: "
+            f"{'bit for bit equal' if equal else 'not bit for bit equal'}, largest difference "
+            f"{largest:.3g} N·m (relative {relative:.3g}) over {len(candidate.torques)} control ticks; joint RMSE "
+            f"against float64 ×{rmse_ratio:.4f}. (Against a model in another format the difference is the numeric "
+            "format's effect on the closed loop, not a defect.)", ""]
 
 
 def _pil_section(pil: PilResult) -> list[str]:

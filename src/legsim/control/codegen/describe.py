@@ -10,7 +10,7 @@ run on the same numbers.
 What cannot be exported is an :class:`ExportRefused` naming what is allowed.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -26,7 +26,12 @@ from legsim.core.errors import LegsimInputError
 NUMERIC_FORMATS = ("float64", "float32", "q15", "q31")
 FLOAT_FORMATS = ("float64", "float32")
 EXPORTABLE = {"pid": JointPid, "smc": JointSmc, "adrc": Ladrc, "fopid": FractionalPid}  # core/config/control.py C_EXPORTABLE
-FIXED_POINT_LAWS: tuple[str, ...] = ()  # laws with Q15/Q31 templates (none yet: docs/deploy.md)
+FIXED_POINT_LAWS = ("pid_q",)  # laws with Q15/Q31 templates: the PID of control/numeric_pid.py's QPid
+
+try:  # the float32 and Q models of control.numeric (control/numeric_pid.py, the fixed-point work)
+    from legsim.control.numeric_pid import Float32Pid, QPid
+except ImportError:  # not in this tree: the float64 models are exported, float32 from them
+    Float32Pid = QPid = None
 
 
 if tuple(EXPORTABLE) != C_EXPORTABLE:
@@ -63,6 +68,7 @@ class ExportSpec:
     uses_mass_matrix: bool = False
     safety: bool = False
     summary: dict = field(default_factory=dict)
+    numeric: str | None = None  # the one format the model's numbers are in (float32, q15, q31), None: any float
 
     def param(self, name: str, value, ctype: str = "real") -> None:
         array = np.asarray(value)
@@ -84,11 +90,13 @@ def describe(controller: JointController, numeric: str = "float64") -> ExportSpe
         raise ExportRefused(f"{_name_of(inner)} has no C export; exportable: control.joint = "
                             f"{' | '.join(EXPORTABLE)} with control.delay_compensation = \"none\"")
     spec = builder(inner)
-    if numeric not in FLOAT_FORMATS and spec.law not in FIXED_POINT_LAWS:
-        allowed = ", ".join(FLOAT_FORMATS) if not FIXED_POINT_LAWS else ", ".join(FLOAT_FORMATS) + \
-            f" (and q15, q31 for {', '.join(FIXED_POINT_LAWS)})"
-        raise ExportRefused(f"--numeric {numeric}: the {spec.law} export supports {allowed}")
+    if (numeric in FLOAT_FORMATS) != (spec.law not in FIXED_POINT_LAWS) or spec.numeric not in (None, numeric):
+        allowed = spec.numeric or ", ".join(FLOAT_FORMATS)
+        fixed = " (Q15/Q31: the PID built with control.numeric = \"q15\" or \"q31\")" if QPid is not None else ""
+        raise ExportRefused(f"--numeric {numeric}: the {spec.law} export of this controller supports {allowed}{fixed}")
     spec.summary = inner.parameters()
+    if spec.numeric is not None:  # the reduced-format models report their format, not their gains
+        spec.summary = {key: np.asarray(value).tolist() for key, value in asdict(inner.gains).items()} | spec.summary
     if monitor is not None:
         _describe_safety(monitor, spec)
     return spec
@@ -207,4 +215,50 @@ def _describe_safety(monitor: SafetyMonitor, spec: ExportSpec) -> None:
     spec.summary = {"law": spec.summary, "safety": {k: v for k, v in monitor.parameters().items() if k != "inner"}}
 
 
+def _describe_float32_pid(pid) -> ExportSpec:
+    """numeric_pid.Float32Pid: the PID template on its float32 numbers (the same law)."""
+    law, n = pid._law, pid.n
+    spec = ExportSpec("pid", n, pid.dt, numeric="float32")
+    for row, name in enumerate(("kp", "ki", "kd")):
+        spec.param(name, law.gains[row])
+    spec.param("torque_limit", law.torque_limit)
+    for name, value in zip(("dt", "integral_limit", "back_calculation_gain", "separation_rad", "reference_weight"),
+                           law.scalars):
+        spec.param(name, value)
+    spec.param("anti_windup", law.anti_windup, "int32")
+    _describe_sections(spec, "rate", np.zeros((0, 6)) if pid._sos is None else pid._sos, n)
+    spec.keep("integral", (n,))
+    spec.keep("integrating", (n,), "uint8")
+    spec.keep("torque", (n,))
+    return spec
+
+
+def _describe_q_pid(pid) -> ExportSpec:
+    """numeric_pid.QPid: its integers (gains, limits, CMSIS DF1 coefficients) and formats; the
+    inputs' scales 2^f and the torque's 2^(−f) as exact doubles."""
+    law, n = pid._law, pid.n
+    word = "int16" if law.bits == 16 else "int32"
+    spec = ExportSpec("pid_q", n, pid.dt, numeric=f"q{law.bits - 1}")
+    spec.param("frac", law.frac, "int32")
+    spec.param("coeffs", law.coeffs, "int64")
+    spec.param("coeff_frac", law.coeff_frac, "int32")
+    spec.param("has_integral", law.has_integral.astype(int), "uint8")
+    spec.param("anti_windup", law.anti_windup, "int32")
+    spec.param("derivative_on", law.derivative_on, "int32")
+    spec.param("filter_post_shift", law.filter_post_shift, "int32")
+    position, velocity, torque = law.frac[0], law.frac[1], law.frac[6]
+    spec.param("input_scale", np.ldexp(1.0, np.stack([position, velocity, torque]).astype(int)))
+    spec.param("output_scale", np.ldexp(1.0, -torque.astype(int)))
+    sections = len(law.filter_coeffs)
+    if sections:
+        spec.param("filter_coeffs", law.filter_coeffs, "int64")
+        spec.keep("filter_state", (sections, 4, n), word)
+    spec.keep("integral", (n,), word)
+    spec.keep("torque_q", (n,), word)
+    spec.keep("integrating", (n,), "uint8")
+    return spec
+
+
 _BUILDERS = {JointPid: _describe_pid, FractionalPid: _describe_fopid, JointSmc: _describe_smc, Ladrc: _describe_adrc}
+if QPid is not None:
+    _BUILDERS |= {Float32Pid: _describe_float32_pid, QPid: _describe_q_pid}

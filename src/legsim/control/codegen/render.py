@@ -16,9 +16,11 @@ import numpy as np
 from legsim import __version__
 from legsim.control.codegen.describe import ExportSpec, Field
 
-REAL_TYPES = {"float64": "double", "float32": "float"}
-C_TYPES = {"real": "legsim_real_t", "int32": "int32_t", "uint8": "uint8_t"}
-LAW_MODULES = {"pid": "pid.py", "fopid_gl": "fopid.py", "fopid_oustaloup": "fopid.py", "smc": "smc.py", "adrc": "eso.py"}
+REAL_TYPES = {"float64": "double", "float32": "float", "q15": "double", "q31": "double"}  # Q: the interface's type
+Q_WORDS = {"q15": (16, "int16_t"), "q31": (32, "int32_t")}
+C_TYPES = {"real": "legsim_real_t", "int64": "int64_t", "int32": "int32_t", "int16": "int16_t", "uint8": "uint8_t"}
+LAW_MODULES = {"pid": "pid.py", "fopid_gl": "fopid.py", "fopid_oustaloup": "fopid.py", "smc": "smc.py", "adrc": "eso.py",
+               "pid_q": "numeric_pid.py"}
 HEADER, SOURCE = "legsim_ctrl.h", "legsim_ctrl.c"
 
 
@@ -44,7 +46,7 @@ class GeneratedLibrary:
 
 
 def render(spec: ExportSpec, numeric: str, origin: str = "a legsim scenario") -> GeneratedLibrary:
-    """The C99 library of ``spec`` in ``numeric`` ('float64' | 'float32'): legsim_ctrl.h and
+    """The C99 library of ``spec`` in ``numeric`` ('float64' | 'float32' | 'q15' | 'q31'): legsim_ctrl.h and
     legsim_ctrl.c. ``origin`` names the scenario in the files' comments."""
     env = _environment(numeric)
     context = _context(spec, numeric, origin)
@@ -61,6 +63,7 @@ def _context(spec: ExportSpec, numeric: str, origin: str) -> dict:
         "law_template": f"law_{spec.law}.c.j2", "source_module": LAW_MODULES[spec.law],
         "sections": any(f.name.endswith("_sos") for f in spec.params),
         "fabs": "fabsf" if f32 else "fabs", "copysign": "copysignf" if f32 else "copysign",
+        "qbits": Q_WORDS.get(numeric, (0, ""))[0], "qword": Q_WORDS.get(numeric, (0, ""))[1],
     }
 
 
@@ -88,6 +91,8 @@ def _field(fields: list[Field], name: str) -> Field:
 def _values(f: Field, f32: bool) -> str:
     """A C initializer of the field's numbers: nested braces for arrays."""
     def literal(x) -> str:
+        if f.ctype == "int64":
+            return f"INT64_C({int(x)})"
         if f.ctype != "real":
             return f"{int(x)}" + ("u" if f.ctype == "uint8" else "")
         x = float(np.float32(x)) if f32 else float(x)
