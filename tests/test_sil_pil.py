@@ -113,3 +113,15 @@ def test_q_pid_sil_and_pil_bit_for_bit(numeric, tmp_path):
     assert python.status == sil.status == "ok" and np.array_equal(python.torques, sil.torques)
     result = run_pil(sil, tmp_path)
     assert result.steps == 2000 and result.bit_equal
+
+
+def test_sil_safety_trip_and_leg_failure_match_the_python_monitor():
+    """A leg failure at 0.2 s (its joints leave the C monitor's checks through ``ignore``) and a
+    2 rad/s speed limit that trips the stop during the lie-down (RR_knee at 0.896 s, the failed RL
+    joints ignored): the same event, at the same tick, the same torques."""
+    sets = ['faults=[{at_s = 0.2, kind = "leg_failure", leg = "RL"}]', "control.safety.speed_limit_rad_s=2.0"]
+    python = closed_loop(config("pid", *sets, duration_s=1.0), None)
+    c_run = closed_loop(config("pid", *sets, 'control.implementation="c"', duration_s=1.0), None)
+    assert python.summary["safety_events"] == c_run.summary["safety_events"]
+    assert [e["time_s"] for e in c_run.summary["safety_events"]] == [0.896]
+    assert np.array_equal(python.torques, c_run.torques)
