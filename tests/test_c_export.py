@@ -29,6 +29,8 @@ VARIANTS = {  # every law and option the templates branch on
     "fopid": ['control.joint="fopid"', "control.fopid.ki=30"],
     "fopid_oustaloup": ['control.joint="fopid"', 'control.fopid.method="oustaloup"', "control.fopid.ki=30",
                         'control.fopid.anti_windup="back_calculation"', "control.fopid.derivative_filter_hz=200"],
+    "fopid_measurement": ['control.joint="fopid"', "control.fopid.ki=30", 'control.fopid.anti_windup="back_calculation"',
+                          'control.fopid.derivative_on="measurement"', "control.fopid.derivative_filter_hz=200"],
     "smc_adaptive": ['control.joint="smc"', "control.smc.adaptive=true"],
     "smc_sign": ['control.joint="smc"', "control.smc.boundary_layer=0"],
     "adrc": ['control.joint="adrc"'],
@@ -165,33 +167,28 @@ def test_float32_code_is_single_precision_throughout():
 
 
 def q_models():
-    """control/numeric_pid.py (the fixed-point work's Q models), or a skip naming it."""
-    return pytest.importorskip("legsim.control.numeric_pid",
-                               reason="the Q15/Q31 PID model (control/numeric_pid.py) is not in this tree")
+    """The fixed-point work's float32/Q models (control/numeric_pid.py, numeric_fopid.py), or a skip naming them."""
+    pytest.importorskip("legsim.control.numeric_pid", reason="the float32/Q models (control/numeric_pid.py) are not in this tree")
+    pytest.importorskip("legsim.control.numeric_fopid", reason="the FOPID's float32/Q models are not in this tree")
 
 
-@pytest.mark.parametrize("bits", [32, 16])
-@pytest.mark.parametrize("variant", ["pid", "pid_back_calculation", "pid_plain"])
-def test_q_c_equals_the_python_q_pid_bit_for_bit(bits, variant, tmp_path):
-    """The Q31/Q15 PID in C (int64 arithmetic, floor shifts, CMSIS DF1 D filter) gives the integers of
-    numeric_pid.QPid on 2000 random ticks (saturating ones included) and compiles strictly for both
-    targets."""
-    numeric_pid = q_models()
-    cfg = load_config("default", VARIANTS[variant], None, None)[1]
-    model = joint_model()
-    gains = make_controller(cfg, model).inner.gains
-
-    def q_pid():
-        peaks = numeric_pid.pid_peaks_from_bounds(gains, model.torque_limit, np.full(N, 2.8), np.full(N, 21.3))
-        return numeric_pid.QPid(gains, model.torque_limit, 0.001, numeric_pid.scaling_from_peaks(peaks, bits))
-
-    numeric = f"q{bits - 1}"
-    write_sources(render(describe(q_pid(), numeric), numeric), tmp_path)
+@pytest.mark.parametrize("numeric", ["float32", "q31", "q15"])
+@pytest.mark.parametrize("variant", ["pid", "pid_back_calculation", "pid_plain", "fopid", "fopid_measurement"])
+def test_reduced_format_c_equals_the_python_model_bit_for_bit(variant, numeric, tmp_path):
+    """With control.numeric the C is generated from the reduced-format model (Float32Pid, QPid,
+    Float32Fopid, QFopid inside the safety monitor): it compiles strictly for both targets and gives
+    the model's torques bit for bit on 2000 random ticks, saturating ones included (Q: int64
+    arithmetic, floor shifts, CMSIS DF1 D filter, GL weights as integers)."""
+    q_models()
+    cfg = load_config("default", [*VARIANTS[variant], f'control.numeric="{numeric}"'], None, None)[1]
+    python, model = make_controller(cfg, joint_model()), make_controller(cfg, joint_model())
+    assert type(python.inner).__name__.startswith(("Float32", "Q"))
+    write_sources(render(describe(model, numeric), numeric), tmp_path)
     for compiler, extra in ((tool("cc"), []), (require("arm-none-eabi-gcc"), M4)):
         done = subprocess.run([compiler, *STRICT_FLAGS, *extra, "-c", "legsim_ctrl.c", "-o", "lib.o"], cwd=tmp_path,
                               capture_output=True, text=True)
         assert done.returncode == 0, done.stderr
-    python, compiled = q_pid(), CompiledController(q_pid(), numeric)
+    compiled = CompiledController(model, numeric)
     python.reset()
     compiled.reset()
     for ref, fb, tau_ff in random_ticks(np.random.default_rng(11), 2000, False):

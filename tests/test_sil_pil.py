@@ -102,13 +102,14 @@ def test_existing_folder_and_missing_compiler_are_refused(tmp_path, capsys, monk
     assert code == 2 and "install Debian's gcc" in stderr and not (tmp_path / "new").exists()
 
 
-@pytest.mark.parametrize("numeric", ["q31", "q15"])
-def test_q_pid_sil_and_pil_bit_for_bit(numeric, tmp_path):
-    """control.numeric = q31 / q15: the C in the loop gives the Python Q model's torques bit for bit
-    over 2 s of the default trot, and QEMU's M4F replays them bit for bit."""
-    pytest.importorskip("legsim.control.numeric_pid", reason="control.numeric (control/numeric_pid.py) is not in this tree")
+@pytest.mark.parametrize("controller,numeric", [("pid", "q31"), ("fopid", "q31"), ("pid", "q15"), ("fopid", "float32")])
+def test_reduced_format_sil_and_pil_bit_for_bit(controller, numeric, tmp_path):
+    """control.numeric = q31, q15, float32: the C in the loop gives the Python model's torques bit for
+    bit over 2 s of the default trot, and QEMU's M4F replays them bit for bit."""
+    pytest.importorskip("legsim.control.numeric_fopid", reason="control.numeric's models (control/numeric_pid.py, "
+                        "numeric_fopid.py) are not in this tree")
     require_pil_tools()
-    cfg = config("pid", f'control.numeric="{numeric}"')
+    cfg = config(controller, f'control.numeric="{numeric}"')
     python, sil = closed_loop(cfg, None), closed_loop(cfg, numeric, record=True)
     assert python.status == sil.status == "ok" and np.array_equal(python.torques, sil.torques)
     result = run_pil(sil, tmp_path)

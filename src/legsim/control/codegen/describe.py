@@ -26,12 +26,13 @@ from legsim.core.errors import LegsimInputError
 NUMERIC_FORMATS = ("float64", "float32", "q15", "q31")
 FLOAT_FORMATS = ("float64", "float32")
 EXPORTABLE = {"pid": JointPid, "smc": JointSmc, "adrc": Ladrc, "fopid": FractionalPid}  # core/config/control.py C_EXPORTABLE
-FIXED_POINT_LAWS = ("pid_q",)  # laws with Q15/Q31 templates: the PID of control/numeric_pid.py's QPid
+FIXED_POINT_LAWS = ("pid_q", "fopid_q")  # laws with Q15/Q31 templates: the fixed-point work's QPid, QFopid
 
-try:  # the float32 and Q models of control.numeric (control/numeric_pid.py, the fixed-point work)
+try:  # the float32 and Q models of control.numeric (control/numeric_pid.py, numeric_fopid.py: the fixed-point work)
+    from legsim.control.numeric_fopid import Float32Fopid, QFopid
     from legsim.control.numeric_pid import Float32Pid, QPid
 except ImportError:  # not in this tree: the float64 models are exported, float32 from them
-    Float32Pid = QPid = None
+    Float32Pid = QPid = Float32Fopid = QFopid = None
 
 
 if tuple(EXPORTABLE) != C_EXPORTABLE:
@@ -124,10 +125,14 @@ def _describe_pid(pid: JointPid) -> ExportSpec:
     spec.param("anti_windup", law.anti_windup, "int32")
     sos = np.zeros((0, 6)) if pid.rate_filter is None else pid.rate_filter.sos
     _describe_sections(spec, "rate", sos, n)
+    _pid_state(spec, n)
+    return spec
+
+
+def _pid_state(spec: ExportSpec, n: int) -> None:
     spec.keep("integral", (n,))
     spec.keep("integrating", (n,), "uint8")
     spec.keep("torque", (n,))
-    return spec
 
 
 def _describe_sections(spec: ExportSpec, prefix: str, sos: np.ndarray, n: int) -> None:
@@ -149,20 +154,30 @@ def _describe_fopid(fopid: FractionalPid) -> ExportSpec:
     spec.param("reference_weight", 1.0 if law.derivative_on == DERIVATIVE_ON_ERROR else 0.0)
     spec.param("back_calculation", int(law.anti_windup == ANTI_WINDUP_BACK_CALCULATION), "int32")
     if gl:
-        spec.param("d_coeffs", ops.d_coeffs)
-        spec.param("i_coeffs", ops.i_coeffs)
-        terms = len(ops.d_coeffs)
-        spec.keep("d_history", (terms, n))
-        spec.keep("i_history", (terms, n))
-        spec.keep("d_head", (), "int32")
-        spec.keep("i_head", (), "int32")
-    else:
-        _describe_sections(spec, "d", ops.d_sos, n)
-        _describe_sections(spec, "i", ops.i_sos, n)
-        spec.param("i_feedthrough", ops.i_feedthrough)
+        _gl_operators(spec, ops.d_coeffs, ops.i_coeffs, n)
+        return spec
+    _describe_sections(spec, "d", ops.d_sos, n)
+    _describe_sections(spec, "i", ops.i_sos, n)
+    spec.param("i_feedthrough", ops.i_feedthrough)
+    _fopid_state(spec, n)
+    return spec
+
+
+def _gl_operators(spec: ExportSpec, d_coeffs: np.ndarray, i_coeffs: np.ndarray, n: int) -> None:
+    """The GL taps of D^μ and I^λ, their ring buffers and the FOPID law's state."""
+    spec.param("d_coeffs", d_coeffs)
+    spec.param("i_coeffs", i_coeffs)
+    terms = len(d_coeffs)
+    spec.keep("d_history", (terms, n))
+    spec.keep("i_history", (terms, n))
+    spec.keep("d_head", (), "int32")
+    spec.keep("i_head", (), "int32")
+    _fopid_state(spec, n)
+
+
+def _fopid_state(spec: ExportSpec, n: int) -> None:
     for name in ("d_filtered", "windup", "integral_term"):
         spec.keep(name, (n,))
-    return spec
 
 
 def _describe_smc(smc: JointSmc) -> ExportSpec:
@@ -227,21 +242,25 @@ def _describe_float32_pid(pid) -> ExportSpec:
         spec.param(name, value)
     spec.param("anti_windup", law.anti_windup, "int32")
     _describe_sections(spec, "rate", np.zeros((0, 6)) if pid._sos is None else pid._sos, n)
-    spec.keep("integral", (n,))
-    spec.keep("integrating", (n,), "uint8")
-    spec.keep("torque", (n,))
+    _pid_state(spec, n)
     return spec
+
+
+def _q_spec(law_name: str, controller) -> tuple[ExportSpec, str]:
+    """A Q model's spec with its signal formats, integer coefficients and theirs; and its word type."""
+    law = controller._law
+    spec = ExportSpec(law_name, controller.n, controller.dt, numeric=f"q{law.bits - 1}")
+    spec.param("frac", law.frac, "int32")
+    spec.param("coeffs", law.coeffs, "int64")
+    spec.param("coeff_frac", law.coeff_frac, "int32")
+    return spec, "int16" if law.bits == 16 else "int32"
 
 
 def _describe_q_pid(pid) -> ExportSpec:
     """numeric_pid.QPid: its integers (gains, limits, CMSIS DF1 coefficients) and formats; the
     inputs' scales 2^f and the torque's 2^(−f) as exact doubles."""
+    spec, word = _q_spec("pid_q", pid)
     law, n = pid._law, pid.n
-    word = "int16" if law.bits == 16 else "int32"
-    spec = ExportSpec("pid_q", n, pid.dt, numeric=f"q{law.bits - 1}")
-    spec.param("frac", law.frac, "int32")
-    spec.param("coeffs", law.coeffs, "int64")
-    spec.param("coeff_frac", law.coeff_frac, "int32")
     spec.param("has_integral", law.has_integral.astype(int), "uint8")
     spec.param("anti_windup", law.anti_windup, "int32")
     spec.param("derivative_on", law.derivative_on, "int32")
@@ -259,6 +278,45 @@ def _describe_q_pid(pid) -> ExportSpec:
     return spec
 
 
+def _describe_float32_fopid(fopid) -> ExportSpec:
+    """numeric_fopid.Float32Fopid: the GL FOPID template on its float32 numbers (the same law)."""
+    law, n = fopid._law, fopid.n
+    spec = ExportSpec("fopid_gl", n, fopid.dt, numeric="float32")
+    for name in ("kp", "ki", "kd", "torque_limit"):
+        spec.param(name, getattr(law, name))
+    pole, _, integral_limit, k_b, weight = law.scalars
+    for name, value in (("filter_pole", pole), ("integral_limit", integral_limit), ("back_calculation_gain", k_b),
+                        ("reference_weight", weight)):
+        spec.param(name, value)
+    spec.param("back_calculation", int(law.back_calculation), "int32")
+    _gl_operators(spec, law.d_coeffs, law.i_coeffs, n)
+    return spec
+
+
+def _describe_q_fopid(fopid) -> ExportSpec:
+    """numeric_fopid.QFopid: its integers (gains with dt^∓α, limits, GL weights) and formats."""
+    spec, word = _q_spec("fopid_q", fopid)
+    law, n = fopid._law, fopid.n
+    spec.param("d_weights", law.d_weights, "int64")
+    spec.param("d_frac", law.d_frac, "int32")
+    spec.param("i_weights", law.i_weights, "int64")
+    spec.param("i_frac", law.i_frac, "int32")
+    spec.param("back_calculation", int(law.back_calculation), "int32")
+    spec.param("on_error", int(law.on_error), "int32")
+    position, torque = law.frac[0], law.frac[8]
+    spec.param("input_scale", np.ldexp(1.0, np.stack([position, torque]).astype(int)))
+    spec.param("output_scale", np.ldexp(1.0, -torque.astype(int)))
+    terms = len(law.d_weights)
+    spec.keep("d_history", (terms, n), word)
+    spec.keep("i_history", (terms, n), word)
+    spec.keep("d_head", (), "int32")
+    spec.keep("i_head", (), "int32")
+    for name in ("filtered", "windup_q", "term"):
+        spec.keep(name, (n,), word)
+    return spec
+
+
 _BUILDERS = {JointPid: _describe_pid, FractionalPid: _describe_fopid, JointSmc: _describe_smc, Ladrc: _describe_adrc}
 if QPid is not None:
-    _BUILDERS |= {Float32Pid: _describe_float32_pid, QPid: _describe_q_pid}
+    _BUILDERS |= {Float32Pid: _describe_float32_pid, QPid: _describe_q_pid, Float32Fopid: _describe_float32_fopid,
+                  QFopid: _describe_q_fopid}

@@ -20,7 +20,7 @@ REAL_TYPES = {"float64": "double", "float32": "float", "q15": "double", "q31": "
 Q_WORDS = {"q15": (16, "int16_t"), "q31": (32, "int32_t")}
 C_TYPES = {"real": "legsim_real_t", "int64": "int64_t", "int32": "int32_t", "int16": "int16_t", "uint8": "uint8_t"}
 LAW_MODULES = {"pid": "pid.py", "fopid_gl": "fopid.py", "fopid_oustaloup": "fopid.py", "smc": "smc.py", "adrc": "eso.py",
-               "pid_q": "numeric_pid.py"}
+               "pid_q": "numeric_pid.py", "fopid_q": "numeric_fopid.py"}
 HEADER, SOURCE = "legsim_ctrl.h", "legsim_ctrl.c"
 
 
@@ -64,6 +64,7 @@ def _context(spec: ExportSpec, numeric: str, origin: str) -> dict:
         "sections": any(f.name.endswith("_sos") for f in spec.params),
         "fabs": "fabsf" if f32 else "fabs", "copysign": "copysignf" if f32 else "copysign",
         "qbits": Q_WORDS.get(numeric, (0, ""))[0], "qword": Q_WORDS.get(numeric, (0, ""))[1],
+        "q_add": spec.law == "pid_q" and _param(spec, "anti_windup") != 2,  # only the PID's integrator adds
     }
 
 
@@ -82,6 +83,10 @@ def _environment(numeric: str) -> jinja2.Environment:
         state_rows=lambda spec, name: _field(spec.state, name).shape[0],
     )
     return env
+
+
+def _param(spec: ExportSpec, name: str):
+    return next((f.value.item() for f in spec.params if f.name == name), None)
 
 
 def _field(fields: list[Field], name: str) -> Field:
