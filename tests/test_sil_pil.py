@@ -60,7 +60,8 @@ def test_pil_on_qemu_reproduces_the_sil_run_bit_for_bit(controller, numeric, tmp
 
 def test_export_c_writes_the_library_and_its_report(tmp_path, capsys):
     out = tmp_path / "pid-c"
-    code, stdout, _ = legsim_inline(["export", "c", "--out", str(out), "--check-s", "0.3"], capsys)
+    code, stdout, _ = legsim_inline(["export", "c", "--out", str(out), "--check-s", "0.3", "--set",
+                                     'control.implementation="c"'], capsys)  # as a SIL run folder's config has it
     assert code == 0 and stdout.strip().splitlines()[-1] == str(out)
     assert {"legsim_ctrl.h", "legsim_ctrl.c", "report.md"} <= {p.name for p in out.iterdir()}
     report = (out / "report.md").read_text()

@@ -21,11 +21,13 @@ def _config(scenario: str, sets: list[str] | None, robot: str | None, controller
             numeric: str):
     """The scenario's config with --set, --robot, --controller and, for a Q format, control.numeric =
     the format where the config has it (the Q models are built from it; float32 is exported from the
-    float64 model, the same operations rounded to float32)."""
+    float64 model, the same operations rounded to float32); control.implementation = "python": the
+    export generates its C from the Python model and compares the two (a run folder of a SIL run
+    has "c")."""
     if controller is not None and controller not in CONTROLLERS:
         raise LegsimInputError(f"--controller {controller!r}: expected one of {', '.join(C_EXPORTABLE)} "
                                f"(the controllers with a C export)")
-    joint = [] if controller is None else [f'control.joint="{controller}"']
+    joint = [*([] if controller is None else [f'control.joint="{controller}"']), 'control.implementation="python"']
     if numeric in ("q15", "q31") and "numeric" in ControlConfig.model_fields:
         joint.append(f'control.numeric="{numeric}"')
     return load_config(scenario, [*robot_sets(robot, None), *(sets or []), *joint], None, duration_s)
