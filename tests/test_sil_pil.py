@@ -83,7 +83,7 @@ def test_export_pil_end_to_end(tmp_path, capsys):
     (["export", "pil", "default", "--controller", "lqr"], "--controller 'lqr': expected one of pid, smc, adrc, fopid"),
     (["export", "c", "--set", 'control.joint="smc"', "--numeric", "q15"], "q15"),  # smc has no Q model
     (["export", "c", "--set", 'control.joint="hybrid"'], "hybrid has no C export"),
-    (["export", "c", "--set", 'control.joint="hybrid"', "--set", 'control.implementation="c"'],
+    (["run", "--set", 'control.joint="hybrid"', "--set", 'control.implementation="c"'],  # the config refuses it
      "control.joint = hybrid has no C export; allowed: pid, smc, adrc, fopid"),
 ])
 def test_bad_input_is_one_line_and_writes_nothing(argv, message, tmp_path, capsys):
