@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from legsim.control.base import JointController
+from legsim.control.compiled import CompiledController
 from legsim.control.delay import ConstantVelocityPredictor, DelayCompensatedController, PhaseLead, SmithPredictor
 from legsim.control.eso import Ladrc, LinearEso
 from legsim.control.fopid import FopidGains, FractionalPid
@@ -60,6 +61,8 @@ def make_controller(cfg: Config, model: JointModel, kind: str | None = None) -> 
         controller = with_delay_compensation(cfg, model, controller)
     if outer and cfg.control.safety.enabled:
         controller = make_safety_monitor(cfg, model, controller)
+    if outer and cfg.control.implementation == "c":
+        controller = CompiledController(controller, cfg.control.numeric)
     return controller
 
 
@@ -279,7 +282,15 @@ def find_wrapped(controller, kind):
     return None
 
 
+def find_monitor(controller):
+    """The safety monitor around ``controller``: a SafetyMonitor, or the CompiledController whose
+    C runs one (both have ``events`` and ``ignore``); None without one."""
+    if isinstance(controller, CompiledController):
+        return controller if controller.has_safety else None
+    return find_wrapped(controller, SafetyMonitor)
+
+
 def safety_events(controller) -> list[dict]:
     """The event log of the safety monitor around ``controller`` (empty without one)."""
-    monitor = find_wrapped(controller, SafetyMonitor)
+    monitor = find_monitor(controller)
     return [] if monitor is None else list(monitor.events)

@@ -43,10 +43,11 @@ CONTROLLERS = {
     "hybrid": "one controller walking, another standing",
 }
 HYBRID_PARTS = tuple(name for name in CONTROLLERS if name != "hybrid")
-QUADRUPED_ONLY = ("task_smc",)
+QUADRUPED_ONLY = ("task_smc",)  # controllers on the quadruped's foot positions (its leg kinematics)
 # control.numeric: the number formats a joint controller's arithmetic runs in (docs/fixed-point.md)
 NUMERIC_FORMATS = ("float64", "float32", "q15", "q31")
-REDUCED_NUMERIC = ("pid", "fopid")  # the controllers that run in all of them (fopid: Grünwald-Letnikov)  # controllers on the quadruped's foot positions (its leg kinematics)
+REDUCED_NUMERIC = ("pid", "fopid")  # the controllers that run in all of them (fopid: Grünwald-Letnikov)
+C_EXPORTABLE = ("pid", "smc", "adrc", "fopid")  # controllers with a C export (control/codegen/, docs/deploy.md)
 
 
 def controllers_for(layout: RobotLayout) -> list[str]:
@@ -261,6 +262,10 @@ class ControlConfig(Section):
         "float64", "-", "arithmetic of the joint controller: float64 | float32 | q15 | q31 (fixed point as "
         "CMSIS-DSP; pid and fopid with grunwald_letnikov)"
     )
+    implementation: Literal["python", "c"] = field(
+        "python", "-", "run the joint controller as the Python model, or as its C export compiled by the host cc "
+        "(software in the loop; pid, smc, adrc, fopid without delay compensation or gain schedule)"
+    )
     pid: PidConfig = PidConfig()
     smc: SmcConfig = SmcConfig()
     task_smc: TaskSmcConfig = TaskSmcConfig()
@@ -269,6 +274,18 @@ class ControlConfig(Section):
     hybrid: HybridConfig = HybridConfig()
     eso: EsoConfig = EsoConfig()
     safety: SafetyConfig = SafetyConfig()
+
+    @model_validator(mode="after")
+    def _c_exportable(self):
+        if self.implementation != "c":
+            return self
+        if self.joint not in C_EXPORTABLE:
+            raise ValueError(f"control.implementation = \"c\": control.joint = {self.joint} has no C export; "
+                             f"allowed: {', '.join(C_EXPORTABLE)}")
+        if self.delay_compensation != "none" or self.pid.schedule.enabled:
+            raise ValueError("control.implementation = \"c\" needs control.delay_compensation = \"none\" and "
+                             "control.pid.schedule.enabled = false (neither has a C export)")
+        return self
 
     @model_validator(mode="before")
     @classmethod
