@@ -100,10 +100,14 @@ def strongly_connected(graph: dict[str, set[str]]) -> list[list[str]]:
             if len(component) > 1:
                 components.append(sorted(component))
 
-    sys.setrecursionlimit(max(10000, sys.getrecursionlimit()))
-    for node in graph:
-        if node not in index:
-            visit(node)
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(10000, limit))  # the depth-first walk; restored: other tests rely on the default
+    try:
+        for node in graph:
+            if node not in index:
+                visit(node)
+    finally:
+        sys.setrecursionlimit(limit)
     return components
 
 
