@@ -26,6 +26,14 @@ def quat_to_rot(quat: np.ndarray) -> np.ndarray:
     ])
 
 
+def rot_to_quat(rot: np.ndarray) -> np.ndarray:
+    """(3, 3) rotation matrix R (world <- body) of a turn under a half turn -> (4,) unit quaternion
+    (w, x, y, z), w > 0 (the inverse of quat_to_rot there)."""
+    w = 0.5 * math.sqrt(max(1.0 + float(np.trace(rot)), 1e-12))
+    return np.array([w, (rot[2, 1] - rot[1, 2]) / (4 * w), (rot[0, 2] - rot[2, 0]) / (4 * w),
+                     (rot[1, 0] - rot[0, 1]) / (4 * w)])
+
+
 def body_z_axis(quat: np.ndarray) -> np.ndarray:
     """(4,) (w, x, y, z) -> (3,) the body's z axis in the world frame (third column of R)."""
     w, x, y, z = quat.tolist()

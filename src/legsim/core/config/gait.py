@@ -18,6 +18,10 @@ class GaitConfig(Section):
     stance_width: Num = field(0.0, "m", "extra lateral foot offset outward from the hip", ge=-0.2, le=0.5)
     raibert_gain: Num = field(0.03, "s", "velocity feedback in foot placement, k in k*(v - v_cmd)", ge=0, le=1)
     max_step_length: Num = field(0.16, "m", "bound on the foot-placement offset from the hip", gt=0, le=1)
+    body_attitude: Literal["level", "terrain"] = field(
+        "terrain", "-", "trunk attitude target on a slope: terrain (parallel to the estimated ground plane) or level"
+    )
+    ground_filter_s: Num = field(0.3, "s", "time constant of the ground-plane estimate from the stance feet", ge=0, le=10)
 
 
 class CommandConfig(Section):

@@ -2,8 +2,11 @@
 (their legs mapped onto core/layout.py's QUADRUPED), with the posture/trot planner of
 task/quadruped/locomotion.py.
 
-Standing pose: a level trunk ``gait.body_height`` above the ground under it and every foot resting
-on the terrain at the static penetration m·g·cos θ / (4k), at the trot planner's nominal footholds.
+Standing pose: the trunk ``gait.body_height`` above the ground under it and every foot resting
+on the terrain at the static penetration m·g·cos θ / (4k), at the trot planner's nominal footholds;
+on a plane steeper than the ground plane's level band the footholds are planned in the plane's
+frame (task/quadruped/ground_plane.py: footprint under the trunk along gravity, the trunk parallel
+to the plane for ``gait.body_attitude = "terrain"``), else a level trunk.
 """
 
 import numpy as np
@@ -11,10 +14,12 @@ import numpy as np
 from legsim.core.config import Config
 from legsim.core.constants import GRAVITY
 from legsim.core.layout import LEGS, QUADRUPED
+from legsim.core.rotations import rot_to_quat
 from legsim.physics.actuation.motor import MotorParams
 from legsim.physics.plant import Plant
 from legsim.sim.robots.robot import Robot, Start
 from legsim.task.quadruped.gait import GaitParams
+from legsim.task.quadruped.ground_plane import GroundPlane
 from legsim.task.quadruped.kinematics import leg_fk, leg_ik, leg_jacobian
 from legsim.task.quadruped.locomotion import QuadrupedPlanner
 from legsim.task.quadruped.planner import PlannerParams, TrotPlanner
@@ -45,7 +50,9 @@ class QuadrupedRobot(Robot):
 
     def start(self, cfg: Config, plant: Plant) -> Start:
         trot = trot_planner(cfg, self.description, plant.terrain.height if cfg.terrain.perception else None)
-        qpos, feet_h = self._standing_qpos(cfg, plant, trot)
+        normal = plant.terrain.normal_w
+        trot.ground.start(np.array([-normal[0] / normal[2], -normal[1] / normal[2]]))
+        qpos, feet_h = self._standing_qpos(cfg, plant, trot) if not trot.ground.active else self._sloped_qpos(cfg, plant, trot)
         c = cfg.sensors.calibration
         planner = QuadrupedPlanner(trot, feet_h, self.description.legs, cfg.sim.planner_dt, cfg.gait.kind,
                                    c.duration_s if c.enabled else 0.0, cfg.gait.body_height,
@@ -74,6 +81,20 @@ class QuadrupedRobot(Robot):
         qpos[plant.qpos_idx] = q.reshape(-1)
         return qpos, feet_h
 
+    def _sloped_qpos(self, cfg: Config, plant: Plant, trot: TrotPlanner) -> tuple[np.ndarray, np.ndarray]:
+        """The standing pose on a plane, planned in the ground plane's frame P: (qpos (nq,), the
+        feet's centres in P (4, 3) [m])."""
+        geo, terrain, ground = self.description.legs, plant.terrain, trot.ground
+        settle = self.total_mass * GRAVITY * terrain.normal_w[2] / (len(LEGS) * cfg.contact.stiffness)
+        feet_p = trot.nominal_h.copy()
+        feet_p[:, 2] -= settle
+        q, _ = leg_ik(ground.to_trunk(feet_p) - geo.hip_pos_b, geo)
+        qpos = np.zeros(plant.model.nq)
+        qpos[0:3] = [0.0, 0.0, cfg.gait.body_height + float(terrain.height(np.zeros(2)))]
+        qpos[3:7] = rot_to_quat(ground.trunk_axes())
+        qpos[plant.qpos_idx] = q.reshape(-1)
+        return qpos, feet_p
+
 
 def trot_planner(cfg: Config, description, ground_height=None) -> TrotPlanner:
     """The trot planner; ground_height: world xy (k, 2) -> heights (k,) [m], a perfect terrain
@@ -87,4 +108,6 @@ def trot_planner(cfg: Config, description, ground_height=None) -> TrotPlanner:
         raibert_gain=g.raibert_gain,
         max_step_length=g.max_step_length,
     )
-    return TrotPlanner(params, description.legs, cfg.sim.planner_dt, ground_height)
+    trot = TrotPlanner(params, description.legs, cfg.sim.planner_dt, ground_height)
+    trot.ground = GroundPlane(g.body_attitude, g.body_height, g.ground_filter_s, cfg.sim.planner_dt)
+    return trot

@@ -13,6 +13,11 @@
 
 The trot planner sees the measured trunk velocity in the heading frame (Rz(ψ)ᵀ v, the estimate's
 own yaw ψ) and yaw rate, and perceives the terrain under the trunk's true pose.
+
+The ground plane (task/quadruped/ground_plane.py, the trot planner's ``ground``) is fitted each
+planner tick through the feet the last plan stood on (leg FK of the encoder angles, carried by the
+estimated trunk pose), from the end of the start-up calibration on (before it the attitude
+estimate is not yet known, and the plane stays the start pose's); both planners plan in its frame.
 """
 
 import numpy as np
@@ -22,6 +27,7 @@ from legsim.core.leg_geometry import LegGeometry
 from legsim.core.rotations import rot_z, world_yaw_rate
 from legsim.task.plan import Plan, PlannerView
 from legsim.task.quadruped.damped_ik import DampedLegIk
+from legsim.task.quadruped.kinematics import leg_fk
 from legsim.task.quadruped.planner import TrotPlanner
 from legsim.task.quadruped.posture import PosturePlanner
 
@@ -49,6 +55,8 @@ class QuadrupedPlanner:
 
     def update(self, view: PlannerView) -> Plan:
         t = view.time_s
+        if self.trot.ground is not None and self.plan is not None and t >= self.calibration_s:
+            self._observe_ground(view)
         if t < self.walk_from_s:
             self.plan = self.posture.update(t)
             return self.plan
@@ -101,5 +109,10 @@ class QuadrupedPlanner:
         damped.switched[:] = above
         return True
 
+    def _observe_ground(self, view: PlannerView) -> None:
+        state = view.state
+        feet_b = leg_fk(state.q.reshape(4, 3), self.geo) + self.geo.hip_pos_b
+        self.trot.ground.observe(feet_b, self.plan.stance, state.base_pos_w, state.base_quat, float(state.base_rpy[2]))
+
     def _new_posture(self) -> PosturePlanner:
-        return PosturePlanner(self.feet_h, self.geo, self.dt, self.trot.damped_ik)
+        return PosturePlanner(self.feet_h, self.geo, self.dt, self.trot.damped_ik, self.trot.ground)

@@ -29,6 +29,7 @@ from legsim.core.kernel_args import bind
 from legsim.core.leg_geometry import LegGeometry
 from legsim.task.plan import Plan
 from legsim.task.quadruped.foothold import FootholdSelector
+from legsim.task.quadruped.ground_plane import GroundPlane
 from legsim.task.quadruped.gait import GaitParams, is_stance, leg_phase, swing_progress_of
 from legsim.task.quadruped.damped_ik import DampedLegIk
 from legsim.task.quadruped.kinematics import leg_ik, leg_ik_rows, reach_limits
@@ -69,6 +70,7 @@ class TrotPlanner:
         self._ik8 = (twice(geo.side * geo.abad_offset), geo.thigh_length, geo.shank_length, twice(d_min), twice(d_max))
         self._hip8, self._q_lower8, self._q_upper8 = twice(geo.hip_pos_b), twice(geo.q_lower), twice(geo.q_upper)
         self.damped_ik: DampedLegIk | None = None  # legs it has switched plan with it (analytic legs only)
+        self.ground: GroundPlane | None = None  # the planning frame on the estimated ground plane (None: level)
         self.reset()
 
     def reset(self, foot_h: np.ndarray | None = None) -> None:
@@ -144,6 +146,8 @@ class TrotPlanner:
         _perception_points(base_pos_w, yaw, self.nominal_h, raw_touchdown_h, self._probe_xy)
         lines_xy = self._footholds.probe_points(self._probe_xy[4:], yaw)
         probed = self.ground_height(np.concatenate([self._probe_xy[:4], lines_xy]))
+        if self.ground is not None and self.ground.active:  # heights relative to the estimated plane
+            probed = probed - self.ground.world_height(np.concatenate([self._probe_xy[:4], lines_xy]), yaw)
         shift, foothold_heights = self._footholds.choose(probed[4:])
         self.touchdown_shift[:] = shift
         heights = np.concatenate([probed[:4], foothold_heights])
@@ -156,7 +160,10 @@ class TrotPlanner:
 
     def joint_targets(self, foot_h: np.ndarray) -> np.ndarray:
         """(8, 3) foot targets (the four legs now and one tick later), used as trunk-frame targets
-        -> (8, 3) joint angles within the joint limits [rad]."""
+        (through the ground plane's frame while it is sloped) -> (8, 3) joint angles within the
+        joint limits [rad]."""
+        if self.ground is not None and self.ground.active:
+            foot_h = self.ground.to_trunk(foot_h)
         if self.geo.analytic:
             q, _ = leg_ik_rows(foot_h - self._hip8, *self._ik8)
             if self.damped_ik is not None:  # the legs the cond(M) monitor switched

@@ -6,13 +6,15 @@ footholds (trunk frame, under the hips) and the trunk height h(t) to its target,
 linear ramp over ``ramp_s`` from where they were when the ramp started (feet in swing come down
 within the ramp, not at once); joint references come from the leg IK, with q̇_ref the secant to
 the next planner tick, as the trot planner does (and, as there, the damped numeric IK for the legs
-the cond(M) monitor switched).
+the cond(M) monitor switched). On a slope the footholds are planned in the ground plane's frame
+and mapped into the trunk frame by it (task/quadruped/ground_plane.py), as the trot planner's.
 """
 
 import numpy as np
 
 from legsim.core.leg_geometry import LegGeometry
 from legsim.task.quadruped.damped_ik import DampedLegIk
+from legsim.task.quadruped.ground_plane import GroundPlane
 from legsim.task.quadruped.kinematics import leg_ik
 from legsim.task.plan import Plan
 
@@ -22,11 +24,13 @@ ALL_STANCE = np.ones(4, dtype=bool)
 class PosturePlanner:
     """footholds_b: (4, 3) foot centres relative to the trunk centre at the start height, trunk
     frame [m] (their z is −(height − foot radius)); geo: leg geometry; dt: planner period [s];
-    damped_ik: the switched legs' IK (the trot planner's, TrotPlanner.damped_ik), or None."""
+    damped_ik: the switched legs' IK (the trot planner's, TrotPlanner.damped_ik), or None; ground:
+    the ground plane's frame the footholds are planned in (the trot planner's), or None (level)."""
 
-    def __init__(self, footholds_b: np.ndarray, geo: LegGeometry, dt: float, damped_ik: DampedLegIk | None = None):
+    def __init__(self, footholds_b: np.ndarray, geo: LegGeometry, dt: float, damped_ik: DampedLegIk | None = None,
+                 ground: GroundPlane | None = None):
         self.footholds_b = np.asarray(footholds_b, dtype=float).copy()
-        self.geo, self.dt, self.damped_ik = geo, dt, damped_ik
+        self.geo, self.dt, self.damped_ik, self.ground = geo, dt, damped_ik, ground
         self.start_height = float(geo.foot_radius - self.footholds_b[:, 2].mean())
         self.target_height, self.start_s, self.ramp_s = self.start_height, 0.0, 0.0
         self.start_feet_b = self._footholds(self.start_height)
@@ -62,6 +66,8 @@ class PosturePlanner:
         return feet
 
     def _joints(self, feet_b: np.ndarray) -> np.ndarray:
+        if self.ground is not None and self.ground.active:
+            feet_b = self.ground.to_trunk(feet_b)
         q, _ = leg_ik(feet_b - self.geo.hip_pos_b, self.geo)
         if self.damped_ik is not None and self.geo.analytic:
             self.damped_ik.overwrite(feet_b - self.geo.hip_pos_b, q)
