@@ -24,7 +24,7 @@ from legsim.core.kernel_args import bind
 from legsim.core.state import RobotState
 from legsim.physics.actuation.motor import ActuatorExtras, JointBuffers, MotorBank, MotorOutput, MotorParams
 from legsim.physics.contact.jacobian import BodyTree
-from legsim.physics.contact.layer import ContactLayer, ContactParams
+from legsim.physics.contact.layer import NO_PATCHES, ContactLayer, ContactParams, MaterialPatches
 from legsim.physics.contact.mass_factor import MassMetric
 from legsim.physics.contact.solve import ContactForces, ContactGeometry, ContactPoints, ContactStep, contact_step
 from legsim.physics.actuation.joint_friction import FrictionParams, JointFriction
@@ -38,7 +38,8 @@ DIVERGENCE_HINT = "reduce sim.physics_dt, the gains or the contact stiffness"
 class Plant:
     """MuJoCo model + contact layer at named sites on the terrain, with the contact law
     ``contact`` (physics.contact.layer.contact_params of the config; needed when there are contact
-    sites) + DC motors on named joints."""
+    sites) and its material zones ``patches`` (physics.contact.layer.material_patches; default none)
+    + DC motors on named joints."""
 
     def __init__(
         self,
@@ -51,6 +52,7 @@ class Plant:
         actuator: ActuatorExtras = ActuatorExtras(),
         friction: FrictionParams | None = None,
         contact: ContactParams | None = None,
+        patches: MaterialPatches = NO_PATCHES,
     ):
         route_mujoco_warnings()
         self.model, self.data = model, mujoco.MjData(model)
@@ -61,6 +63,7 @@ class Plant:
         self.site_body = model.site_bodyid[self.site_ids].astype(np.int64)
         self.radius = np.asarray(contact_radius, dtype=float)
         self.contact = ContactLayer(contact, n)
+        self.patches = patches
         self.floating = model.njnt > 0 and model.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
         self.qpos_idx = np.array([model.jnt_qposadr[model.joint(j).id] for j in joints], dtype=np.int64)
         self.dof_idx = np.array([model.jnt_dofadr[model.joint(j).id] for j in joints], dtype=np.int64)
@@ -200,7 +203,7 @@ class Plant:
         forces = ContactForces(self.contact_force_l, self.contact_force_w, d.qfrc_applied, self.tangential_speed)
         law = layer.params if layer.params is not None else ContactParams(*(0.0,) * 8)  # no contact points
         self._contact_step = bind(contact_step, ContactStep(
-            metric, geometry, self._rhs[-1], d.qvel, layer.memory, law, self.dt, forces,
+            metric, geometry, self._rhs[-1], d.qvel, layer.memory, law, self.patches, self.dt, forces,
         ))
 
     def _solve_contact(self) -> None:

@@ -350,6 +350,8 @@ class Loop:
         self.stance_points[:] = self.layout.points_of(plan.stance)
         self._com_ref[:] = np.nan if plan.com_ref_w is None else plan.com_ref_w[:2]
         self._zmp_ref[:] = np.nan if plan.zmp_ref_w is None else plan.zmp_ref_w
+        if plan.slip is not None:
+            self._slip_log[:] = plan.slip
 
     def _stance_feet(self) -> np.ndarray:
         """(n_feet,) bool: the planned support feet (all before the first plan)."""
@@ -507,6 +509,7 @@ class Loop:
         plant, truth, view, motor = self.plant, self.truth, self.robot.view, self.plant.last_motor
         n_feet = len(self.layout.legs)
         self._stance_log = np.ones(n_feet)
+        self._slip_log = np.zeros(n_feet)
         self._com_ref, self._zmp_ref = np.full(2, np.nan), np.full(2, np.nan)
         self._com_row = plant.data.subtree_com[self.trunk]
         return RowSources(
@@ -515,6 +518,7 @@ class Loop:
             self._zmp_ref, motor.torque, motor.current, motor.voltage, plant.contact_force_w, plant.foot_normal_w,
             plant.contact.mode, plant.point_w, self._com_row, view.base_rpy, view.base_linvel_w,
             self.robot.delivered.gyro_b, self.robot.delivered.accel_b, view.q, self.motor_cmd, self.cond_m,
+            self._slip_log,
         )
 
 

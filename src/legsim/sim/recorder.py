@@ -54,6 +54,7 @@ def column_groups(layout: RobotLayout) -> dict[str, list[str]]:
         + [f"{joint}_q_meas_rad" for joint in joints]
         + [f"{joint}_tau_motor_cmd_Nm" for joint in joints],
         "monitor": [f"{leg}_cond_M" for leg in legs],
+        "slip": [f"{leg}_slip_flag" for leg in legs],
     }
 
 
@@ -102,6 +103,7 @@ class RowSources(NamedTuple):
     q_meas: np.ndarray
     motor_cmd: np.ndarray
     cond_m: np.ndarray
+    slip_flag: np.ndarray
 
 
 class Recorder:
@@ -152,6 +154,8 @@ def write_row(rows, index, stamp, points_per_foot, s):
     row[at + 12 + n:at + 12 + 2 * n] = s.motor_cmd
     at += 12 + 2 * n
     row[at:at + s.cond_m.shape[0]] = s.cond_m
+    at += s.cond_m.shape[0]
+    row[at:at + s.slip_flag.shape[0]] = s.slip_flag
 
 
 @njit(cache=True)

@@ -9,7 +9,7 @@ import numpy as np
 from legsim.control.base import JointController
 from legsim.core.config import Config
 from legsim.physics.actuation.params import actuator_extras, friction_params
-from legsim.physics.contact.layer import contact_params
+from legsim.physics.contact.layer import contact_params, material_patches
 from legsim.physics.model.cache import ModelCache
 from legsim.physics.plant import Plant
 from legsim.physics.terrain.surfaces import make_terrain
@@ -48,6 +48,7 @@ def assemble(cfg: Config, models: ModelCache | None = None) -> Rig:
         actuator_extras(cfg.actuator, robot.armature),
         friction_params(cfg.actuator),
         contact=contact_params(cfg.contact),
+        patches=material_patches(cfg.terrain.patches, cfg.contact),
     )
     start = robot.start(cfg, plant)
     joint_model = measure_joint_model(cfg, robot, plant, start.qpos)

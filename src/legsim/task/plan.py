@@ -41,7 +41,8 @@ class Plan:
     """Planner output at ``time_s`` [s]: q_ref, qd_ref (n_joints,) [rad], [rad/s]; stance
     (n_feet,) bool, the planned support feet; foot_h (n_feet, 3): foot targets in the heading
     frame [m] (quadruped planners); com_ref_w (3,), zmp_ref_w (2,): COM and ZMP references, world
-    [m] (planners that plan them; else None)."""
+    [m] (planners that plan them; else None); slip (n_feet,) bool: the feet the planner's slip
+    detection flags (planners that detect slip; else None)."""
 
     time_s: float
     q_ref: np.ndarray
@@ -50,6 +51,7 @@ class Plan:
     foot_h: np.ndarray | None = None
     com_ref_w: np.ndarray | None = None
     zmp_ref_w: np.ndarray | None = None
+    slip: np.ndarray | None = None
 
 
 class Planner(Protocol):

@@ -3,6 +3,7 @@
 from typing import Literal
 
 from legsim.core.config.base import (
+    Bool,
     Num,
     Section,
     field,
@@ -20,6 +21,12 @@ class GaitConfig(Section):
     max_step_length: Num = field(0.16, "m", "bound on the foot-placement offset from the hip", gt=0, le=1)
     body_attitude: Literal["level", "terrain"] = field(
         "terrain", "-", "trunk attitude target on a slope: terrain (parallel to the estimated ground plane) or level"
+    )
+    slip_reflex: Bool = field(
+        False, "-", "respond to slipping stance feet: slower, wider stance, re-anchored feet (the flags are logged either way)"
+    )
+    contact_events: Bool = field(
+        False, "-", "foot forces move stance/swing switches: early touchdown, late foot reaches down, lift-off waits"
     )
     ground_filter_s: Num = field(0.3, "s", "time constant of the ground-plane estimate from the stance feet", ge=0, le=10)
 

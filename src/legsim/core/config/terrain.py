@@ -12,6 +12,10 @@ historic contact defaults. :func:`merge_material` merges them before validation,
     material = "concrete"    # concrete | grass | ice | mud | rubber_mat | soft_ground
     [terrain.stairs]
     rise = 0.05
+
+Material zones: ``terrain.patches = [{x = [2.0, 3.0], y = [-1, 1], material = "ice"}]`` gives the
+contact points whose contact point lies in the rectangle that pack's law (the pack's keys over the
+``contact`` section's defaults; explicit ``contact.*`` keys set the terrain's own material only).
 """
 
 import tomllib
@@ -62,6 +66,7 @@ class StairsConfig(Section):
     run: Num = field(0.30, "m", "tread length of each step (along +x)", gt=0.05, le=5)
     count: Int = field(5, "-", "number of steps up; a landing at count*rise follows", ge=1, le=100)
     start_x: Num = field(0.8, "m", "x of the first riser (the robot starts at x = 0)", ge=0.4, le=100)
+    direction: Literal["up", "down"] = field("up", "-", "up: steps rise along +x; down: they fall along +x (from z = 0)")
 
 
 MAX_GRID_CELLS = 4_000_000  # height-field samples: 2000 x 2000, 32 MB of float64 (the default grid has 79 000)
@@ -95,6 +100,20 @@ class RoughConfig(Section):
         return self
 
 
+class PatchConfig(Section):
+    x: tuple[Num, Num] = field((2.0, 3.0), "m", "world x range [low, high] of the zone")
+    y: tuple[Num, Num] = field((-1.0, 1.0), "m", "world y range [low, high] of the zone")
+    material: Literal[MATERIALS] = field("ice", "-", "contact material pack of the zone (legsim/materials/*.toml)")
+
+    @model_validator(mode="after")
+    def _ranges(self):
+        for name in ("x", "y"):
+            low, high = getattr(self, name)
+            if not low < high:
+                raise ValueError(f"terrain.patches {name} = {[low, high]} must be [low, high] with low < high")
+        return self
+
+
 class TerrainConfig(Section):
     kind: Literal["plane", "stairs", "rough"] = field(
         "plane", "-", "ground shape: plane (inclined by slope_deg), stairs, rough (fractal height field)"
@@ -106,6 +125,9 @@ class TerrainConfig(Section):
     )
     perception: Bool = field(
         True, "-", "the planner knows the ground height under each foothold (a perfect terrain map); false: blind"
+    )
+    patches: tuple[PatchConfig, ...] = field(
+        (), "-", "material zones, e.g. [{ x = [2.0, 3.0], y = [-1, 1], material = \"ice\" }] (the first holding a point wins)"
     )
     stairs: StairsConfig = StairsConfig()
     rough: RoughConfig = RoughConfig()

@@ -38,17 +38,19 @@ separated / stick / slip until forces and end velocities satisfy their mode:
 The solve is a numba kernel (small dense systems, scalar loops) because it runs every physics step.
 
 The law's parameters are one :class:`ContactParams` for every point, built from the config in one
-place (:func:`contact_params`) and owned by the plant; the kernels read them by name. Parameters
-that vary per point (a material per terrain patch) would give the kernels a ContactParams of
-(n,) arrays instead of floats, each read as ``law.stiffness[i]``.
+place (:func:`contact_params`) and owned by the plant; the kernels read them by name, through
+:func:`at_point`, so a ContactParams of (n,) arrays (a material per point: terrain patches,
+physics/contact/solve.py) is read as ``law.stiffness[i]`` and one of floats as it is.
 """
 
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from legsim.core.config.contact import ContactConfig
+from legsim.core.config.terrain import PatchConfig, load_material
 from legsim.physics.contact.small_linalg import lu_solve
 
 NONE, STICK, SLIP = 0, 1, 2  # ContactMemory.mode
@@ -71,10 +73,46 @@ class ContactParams(NamedTuple):
     transition_depth: float = 0.0
 
 
+def at_point(value, i):
+    """A law parameter at point i: the float itself (one material for every point) or value[i] of
+    an (n,) array (a material per point). Compiled per type (numba overload)."""
+    return value if np.ndim(value) == 0 else value[i]
+
+
+@overload(at_point)
+def _at_point(value, i):
+    if isinstance(value, (types.Float, types.Integer)):
+        return lambda value, i: value
+    return lambda value, i: value[i]
+
+
 def contact_params(cfg: ContactConfig) -> ContactParams:
     """The config's ``contact`` table (filled from the terrain's material pack) as the law's
     parameters: the one place the config becomes the contact law."""
     return ContactParams(**{name: float(value) for name, value in cfg.model_dump().items()})
+
+
+class MaterialPatches(NamedTuple):
+    """Material zones (physics/contact/solve.py): rects (p, 4) world x_min, x_max, y_min, y_max
+    [m]; laws (p, 8) each zone's ContactParams in field order (SI units). p = 0: none."""
+
+    rects: np.ndarray
+    laws: np.ndarray
+
+
+NO_PATCHES = MaterialPatches(np.zeros((0, 4)), np.zeros((0, len(ContactParams._fields))))
+
+
+def material_patches(patches: tuple[PatchConfig, ...], cfg: ContactConfig) -> MaterialPatches:
+    """The ``terrain.patches`` zones with their packs' laws (the pack's keys over the ``contact``
+    section's own defaults, so a zone of ice is ice whatever the terrain's material; the re-stick
+    speed, not a material's, is ``cfg``'s)."""
+    if not patches:
+        return NO_PATCHES
+    defaults = {**ContactConfig().model_dump(), "stick_speed": cfg.stick_speed}
+    laws = [contact_params(ContactConfig(**{**defaults, **load_material(p.material)})) for p in patches]
+    rects = [(p.x[0], p.x[1], p.y[0], p.y[1]) for p in patches]
+    return MaterialPatches(np.array(rects, dtype=float), np.array(laws, dtype=float))
 
 
 class ContactMemory(NamedTuple):
@@ -116,7 +154,7 @@ def solve_contacts(depth, v_now, v_free, W, memory, law, dt, force):
         if depth[i] <= 0.0:
             mode[i] = NONE
         elif mode[i] != STICK:  # landing, or sliding: stick again once slow, else slide along v
-            _activate(i, speed, v_now, memory, law.stick_speed)
+            _activate(i, speed, v_now, memory, at_point(law.stick_speed, i))
     spring, k_normal, c_normal = _normal_law(depth, law)
     gain = _implicit_gains(W, law, k_normal, c_normal, dt, n)
     v_end = np.empty((n, 3))
@@ -125,7 +163,7 @@ def solve_contacts(depth, v_now, v_free, W, memory, law, dt, force):
         _end_velocity(v_free, W, force, dt, v_end)
         if not _switch_modes(force, v_end, depth, spring, gain, memory, law):
             break
-    _project(force, mode, law.mu_static)
+    _project(force, mode, law)
     _end_velocity(v_free, W, force, dt, v_end)
     for i in range(n):
         if mode[i] == STICK:
@@ -164,8 +202,8 @@ def _normal_law(depth, law):
     = δt (module doc)."""
     n = depth.shape[0]
     spring, k_normal, c_normal = np.empty(n), np.empty(n), np.empty(n)
-    k, c, ramp = law.stiffness, law.damping, law.transition_depth
     for i in range(n):
+        k, c, ramp = at_point(law.stiffness, i), at_point(law.damping, i), at_point(law.transition_depth, i)
         delta = max(depth[i], 0.0)
         if ramp > 0.0 and delta < ramp:
             u = delta / ramp
@@ -184,8 +222,8 @@ def _implicit_gains(W, law, k_normal, c_normal, dt, n):
     gain = np.empty(3 * n)
     for r in range(3 * n):
         normal = r % 3 == 2
-        stiffness = k_normal[r // 3] if normal else law.tangential_stiffness
-        damping = c_normal[r // 3] if normal else law.tangential_damping
+        stiffness = k_normal[r // 3] if normal else at_point(law.tangential_stiffness, r // 3)
+        damping = c_normal[r // 3] if normal else at_point(law.tangential_damping, r // 3)
         omega_h_sq = dt * dt * stiffness * np.sum(np.abs(W[r]))
         theta = min(max(0.5 * (1.0 - 2.0 / max(omega_h_sq, 1e-12)), 0.0), 0.5)
         gain[r] = theta * stiffness * dt + damping
@@ -211,9 +249,9 @@ def _solve_linear(spring, v_free, W, gain, memory, law, dt, force):
             r = rows[a]
             if mode[i] == STICK:
                 A[r] += dt * gain[r] * W[r]
-                b[r] = -law.tangential_stiffness * offset[i, a] - gain[r] * v_free[i, a]
+                b[r] = -at_point(law.tangential_stiffness, i) * offset[i, a] - gain[r] * v_free[i, a]
             else:
-                A[r, normal] = law.mu_dynamic * slip_dir[i, a]
+                A[r, normal] = at_point(law.mu_dynamic, i) * slip_dir[i, a]
     force[:] = lu_solve(A, b).reshape(n, 3)
 
 
@@ -230,9 +268,9 @@ def _switch_modes(force, v_end, depth, spring, gain, memory, law):
         elif mode[i] == NONE:
             if depth[i] > 0.0 and spring[i] - gain[3 * i + 2] * v_end[i, 2] > 0.0:
                 speed = np.hypot(v_end[i, 0], v_end[i, 1])
-                _activate(i, speed, v_end, memory, law.stick_speed)
+                _activate(i, speed, v_end, memory, at_point(law.stick_speed, i))
                 changed = True
-        elif mode[i] == STICK and tangential > law.mu_static * normal:
+        elif mode[i] == STICK and tangential > at_point(law.mu_static, i) * normal:
             mode[i] = SLIP
             slip_dir[i, 0], slip_dir[i, 1] = -force[i, 0] / tangential, -force[i, 1] / tangential
             changed = True
@@ -244,14 +282,14 @@ def _switch_modes(force, v_end, depth, spring, gain, memory, law):
 
 
 @njit(cache=True)
-def _project(force, mode, mu_static):
+def _project(force, mode, law):
     """Safety net if the active set did not settle: no pulling, tangential force in the cone."""
     for i in range(force.shape[0]):
         if mode[i] == NONE or force[i, 2] < 0.0:
             force[i] = 0.0
             continue
         tangential = np.hypot(force[i, 0], force[i, 1])
-        limit = mu_static * force[i, 2]
+        limit = at_point(law.mu_static, i) * force[i, 2]
         if tangential > limit:
             force[i, 0] *= limit / tangential
             force[i, 1] *= limit / tangential

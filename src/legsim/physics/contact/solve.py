@@ -10,6 +10,11 @@ Dynamics (after the smooth forces f = passive - bias + actuation are known): in 
 MuJoCo's implicit-damping Euler step M̃ = M + h·D (:mod:`legsim.physics.contact.mass_factor`),
 W = J_l M̃⁻¹ J_lᵀ, v_now = J_l q̇ and v_free = v_now + h J_l M̃⁻¹ f; the contact layer then gives
 F and the generalized force J_lᵀ F.
+
+Material zones (``terrain.patches``): a :class:`MaterialPatches` of axis-aligned world rectangles,
+each with its material's law; a point whose contact point lies in a rectangle (the first that
+holds it) takes that law, any other the terrain's. Without patches the law is the one
+ContactParams of floats, exactly as before.
 """
 
 from typing import NamedTuple
@@ -17,7 +22,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from legsim.physics.contact.layer import ContactMemory, ContactParams, solve_contacts
+from legsim.physics.contact.layer import ContactMemory, ContactParams, MaterialPatches, solve_contacts
 from legsim.physics.terrain.ground_query import GroundQuery, ground_distance
 from legsim.physics.contact.jacobian import BodyTree, point_jacobians
 from legsim.physics.contact.mass_factor import MassMetric, factor_damped, solve_lt
@@ -59,8 +64,8 @@ class ContactForces(NamedTuple):
 class ContactStep(NamedTuple):
     """Everything :func:`contact_step` reads and writes: metric (MassMetric of M + h·D), geometry
     (ContactGeometry, this step's), smooth (nv,) f = passive − bias + actuation [N, N·m], qvel (nv,)
-    MuJoCo's velocities, memory (the layer's ContactMemory), law (ContactParams), dt [s] and the
-    outputs ``forces`` (ContactForces)."""
+    MuJoCo's velocities, memory (the layer's ContactMemory), law (ContactParams, the terrain's),
+    patches (MaterialPatches), dt [s] and the outputs ``forces`` (ContactForces)."""
 
     metric: MassMetric
     geometry: ContactGeometry
@@ -68,6 +73,7 @@ class ContactStep(NamedTuple):
     qvel: np.ndarray
     memory: ContactMemory
     law: ContactParams
+    patches: MaterialPatches
     dt: float
     forces: ContactForces
 
@@ -134,7 +140,11 @@ def contact_step(step):
         v_free[r // 3, r % 3] = v_now[r // 3, r % 3] + dt * _dot(scaled[r], reduced[3 * m], nv)
     sub = ContactMemory(mode[active], offset[active], slip_dir[active])
     sub_force = np.zeros((m, 3))
-    solve_contacts(depth[active], v_now, v_free, delassus, sub, step.law, dt, sub_force)
+    if step.patches.rects.shape[0] == 0:
+        solve_contacts(depth[active], v_now, v_free, delassus, sub, step.law, dt, sub_force)
+    else:
+        law = _point_laws(step.geometry.point[active], step.law, step.patches)
+        solve_contacts(depth[active], v_now, v_free, delassus, sub, law, dt, sub_force)
     mode[:], force_l[:] = 0, 0.0
     mode[active], offset[active], slip_dir[active], force_l[active] = sub.mode, sub.offset, sub.slip_dir, sub_force
     for c in range(nv):
@@ -154,6 +164,30 @@ def contact_step(step):
         if depth[i] <= 0.0:
             force_w[i] = 0.0
     return slid
+
+
+@njit(cache=True)
+def _point_laws(points, law, patches):
+    """ContactParams of (m,) arrays for m contact points (m, 3) world [m]: the law of the first
+    patch holding each point's xy, else the terrain's ``law``."""
+    m = points.shape[0]
+    table = np.empty((8, m))
+    base = (law.stiffness, law.damping, law.mu_static, law.mu_dynamic, law.tangential_stiffness,
+            law.tangential_damping, law.stick_speed, law.transition_depth)
+    for k in range(m):
+        zone = patch_of(patches.rects, points[k, 0], points[k, 1])
+        for f in range(8):
+            table[f, k] = base[f] if zone < 0 else patches.laws[zone, f]
+    return ContactParams(table[0], table[1], table[2], table[3], table[4], table[5], table[6], table[7])
+
+
+@njit(cache=True)
+def patch_of(rects, x, y):
+    """Index of the first rectangle (p, 4) (x_min, x_max, y_min, y_max) holding (x, y), or −1."""
+    for j in range(rects.shape[0]):
+        if rects[j, 0] <= x <= rects[j, 1] and rects[j, 2] <= y <= rects[j, 3]:
+            return j
+    return -1
 
 
 @njit(cache=True, fastmath={"reassoc", "contract"})

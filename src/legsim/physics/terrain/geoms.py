@@ -4,7 +4,8 @@ matches the contact layer's ground (tests/test_terrain.py casts rays onto it):
 - plane: a plane geom through the origin turned so that its +z is the normal;
 - stairs: a level plane at z = 0 and one box per step, box k spanning x from its riser to
   ``LANDING_M`` past the last riser, z from k·rise to (k + 1)·rise, y over ±``STAIRS_HALF_WIDTH_M``
-  (ours are unbounded in y: wider than any walk);
+  (ours are unbounded in y: wider than any walk); going down, the plane at −count·rise and box k
+  from ``LANDING_M`` before the first drop to drop k, z from −(k + 1)·rise to −k·rise;
 - grid: an hfield with the same samples (MuJoCo stores heights normalised to [0, 1] and scales
   them by size[2] above the geom's z; it draws and collides with two triangles per cell where we
   interpolate bilinearly: the two agree at the samples and differ by O(curvature·dx²) between).
@@ -28,6 +29,8 @@ def add_ground(spec: mujoco.MjSpec, terrain: Terrain, contype: int, conaffinity:
         geoms.append(_plane(spec, terrain.geom_quat()))
     elif isinstance(terrain, StairsTerrain):
         geoms.append(_plane(spec, np.array([1.0, 0.0, 0.0, 0.0])))
+        if terrain.down:
+            geoms[0].pos = [0.0, 0.0, -terrain.count * terrain.rise]
         geoms.extend(_steps(spec, terrain))
     elif isinstance(terrain, GridTerrain):
         geoms.append(_hfield(spec, terrain))
@@ -45,15 +48,17 @@ def _plane(spec, quat):
 
 def _steps(spec, t: StairsTerrain):
     far = t.start_x + (t.count - 1) * t.run + LANDING_M
+    near = t.start_x - LANDING_M
     geoms = []
     for k in range(t.count):
         x_k = t.start_x + k * t.run
+        low, high = (near, x_k) if t.down else (x_k, far)
         geoms.append(
             spec.worldbody.add_geom(
                 name=f"step{k}",
                 type=mujoco.mjtGeom.mjGEOM_BOX,
-                pos=[(x_k + far) / 2, 0.0, (k + 0.5) * t.rise],
-                size=[(far - x_k) / 2, STAIRS_HALF_WIDTH_M, t.rise / 2],
+                pos=[(low + high) / 2, 0.0, -(k + 0.5) * t.rise if t.down else (k + 0.5) * t.rise],
+                size=[(high - low) / 2, STAIRS_HALF_WIDTH_M, t.rise / 2],
                 rgba=GROUND_RGBA,
             )
         )

@@ -4,10 +4,12 @@ ground and the outward unit normal there, in one call per contact point per phys
 A terrain hands the kernels a :class:`GroundQuery` (kind, geom, grid):
 
 - PLANE: geom = (nx, ny, nz, offset): the plane n·p = offset; distance n·p − offset (exact).
-- STAIRS: geom = (rise, run, count, start_x): ``count`` steps of ``rise`` up along +x, the first
-  riser at x = start_x, treads ``run`` long, a landing at count·rise beyond; the staircase is a
-  prism along y, and the distance is the exact one from its x-z profile (faces, edges and
-  corners), so a foot rolling over a nosing sees the edge.
+- STAIRS: geom = (rise, run, count, start_x, mirror): ``count`` steps of ``rise`` up along +x, the
+  first riser at x = start_x, treads ``run`` long, a landing at count·rise beyond; the staircase is
+  a prism along y, and the distance is the exact one from its x-z profile (faces, edges and
+  corners), so a foot rolling over a nosing sees the edge. mirror m > 0: stairs going down, the
+  same staircase at x' = m − x lowered by count·rise (m = 2 start_x + (count − 1) run puts its
+  first drop at start_x).
 - GRID: geom = (x0, y0, dx, dy): ``grid`` (ny, nx) heights of :mod:`legsim.physics.terrain.heightfield`;
   distance from the tangent plane of the bilinear surface under the point, (z − h(x, y))·n_z.
 
@@ -25,7 +27,7 @@ PLANE, STAIRS, GRID = 0, 1, 2  # GroundQuery.kind
 
 
 class GroundQuery(NamedTuple):
-    """The ground as the kernels query it: kind (PLANE, STAIRS or GRID), geom (4,) its parameters
+    """The ground as the kernels query it: kind (PLANE, STAIRS or GRID), geom (4,) or (5,) its parameters
     and grid (ny, nx) the heights [m] of a GRID ((1, 1) placeholder otherwise); see the module
     docstring."""
 
@@ -41,6 +43,9 @@ def ground_distance(ground, px, py, pz):
     if kind == PLANE:
         return geom[0] * px + geom[1] * py + geom[2] * pz - geom[3], geom[0], geom[1], geom[2]
     if kind == STAIRS:
+        if geom[4] > 0.0:  # going down: the mirrored staircase
+            d, nx, ny, nz = _stairs_distance(geom[0], geom[1], int(geom[2]), geom[3], geom[4] - px, pz + geom[2] * geom[0])
+            return d, -nx, ny, nz
         return _stairs_distance(geom[0], geom[1], int(geom[2]), geom[3], px, pz)
     height, nx, ny, nz = grid_height_normal(grid, geom[0], geom[1], geom[2], geom[3], px, py)
     return (pz - height) * nz, nx, ny, nz
@@ -53,6 +58,8 @@ def ground_height(ground, x, y):
     if kind == PLANE:
         return (geom[3] - geom[0] * x - geom[1] * y) / geom[2]
     if kind == STAIRS:
+        if geom[4] > 0.0:
+            return _stairs_height(geom[0], geom[1], int(geom[2]), geom[3], geom[4] - x) - geom[2] * geom[0]
         return _stairs_height(geom[0], geom[1], int(geom[2]), geom[3], x)
     return grid_height_normal(grid, geom[0], geom[1], geom[2], geom[3], x, y)[0]
 

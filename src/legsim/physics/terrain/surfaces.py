@@ -6,7 +6,8 @@ geometry that stands for it (trunk/leg collisions and display).
 - :class:`PlaneTerrain`: a plane through the origin inclined by θ, rising along the azimuth φ
   (from +x towards +y): height = tan θ·(x cos φ + y sin φ), n = (−sin θ cos φ, −sin θ sin φ, cos θ).
 - :class:`StairsTerrain`: ``count`` steps of ``rise`` [m] up along +x, treads ``run`` [m], first
-  riser at ``start_x`` [m]: height = rise·min(⌊(x − start_x)/run⌋ + 1, count) for x ≥ start_x.
+  riser at ``start_x`` [m]: height = rise·min(⌊(x − start_x)/run⌋ + 1, count) for x ≥ start_x;
+  ``down``: the same staircase mirrored in x and lowered, so its steps fall along +x from z = 0.
 - :class:`GridTerrain`: a height field (regular grid, bilinear), e.g. :func:`rough_terrain`.
 
 Every terrain has ``normal_w``, the mean ground normal (the plane's normal; +z for stairs and
@@ -117,11 +118,13 @@ class StairsTerrain(_Queried):
     run: float
     count: int
     start_x: float
+    down: bool = False
     normal_w: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]), compare=False)
 
     @cached_property
     def ground(self) -> GroundQuery:
-        return GroundQuery(STAIRS, np.array([self.rise, self.run, float(self.count), self.start_x]), NO_GRID)
+        mirror = 2 * self.start_x + (self.count - 1) * self.run if self.down else 0.0
+        return GroundQuery(STAIRS, np.array([self.rise, self.run, float(self.count), self.start_x, mirror]), NO_GRID)
 
 
 @dataclass(frozen=True, eq=False)
@@ -179,7 +182,7 @@ def make_terrain(cfg: TerrainConfig) -> Terrain:
         return PlaneTerrain(float(np.deg2rad(cfg.slope_deg)), float(np.deg2rad(cfg.slope_azimuth_deg)))
     if cfg.kind == "stairs":
         s = cfg.stairs
-        return StairsTerrain(s.rise, s.run, s.count, s.start_x)
+        return StairsTerrain(s.rise, s.run, s.count, s.start_x, s.direction == "down")
     if cfg.kind == "rough":
         r = cfg.rough
         rng = np.random.default_rng(r.seed)

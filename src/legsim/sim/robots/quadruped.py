@@ -18,11 +18,13 @@ from legsim.core.rotations import rot_to_quat
 from legsim.physics.actuation.motor import MotorParams
 from legsim.physics.plant import Plant
 from legsim.sim.robots.robot import Robot, Start
+from legsim.task.quadruped.events import ContactEvents
 from legsim.task.quadruped.gait import GaitParams
 from legsim.task.quadruped.ground_plane import GroundPlane
 from legsim.task.quadruped.kinematics import leg_fk, leg_ik, leg_jacobian
 from legsim.task.quadruped.locomotion import QuadrupedPlanner
 from legsim.task.quadruped.planner import PlannerParams, TrotPlanner
+from legsim.task.quadruped.slip_reflex import SlipReflex
 
 
 class QuadrupedRobot(Robot):
@@ -57,6 +59,9 @@ class QuadrupedRobot(Robot):
         planner = QuadrupedPlanner(trot, feet_h, self.description.legs, cfg.sim.planner_dt, cfg.gait.kind,
                                    c.duration_s if c.enabled else 0.0, cfg.gait.body_height,
                                    cfg.cond_monitor.enabled and cfg.cond_monitor.damped_ik)
+        planner.slip = SlipReflex(self.total_mass * GRAVITY, cfg.gait.slip_reflex)
+        if cfg.gait.contact_events:
+            trot.events = ContactEvents(self.total_mass * GRAVITY, cfg.sim.planner_dt)
         return Start(planner, qpos)
 
     def feet_in_trunk(self, q_rad: np.ndarray, qd_rad_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

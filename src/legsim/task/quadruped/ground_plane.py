@@ -124,6 +124,19 @@ class GroundPlane:
         shifted = feet_p + self._offset
         return shifted @ self._axes.T if self.attitude == "level" else shifted
 
+    def from_trunk(self, feet_b: np.ndarray) -> np.ndarray:
+        """The inverse of :meth:`to_trunk`: trunk-frame points (k, 3) [m] -> P (k, 3) [m]."""
+        if not self.active:
+            return feet_b.copy()
+        unshifted = feet_b @ self._axes if self.attitude == "level" else feet_b
+        return unshifted - self._offset
+
+    def normal_w(self, yaw: float) -> np.ndarray:
+        """(3,) the upward unit normal of the plane used, world, for a trunk heading yaw [rad]."""
+        c, s = np.cos(yaw), np.sin(yaw)
+        normal_h = self._axes[:, 2]
+        return np.array([c * normal_h[0] - s * normal_h[1], s * normal_h[0] + c * normal_h[1], normal_h[2]])
+
     def trunk_axes(self) -> np.ndarray:
         """(3, 3) the trunk's target attitude in the heading frame (columns: its axes)."""
         return self._axes if self.attitude == "terrain" else np.eye(3)

@@ -27,9 +27,10 @@ from legsim.core.leg_geometry import LegGeometry
 from legsim.core.rotations import rot_z, world_yaw_rate
 from legsim.task.plan import Plan, PlannerView
 from legsim.task.quadruped.damped_ik import DampedLegIk
-from legsim.task.quadruped.kinematics import leg_fk
+from legsim.task.quadruped.kinematics import leg_fk, leg_jacobian
 from legsim.task.quadruped.planner import TrotPlanner
 from legsim.task.quadruped.posture import PosturePlanner
+from legsim.task.quadruped.slip_reflex import SlipReflex
 
 GAITS = ("trot", "stand")
 STAND_RAMP_S = 0.5  # [s] a change to "stand" while trotting: from the trot's feet to the standing footholds
@@ -52,23 +53,37 @@ class QuadrupedPlanner:
         self.trot_t0: float | None = None  # when the trot planner started [s]
         self.plan: Plan | None = None
         self.lying = False
+        self.slip: SlipReflex | None = None  # slip flags and reflex (set by the robot; None: not detected)
+        self._nominal_lateral = trot.nominal_h[:, 1].copy()  # [m] the footholds' y before any widening
+        self._q_prev: np.ndarray | None = None  # encoder angles at the last planner tick (4, 3) [rad]
 
     def update(self, view: PlannerView) -> Plan:
         t = view.time_s
-        if self.trot.ground is not None and self.plan is not None and t >= self.calibration_s:
-            self._observe_ground(view)
+        if self.plan is not None and t >= self.calibration_s:
+            feet_b = leg_fk(view.state.q.reshape(4, 3), self.geo) + self.geo.hip_pos_b
+            if self.trot.ground is not None:
+                self._observe_ground(view, feet_b)
+            if self.slip is not None:
+                self._observe_slip(view, feet_b, t >= self.walk_from_s)
         if t < self.walk_from_s:
-            self.plan = self.posture.update(t)
-            return self.plan
+            return self._planned(self.posture.update(t))
         if self.trot_t0 is None:
             self.trot_t0 = t
             self.trot.reset(self.feet_h)
         state = view.state
         v_heading = rot_z(state.base_rpy[2]).T @ state.base_linvel_w
         yaw_rate = world_yaw_rate(state.base_quat, state.base_angvel_b)
-        plan = self.trot.update(t - self.trot_t0, v_heading, yaw_rate, view.command, view.perceived_pos_w,
+        command = self.slip.command(view.command) if self.slip is not None else view.command
+        if self.trot.events is not None:
+            self.trot.events.load_n[:] = state.foot_force_w @ self._normal_w(state)
+        plan = self.trot.update(t - self.trot_t0, v_heading, yaw_rate, command, view.perceived_pos_w,
                                 view.perceived_yaw)
         plan.time_s += self.trot_t0
+        return self._planned(plan)
+
+    def _planned(self, plan: Plan) -> Plan:
+        if self.slip is not None:
+            plan.slip = self.slip.flags.copy()
         self.plan = plan
         return plan
 
@@ -109,9 +124,28 @@ class QuadrupedPlanner:
         damped.switched[:] = above
         return True
 
-    def _observe_ground(self, view: PlannerView) -> None:
+    def _observe_slip(self, view: PlannerView, feet_b: np.ndarray, walking: bool) -> None:
+        """Flag slipping stance feet; while walking, respond: widen the footholds by the reflex's
+        level (the command is slowed in ``update``)."""
+        state, slip, trot = view.state, self.slip, self.trot
+        q = state.q.reshape(4, 3)
+        qd = (q - self._q_prev) / self.dt if self._q_prev is not None else np.zeros((4, 3))  # encoder rates
+        self._q_prev = q.copy()
+        feet_vel_b = np.einsum("lij,lj->li", leg_jacobian(q, self.geo), qd)
+        slip.observe(view.time_s, feet_b, feet_vel_b, self.plan.stance, state.base_linvel_w, state.base_quat,
+                     state.base_angvel_b, state.foot_force_w, self._normal_w(state))
+        if not (walking and slip.respond):
+            return
+        if slip.level > 0.0 or trot.nominal_h[0, 1] != self._nominal_lateral[0]:
+            trot.nominal_h[:, 1] = self._nominal_lateral + self.geo.side * slip.widening_m()
+
+    def _normal_w(self, state) -> np.ndarray:
+        """(3,) the estimated ground plane's normal, world (+z without a ground plane)."""
+        ground = self.trot.ground
+        return ground.normal_w(float(state.base_rpy[2])) if ground is not None else np.array([0.0, 0.0, 1.0])
+
+    def _observe_ground(self, view: PlannerView, feet_b: np.ndarray) -> None:
         state = view.state
-        feet_b = leg_fk(state.q.reshape(4, 3), self.geo) + self.geo.hip_pos_b
         self.trot.ground.observe(feet_b, self.plan.stance, state.base_pos_w, state.base_quat, float(state.base_rpy[2]))
 
     def _new_posture(self) -> PosturePlanner:

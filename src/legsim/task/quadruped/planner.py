@@ -28,6 +28,7 @@ from numba import njit
 from legsim.core.kernel_args import bind
 from legsim.core.leg_geometry import LegGeometry
 from legsim.task.plan import Plan
+from legsim.task.quadruped.events import ContactEvents
 from legsim.task.quadruped.foothold import FootholdSelector
 from legsim.task.quadruped.ground_plane import GroundPlane
 from legsim.task.quadruped.gait import GaitParams, is_stance, leg_phase, swing_progress_of
@@ -71,6 +72,7 @@ class TrotPlanner:
         self._hip8, self._q_lower8, self._q_upper8 = twice(geo.hip_pos_b), twice(geo.q_lower), twice(geo.q_upper)
         self.damped_ik: DampedLegIk | None = None  # legs it has switched plan with it (analytic legs only)
         self.ground: GroundPlane | None = None  # the planning frame on the estimated ground plane (None: level)
+        self.events: ContactEvents | None = None  # contact events move the stance/swing switches (None: the clock)
         self.reset()
 
     def reset(self, foot_h: np.ndarray | None = None) -> None:
@@ -84,6 +86,8 @@ class TrotPlanner:
         self.ground_ref = None  # h_ref [m], set by the first perceiving update
         self.touchdown_dz = np.zeros(4)  # touch-down ground height relative to h_ref [m]
         self.touchdown_shift = np.zeros(4)  # foothold shift along the heading off terrain edges [m]
+        if self.events is not None:
+            self.events.reset()
         self._bind_tick()
 
     def _bind_tick(self) -> None:
@@ -119,12 +123,27 @@ class TrotPlanner:
         motion.v_measured[:], motion.yaw_measured[0] = v_heading, yaw_rate
         self._tick()
         feet, stance = self._feet.copy(), self._new_stance.copy()
+        if self.events is not None:  # task/quadruped/events.py
+            stance = self.events.correct(stance, self.stance, self._swing_progress(phase), feet, self.stance_pos_h,
+                                         self._stance_step(command))
         self.stance[:], self.tick = stance, self.tick + 1
         q = self.joint_targets(feet)
         if _roll_compensation(feet, q, stance, self.geo.foot_radius):  # the stance feet roll
             self.stance_pos_h[stance] = feet[4:][stance]
             q = self.joint_targets(feet)
         return Plan(time_s, q[:4].reshape(-1), ((q[4:] - q[:4]) / self.dt).reshape(-1), stance, foot_h=feet[:4])
+
+    def _swing_progress(self, phase: float) -> np.ndarray:
+        """(4,) each leg's swing progress by the clock (0 in stance) [-]."""
+        gait = self.params.gait
+        return np.array([0.0 if is_stance(leg, gait.duty_factor) else swing_progress_of(leg, gait.duty_factor)
+                         for leg in (leg_phase(phase, offset) for offset in gait.phase_offset)])
+
+    def _stance_step(self, command: np.ndarray) -> np.ndarray:
+        """(4, 3) a stance foot's move over one tick at the command (vx, vy, yaw rate) [m]."""
+        p = self.stance_pos_h
+        return -self.dt * np.column_stack([command[0] - command[2] * p[:, 1], command[1] + command[2] * p[:, 0],
+                                           np.zeros(4)])
 
     def _time_to_touchdown(self, phase: float) -> np.ndarray:
         """(4,) time left until each swing leg touches down (0 in stance) [s]."""
