@@ -6,7 +6,10 @@ Standing pose: the trunk ``gait.body_height`` above the ground under it and ever
 on the terrain at the static penetration m·g·cos θ / (4k), at the trot planner's nominal footholds;
 on a plane steeper than the ground plane's level band the footholds are planned in the plane's
 frame (task/quadruped/ground_plane.py: footprint under the trunk along gravity, the trunk parallel
-to the plane for ``gait.body_attitude = "terrain"``), else a level trunk.
+to the plane for ``gait.body_attitude = "terrain"``), else a level trunk. The ground-plane
+estimate runs on ``terrain.kind = "plane"`` only: on stairs a plane fitted through feet on two
+treads is a 7-10° slope, and tilting the trunk to it made the stairs scenario fall (the foothold
+perception handles stairs and rough ground as before).
 """
 
 import numpy as np
@@ -53,8 +56,10 @@ class QuadrupedRobot(Robot):
     def start(self, cfg: Config, plant: Plant) -> Start:
         trot = trot_planner(cfg, self.description, plant.terrain.height if cfg.terrain.perception else None)
         normal = plant.terrain.normal_w
-        trot.ground.start(np.array([-normal[0] / normal[2], -normal[1] / normal[2]]))
-        qpos, feet_h = self._standing_qpos(cfg, plant, trot) if not trot.ground.active else self._sloped_qpos(cfg, plant, trot)
+        if trot.ground is not None:
+            trot.ground.start(np.array([-normal[0] / normal[2], -normal[1] / normal[2]]))
+        sloped = trot.ground is not None and trot.ground.active
+        qpos, feet_h = self._sloped_qpos(cfg, plant, trot) if sloped else self._standing_qpos(cfg, plant, trot)
         c = cfg.sensors.calibration
         planner = QuadrupedPlanner(trot, feet_h, self.description.legs, cfg.sim.planner_dt, cfg.gait.kind,
                                    c.duration_s if c.enabled else 0.0, cfg.gait.body_height,
@@ -114,5 +119,6 @@ def trot_planner(cfg: Config, description, ground_height=None) -> TrotPlanner:
         max_step_length=g.max_step_length,
     )
     trot = TrotPlanner(params, description.legs, cfg.sim.planner_dt, ground_height)
-    trot.ground = GroundPlane(g.body_attitude, g.body_height, g.ground_filter_s, cfg.sim.planner_dt)
+    if cfg.terrain.kind == "plane":  # a fit through feet on two treads reads stairs as a 7-10° slope
+        trot.ground = GroundPlane(g.body_attitude, g.body_height, g.ground_filter_s, cfg.sim.planner_dt)
     return trot

@@ -8,8 +8,9 @@ its foot force says (the leg's own phase is corrected by the difference, the clo
   exceeds ``LOAD_FRACTION`` of the body weight becomes a stance foot at once, where it is, and
   stays one (moving back under the trunk like any stance foot) until the clock's stance begins;
 - late touchdown: a foot whose stance has begun by the clock but which carries less than
-  ``TOUCH_FRACTION`` of the body weight (it has not touched down) keeps reaching down along the ground normal at ``REACH_SPEED_MPS`` (bounded by ``MAX_REACH_M``
-  and ``MAX_LATE_S``), as a swing foot, and becomes a stance foot where it touches;
+  ``TOUCH_FRACTION`` of the body weight (it has not touched down) keeps reaching down along the
+  ground normal at ``REACH_SPEED_MPS``, as a swing foot, and becomes a stance foot where it
+  touches, or where it is once it has reached ``MAX_REACH_M``;
 - lift-off waits for unloading: a foot whose swing has begun by the clock while it still carries
   more than that stays in stance, for at most ``MAX_WAIT_FRACTION`` of the swing (its swing then
   starts from where it stands, at the clock's progress).
@@ -25,7 +26,6 @@ TOUCH_FRACTION = 0.05  # [-] of the body weight: a foot above it has touched dow
 EARLY_FROM_PROGRESS = 0.5  # [-] swing progress from which a loaded swing foot counts as landed
 REACH_SPEED_MPS = 0.3  # [m/s] how fast a late foot keeps reaching down
 MAX_REACH_M = 0.06  # [m] how far below its planned touch-down a late foot reaches at most
-MAX_LATE_S = 0.1  # [s] after this a late foot is taken as landed where it is
 MAX_WAIT_FRACTION = 0.15  # [-] of the swing duration a loaded foot may delay its lift-off
 
 
@@ -70,7 +70,7 @@ class ContactEvents:
         if was_stance:  # a stance carried on (or an early touchdown the clock has caught up with)
             self.late_s[i], self.reach_m[i] = 0.0, 0.0
             return True
-        if touched or self.late_s[i] >= MAX_LATE_S or self.reach_m[i] >= MAX_REACH_M:  # landed: stand where it is
+        if touched or self.reach_m[i] >= MAX_REACH_M:  # landed: stand where it is
             self.counts["late"] += self.late_s[i] > 0.0
             stance_pos[i] = feet[i] - [0.0, 0.0, self.reach_m[i]]
             feet[i + 4] += stance_pos[i] - feet[i]

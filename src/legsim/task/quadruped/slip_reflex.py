@@ -25,7 +25,7 @@ import numpy as np
 
 from legsim.core.rotations import quat_to_rot
 
-SLIP_SPEED_MPS = 0.15  # [m/s] a loaded stance foot's speed relative to the other stance feet that counts as a slip
+SLIP_SPEED_MPS = 0.10  # [m/s] a loaded stance foot's speed relative to the other stance feet that counts as a slip
 DRIFT_SPEED_MPS = 0.5  # [m/s] its speed over the ground (the trunk's velocity estimate's error included) that does
 SETTLE_TICKS = 2  # planner ticks of stance before a foot is judged (the landing's own transient)
 MAX_UTILISATION = 1.0  # [-] |F_t| / F_n of a loaded stance foot that counts as a slip (near concrete's μs 1.2)
