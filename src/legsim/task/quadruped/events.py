@@ -24,7 +24,7 @@ import numpy as np
 LOAD_FRACTION = 0.2  # [-] of the body weight: a foot above it is loaded (seed 003)
 TOUCH_FRACTION = 0.05  # [-] of the body weight: a foot above it has touched down (not late)
 EARLY_FROM_PROGRESS = 0.5  # [-] swing progress from which a loaded swing foot counts as landed
-REACH_SPEED_MPS = 0.3  # [m/s] how fast a late foot keeps reaching down
+REACH_SPEED_MPS = 0.1  # [m/s] how fast a late foot keeps reaching down
 MAX_REACH_M = 0.06  # [m] how far below its planned touch-down a late foot reaches at most
 MAX_WAIT_FRACTION = 0.15  # [-] of the swing duration a loaded foot may delay its lift-off
 
