@@ -15,24 +15,35 @@ from legsim.physics.contact.solve import _point_laws
 from legsim.physics.terrain.surfaces import StairsTerrain
 from legsim.sim.loop import run
 from legsim.task.quadruped.events import MAX_REACH_M, REACH_SPEED_MPS, ContactEvents
-from legsim.task.quadruped.ground_plane import GroundPlane, fit_gradient, plane_axes
+from legsim.task.quadruped.ground_plane import GroundPlane, plane_axes
 
 G = 9.81
 RNG = np.random.default_rng(16)
 
 
+def fit_gradient(points: np.ndarray) -> np.ndarray:
+    """(a, b) of the least-squares plane z = z0 + a x + b y through points (k, 3) (numpy's lstsq)."""
+    design = np.column_stack([np.ones(len(points)), points[:, 0], points[:, 1]])
+    return np.linalg.lstsq(design, points[:, 2], rcond=None)[0][1:]
+
+
 # -- the ground plane ------------------------------------------------------------------------------
 def test_plane_axes_are_the_planes_frame():
     """For z = a x + b y: ẑ_p = (−a, −b, 1)/√(1 + a² + b²), x̂_p ⊥ ẑ_p with no y part (along the
-    heading), R_p orthonormal; the least-squares fit through exact plane points returns (a, b)."""
+    heading), R_p orthonormal; the estimate's own fit (unfiltered, yaw 0) of four feet equals
+    numpy's least squares, and returns (a, b) for feet on the plane."""
     for a, b in RNG.uniform(-0.6, 0.6, size=(5, 2)):
         axes = plane_axes(np.array([a, b]))
         np.testing.assert_allclose(axes[:, 2], np.array([-a, -b, 1.0]) / np.sqrt(1 + a * a + b * b), atol=1e-12)
         np.testing.assert_allclose(axes.T @ axes, np.eye(3), atol=1e-12)
         assert axes[1, 0] == 0.0 and abs(axes[:, 0] @ axes[:, 2]) < 1e-12
         xy = RNG.uniform(-0.3, 0.3, size=(4, 2))
-        points = np.column_stack([xy, 0.1 + a * xy[:, 0] + b * xy[:, 1]])
-        np.testing.assert_allclose(fit_gradient(points), [a, b], atol=1e-12)
+        on_plane = np.column_stack([xy, 0.1 + a * xy[:, 0] + b * xy[:, 1]])
+        for points, expected in ((on_plane, [a, b]), (np.column_stack([xy, RNG.uniform(-0.05, 0.05, 4)]), None)):
+            ground = GroundPlane("terrain", 0.27, 0.0, 0.01)  # filter_s 0: the estimate is the fit
+            ground.observe(points, np.ones(4, dtype=bool), np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]), 0.0)
+            np.testing.assert_allclose(ground.estimate, fit_gradient(points) if expected is None else expected,
+                                       atol=1e-12)
 
 
 @pytest.mark.parametrize("attitude", ["terrain", "level"])
@@ -197,11 +208,13 @@ def test_stairs_going_down_mirror_the_stairs_going_up():
 
 
 def test_blind_step_down_is_walked_with_contact_events():
-    """A 3 cm step down at x = 0.8 m the blind planner does not know, the default trot with
-    contact events: no fall over 4 s (all four feet have stepped down)."""
+    """A 3 cm step down at x = 0.8 m the blind planner does not know, trotting at 0.25 m/s with
+    contact events: no fall over 6 s (all four feet have stepped down), roll and pitch within 12°
+    (events off: 8.8° / 9.3°, benchmarks/terrain_table.py)."""
     sets = ['terrain.kind="stairs"', 'terrain.stairs.direction="down"', "terrain.stairs.rise=0.03",
-            "terrain.stairs.count=1", "terrain.perception=false", "gait.contact_events=true"]
-    _, cfg = load_config("default", sets, 0, 4.0)
+            "terrain.stairs.count=1", "terrain.perception=false", "gait.contact_events=true", "command.vx=0.25"]
+    _, cfg = load_config("default", sets, 0, 6.0)
     out = run(cfg, np.random.default_rng(0))
     assert out.status == "ok", out.message
     assert all(out.columns[f"{leg}_foot_pos_w_x_m"][-1] > 0.82 for leg in LEGS)
+    assert np.degrees(np.abs(np.stack([out.columns["base_roll_rad"], out.columns["base_pitch_rad"]]))).max() < 12.0

@@ -34,6 +34,15 @@ def rot_to_quat(rot: np.ndarray) -> np.ndarray:
                      (rot[1, 0] - rot[0, 1]) / (4 * w)])
 
 
+@njit(cache=True)
+def quat_matrix(quat: np.ndarray) -> np.ndarray:
+    """quat_to_rot for compiled kernels: (4,) (w, x, y, z) -> (3, 3) R (world <- body)."""
+    w, x, y, z = quat[0], quat[1], quat[2], quat[3]
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
 def body_z_axis(quat: np.ndarray) -> np.ndarray:
     """(4,) (w, x, y, z) -> (3,) the body's z axis in the world frame (third column of R)."""
     w, x, y, z = quat.tolist()

@@ -29,11 +29,13 @@ along ẑ_p. :meth:`GroundPlane.to_trunk` maps those targets into the trunk fram
   differ in length by the slope over the footprint).
 """
 
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
+from numba import njit
 
-from legsim.core.rotations import quat_to_rot
+from legsim.core.linalg3 import inverse3
+from legsim.core.rotations import quat_matrix
 
 LEVEL_BELOW_RAD = np.deg2rad(3.0)  # [rad] estimated slopes below this are taken as level
 RELEASE_BELOW_RAD = np.deg2rad(1.5)  # [rad] a slope taken as sloped stays so down to this
@@ -53,16 +55,62 @@ def plane_axes(gradient: np.ndarray) -> np.ndarray:
     return ry @ rx
 
 
-def fit_gradient(points: np.ndarray) -> np.ndarray:
-    """Least-squares plane z = z0 + a x + b y through points (k ≥ 3, 3) [m] -> (a, b) [-]."""
-    design = np.column_stack([np.ones(len(points)), points[:, 0], points[:, 1]])
-    coef, *_ = np.linalg.lstsq(design, points[:, 2], rcond=None)
-    return coef[1:]
-
-
+@njit(cache=True)
 def slope_of(gradient: np.ndarray) -> float:
     """The steepest inclination of the plane with gradient (2,) [-]: atan |∇z| [rad]."""
-    return float(np.arctan(np.hypot(gradient[0], gradient[1])))
+    return np.arctan(np.hypot(gradient[0], gradient[1]))
+
+
+class PlaneTrack(NamedTuple):
+    """The estimate's state, updated in place by :func:`_observe`: feet_w (4, 3) each foot's last
+    stance position [m]; estimate, used (2,) the filtered gradient and the one planned with [-];
+    sloped (1,) bool; blend: the low-pass's weight per update [-]; max_change: the largest change
+    of ``used`` per update [-]."""
+
+    feet_w: np.ndarray
+    estimate: np.ndarray
+    used: np.ndarray
+    sloped: np.ndarray
+    blend: float
+    max_change: float
+
+
+@njit(cache=True)
+def _observe(track, feet_b, stance, base_pos_w, quat, yaw):
+    """One update of ``track`` (PlaneTrack) from feet_b (4, 3) trunk frame [m], stance (4,), the
+    trunk's position (3,) [m], quaternion (4,) (w, x, y, z) and yaw [rad]; returns whether the
+    gradient used changed. The plane fit is the least squares of z = z0 + a x + b y by its normal
+    equations."""
+    rot = quat_matrix(quat)
+    feet_w = track.feet_w
+    normal, rhs = np.zeros((3, 3)), np.zeros(3)
+    for i in range(4):
+        if stance[i]:
+            for a in range(3):
+                feet_w[i, a] = base_pos_w[a] + rot[a, 0] * feet_b[i, 0] + rot[a, 1] * feet_b[i, 1] + rot[a, 2] * feet_b[i, 2]
+        row = (1.0, feet_w[i, 0], feet_w[i, 1])
+        for r in range(3):
+            rhs[r] += row[r] * feet_w[i, 2]
+            for c in range(3):
+                normal[r, c] += row[r] * row[c]
+    inverse = np.empty((3, 3))
+    inverse3(normal, inverse)
+    a_w = inverse[1, 0] * rhs[0] + inverse[1, 1] * rhs[1] + inverse[1, 2] * rhs[2]
+    b_w = inverse[2, 0] * rhs[0] + inverse[2, 1] * rhs[1] + inverse[2, 2] * rhs[2]
+    c, s = np.cos(yaw), np.sin(yaw)
+    estimate, used = track.estimate, track.used
+    estimate[0] += track.blend * (c * a_w + s * b_w - estimate[0])
+    estimate[1] += track.blend * (-s * a_w + c * b_w - estimate[1])
+    track.sloped[0] = slope_of(estimate) >= (RELEASE_BELOW_RAD if track.sloped[0] else LEVEL_BELOW_RAD)
+    dx = (estimate[0] if track.sloped[0] else 0.0) - used[0]
+    dy = (estimate[1] if track.sloped[0] else 0.0) - used[1]
+    size = np.hypot(dx, dy)
+    if size == 0.0:
+        return False
+    scale = min(1.0, track.max_change / size)
+    used[0] += scale * dx
+    used[1] += scale * dy
+    return True
 
 
 class GroundPlane:
@@ -73,12 +121,12 @@ class GroundPlane:
 
     def __init__(self, attitude: Attitude, body_height: float, filter_s: float, dt: float):
         self.attitude, self.body_height = attitude, float(body_height)
-        self.blend = min(1.0, dt / filter_s) if filter_s > 0 else 1.0
-        self.max_change = GRADIENT_RATE * dt
-        self.feet_w = np.zeros((4, 3))  # each foot's last stance position, estimate's world frame [m]
-        self.estimate = np.zeros(2)  # filtered gradient (a, b), heading frame [-]
-        self.used = np.zeros(2)  # the gradient the planning frame uses [-]
-        self.sloped = False
+        self.track = PlaneTrack(np.zeros((4, 3)), np.zeros(2), np.zeros(2), np.zeros(1, dtype=np.bool_),
+                                min(1.0, dt / filter_s) if filter_s > 0 else 1.0, GRADIENT_RATE * dt)
+        self.feet_w = self.track.feet_w  # each foot's last stance position, estimate's world frame [m]
+        self.estimate = self.track.estimate  # filtered gradient (a, b), heading frame [-]
+        self.used = self.track.used  # the gradient the planning frame uses [-]
+        self.max_change = self.track.max_change
         self._axes, self._offset = np.eye(3), np.zeros(3)
 
     @property
@@ -91,8 +139,8 @@ class GroundPlane:
         """Begin on a known plane (the start pose on the terrain): gradient (2,) heading frame,
         and optionally the feet (4, 3) where they stand, world [m]."""
         self.estimate[:] = gradient_h
-        self.sloped = slope_of(self.estimate) >= LEVEL_BELOW_RAD
-        self.used[:] = self.estimate if self.sloped else 0.0
+        self.track.sloped[0] = slope_of(self.estimate) >= LEVEL_BELOW_RAD
+        self.used[:] = self.estimate if self.track.sloped[0] else 0.0
         if feet_w is not None:
             self.feet_w[:] = feet_w
         self._refresh()
@@ -102,21 +150,7 @@ class GroundPlane:
         """One update: feet_b (4, 3) foot centres relative to the trunk centre, trunk frame [m];
         stance (4,) bool the feet on the ground; the estimated trunk position (3,) [m], attitude
         quaternion (4,) and yaw [rad]."""
-        rot = quat_to_rot(np.asarray(base_quat, dtype=float))
-        self.feet_w[stance] = base_pos_w + feet_b[stance] @ rot.T
-        a_w, b_w = fit_gradient(self.feet_w)
-        c, s = np.cos(yaw), np.sin(yaw)
-        measured = np.array([c * a_w + s * b_w, -s * a_w + c * b_w])
-        self.estimate += self.blend * (measured - self.estimate)
-        slope = slope_of(self.estimate)
-        self.sloped = slope >= (RELEASE_BELOW_RAD if self.sloped else LEVEL_BELOW_RAD)
-        target = self.estimate if self.sloped else np.zeros(2)
-        change = target - self.used
-        size = np.hypot(change[0], change[1])
-        if size > self.max_change:
-            change *= self.max_change / size
-        if size > 0.0:
-            self.used += change
+        if _observe(self.track, feet_b, stance, base_pos_w, base_quat, yaw):
             self._refresh()
 
     def to_trunk(self, feet_p: np.ndarray) -> np.ndarray:

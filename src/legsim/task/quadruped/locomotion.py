@@ -30,7 +30,7 @@ from legsim.task.quadruped.damped_ik import DampedLegIk
 from legsim.task.quadruped.kinematics import leg_fk, leg_jacobian
 from legsim.task.quadruped.planner import TrotPlanner
 from legsim.task.quadruped.posture import PosturePlanner
-from legsim.task.quadruped.slip_reflex import SlipReflex
+from legsim.task.quadruped.slip_reflex import FeetSensed, SlipReflex, TrunkSensed
 
 GAITS = ("trot", "stand")
 STAND_RAMP_S = 0.5  # [s] a change to "stand" while trotting: from the trot's feet to the standing footholds
@@ -131,9 +131,9 @@ class QuadrupedPlanner:
         q = state.q.reshape(4, 3)
         qd = (q - self._q_prev) / self.dt if self._q_prev is not None else np.zeros((4, 3))  # encoder rates
         self._q_prev = q.copy()
-        feet_vel_b = np.einsum("lij,lj->li", leg_jacobian(q, self.geo), qd)
-        slip.observe(view.time_s, feet_b, feet_vel_b, self.plan.stance, state.base_linvel_w, state.base_quat,
-                     state.base_angvel_b, state.foot_force_w, self._normal_w(state))
+        feet_vel_b = np.matmul(leg_jacobian(q, self.geo), qd[:, :, None])[:, :, 0]
+        slip.observe(view.time_s, FeetSensed(feet_b, feet_vel_b, self.plan.stance, state.foot_force_w),
+                     TrunkSensed(state.base_quat, state.base_linvel_w, state.base_angvel_b, self._normal_w(state)))
         if not (walking and slip.respond):
             return
         if slip.level > 0.0 or trot.nominal_h[0, 1] != self._nominal_lateral[0]:

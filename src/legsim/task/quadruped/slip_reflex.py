@@ -21,9 +21,12 @@ of the command (shorter steps: the stride is the speed times the stance time), w
 by ``WIDEN_M``·s on each side.
 """
 
-import numpy as np
+from typing import NamedTuple
 
-from legsim.core.rotations import quat_to_rot
+import numpy as np
+from numba import njit
+
+from legsim.core.rotations import quat_matrix
 
 SLIP_SPEED_MPS = 0.10  # [m/s] a loaded stance foot's speed relative to the other stance feet that counts as a slip
 DRIFT_SPEED_MPS = 0.5  # [m/s] its speed over the ground (the trunk's velocity estimate's error included) that does
@@ -35,39 +38,53 @@ SLOW_DOWN = 0.6  # [-] fraction of the command taken away at full reflex
 WIDEN_M = 0.03  # [m] extra stance width each side at full reflex
 
 
+class FeetSensed(NamedTuple):
+    """One tick's measurements of the four feet: pos_b, vel_b (4, 3) foot centres relative to the
+    trunk and their rates J q̇, trunk frame [m], [m/s]; stance (4,) bool planned support; force_w
+    (4, 3) the foot forces on the robot, world [N]."""
+
+    pos_b: np.ndarray
+    vel_b: np.ndarray
+    stance: np.ndarray
+    force_w: np.ndarray
+
+
+class TrunkSensed(NamedTuple):
+    """The estimated trunk motion: quat (4,) (w, x, y, z), vel_w (3,) [m/s], angvel_b (3,) [rad/s];
+    normal_w (3,) the ground's unit normal, world."""
+
+    quat: np.ndarray
+    vel_w: np.ndarray
+    angvel_b: np.ndarray
+    normal_w: np.ndarray
+
+
+class SlipState(NamedTuple):
+    """Per foot, written by :func:`_detect`: stance_ticks (4,) int; speed (4,) relative sliding
+    speed [m/s]; utilisation (4,) [-]; flags (4,) bool; min_load [N]."""
+
+    stance_ticks: np.ndarray
+    speed: np.ndarray
+    utilisation: np.ndarray
+    flags: np.ndarray
+    min_load: float
+
+
 class SlipReflex:
     """Per-foot slip flags and the reflex level. body_weight_n: m g [N]; respond: whether the
     planner responds (``gait.slip_reflex``; the flags are computed either way)."""
 
     def __init__(self, body_weight_n: float, respond: bool):
-        self.min_load_n = MIN_LOAD_FRACTION * body_weight_n
         self.respond = respond
-        self.flags = np.zeros(4, dtype=bool)
-        self.speed_mps = np.zeros(4)  # sliding speed relative to the other loaded stance feet [m/s]
-        self.utilisation = np.zeros(4)  # |F_t| / F_n per foot [-]
+        self.state = SlipState(np.zeros(4, dtype=np.int64), np.zeros(4), np.zeros(4), np.zeros(4, dtype=np.bool_),
+                               MIN_LOAD_FRACTION * body_weight_n)
+        self.flags, self.speed_mps, self.utilisation = self.state.flags, self.state.speed, self.state.utilisation
         self.level = 0.0
-        self._stance_ticks = np.zeros(4, dtype=np.int64)
         self._last_flag_s = -np.inf
 
-    def observe(self, t_s: float, feet_b: np.ndarray, feet_vel_b: np.ndarray, stance: np.ndarray,
-                base_vel_w: np.ndarray, base_quat: np.ndarray, angvel_b: np.ndarray, force_w: np.ndarray,
-                normal_w: np.ndarray) -> None:
-        """feet_b, feet_vel_b (4, 3): foot centres relative to the trunk and their rates J q̇, trunk
-        frame [m], [m/s]; stance (4,) bool planned support; the estimated trunk velocity (3,)
-        [m/s], attitude quaternion (4,), body rates (3,) [rad/s]; force_w (4, 3) the foot forces on
-        the robot, world [N]; normal_w (3,) the ground's unit normal, world."""
-        rot = quat_to_rot(np.asarray(base_quat, dtype=float))
-        vel_w = base_vel_w + (np.cross(angvel_b, feet_b) + feet_vel_b) @ rot.T
-        along = vel_w - np.outer(vel_w @ normal_w, normal_w)
-        normal_n = force_w @ normal_w
-        tangential = np.linalg.norm(force_w - np.outer(normal_n, normal_w), axis=1)
-        self._stance_ticks[:] = np.where(stance, self._stance_ticks + 1, 0)
-        loaded = (self._stance_ticks >= SETTLE_TICKS) & (normal_n > self.min_load_n)
-        self.speed_mps[:] = _relative_speeds(along, loaded)
-        self.utilisation[:] = np.where(loaded, tangential / np.maximum(normal_n, 1e-9), 0.0)
-        drifting = np.linalg.norm(along, axis=1) > DRIFT_SPEED_MPS
-        self.flags[:] = loaded & ((self.speed_mps > SLIP_SPEED_MPS) | drifting | (self.utilisation > MAX_UTILISATION))
-        if self.flags.any():
+    def observe(self, t_s: float, feet: FeetSensed, trunk: TrunkSensed) -> None:
+        """One planner tick at t_s [s]: flag the slipping feet, update the reflex level."""
+        if _detect(feet, trunk, self.state):
             self._last_flag_s = t_s
         self.level = float(np.clip(1.0 - (t_s - self._last_flag_s) / RECOVER_S, 0.0, 1.0)) if self.respond else 0.0
 
@@ -80,13 +97,36 @@ class SlipReflex:
         return WIDEN_M * self.level
 
 
-def _relative_speeds(vel_w: np.ndarray, loaded: np.ndarray) -> np.ndarray:
-    """(4,) |v_i − mean of v_j over the other loaded feet j| for loaded feet (0 for the others, and
-    for a foot loaded alone) [m/s]; vel_w (4, 3) foot velocities along the ground [m/s]."""
-    speeds = np.zeros(4)
-    for i in np.flatnonzero(loaded):
-        others = loaded.copy()
-        others[i] = False
-        if others.any():
-            speeds[i] = np.linalg.norm(vel_w[i] - vel_w[others].mean(axis=0))
-    return speeds
+@njit(cache=True)
+def _detect(feet, trunk, state):
+    """Writes ``state`` (SlipState) from FeetSensed and TrunkSensed (module doc); returns whether
+    any foot is flagged."""
+    rot = quat_matrix(trunk.quat)
+    n, omega = trunk.normal_w, trunk.angvel_b
+    along, loaded = np.zeros((4, 3)), np.zeros(4, dtype=np.bool_)
+    for i in range(4):
+        p, v = feet.pos_b[i], feet.vel_b[i]
+        v_b = np.array([omega[1] * p[2] - omega[2] * p[1] + v[0], omega[2] * p[0] - omega[0] * p[2] + v[1],
+                        omega[0] * p[1] - omega[1] * p[0] + v[2]])
+        v_w = trunk.vel_w + rot @ v_b
+        along[i] = v_w - (v_w @ n) * n
+        f = feet.force_w[i]
+        f_n = f @ n
+        state.stance_ticks[i] = state.stance_ticks[i] + 1 if feet.stance[i] else 0
+        loaded[i] = state.stance_ticks[i] >= SETTLE_TICKS and f_n > state.min_load
+        state.utilisation[i] = np.linalg.norm(f - f_n * n) / f_n if loaded[i] else 0.0
+    any_flag = False
+    for i in range(4):
+        state.speed[i], others = 0.0, 0
+        mean = np.zeros(3)
+        for j in range(4):
+            if loaded[j] and j != i:
+                mean += along[j]
+                others += 1
+        if loaded[i] and others > 0:
+            state.speed[i] = np.linalg.norm(along[i] - mean / others)
+        drifting = np.linalg.norm(along[i]) > DRIFT_SPEED_MPS
+        state.flags[i] = loaded[i] and (state.speed[i] > SLIP_SPEED_MPS or drifting
+                                        or state.utilisation[i] > MAX_UTILISATION)
+        any_flag |= state.flags[i]
+    return any_flag
