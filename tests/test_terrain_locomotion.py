@@ -50,8 +50,7 @@ def test_plane_axes_are_the_planes_frame():
 def test_footprint_lies_straight_below_the_trunk_along_gravity(attitude):
     """A footprint planned at z = −h in P, mapped to the trunk frame and turned by the trunk's
     target attitude into the gravity-aligned frame: its centre is (0, 0, −h) (the COM over the
-    support polygon along gravity), its feet lie on the slope (one plane of gradient (a, b)), and
-    from_trunk inverts to_trunk."""
+    support polygon along gravity) and its feet lie on the slope (one plane of gradient (a, b))."""
     h, gradient = 0.27, np.array([np.tan(np.deg2rad(25.0)), -0.2])
     ground = GroundPlane(attitude, h, 0.3, 0.01)
     ground.start(gradient)
@@ -60,7 +59,6 @@ def test_footprint_lies_straight_below_the_trunk_along_gravity(attitude):
     feet_g = feet_b @ ground.trunk_axes().T
     np.testing.assert_allclose(feet_g.mean(axis=0), [0.0, 0.0, -h], atol=1e-12)
     np.testing.assert_allclose(fit_gradient(feet_g), gradient, atol=1e-12)
-    np.testing.assert_allclose(ground.from_trunk(feet_b), feet_p, atol=1e-12)
 
 
 def test_small_slopes_are_level_and_the_change_to_a_slope_is_a_ramp():

@@ -39,13 +39,10 @@ class ContactEvents:
         self.dt = dt
         self.load_n = np.zeros(4)
         self.held = np.zeros(4, dtype=bool)  # in stance before (early) or after (waiting) the clock's
-        self.late_s = np.zeros(4)  # how long each late foot has been reaching [s]
         self.reach_m = np.zeros(4)  # how far each late foot reaches below its touch-down [m]
-        self.counts = {"early": 0, "late": 0, "waited": 0}  # touch-downs and lift-offs the events moved
-        self._clock_was = np.ones(4, dtype=bool)  # last tick's stance by the clock
 
     def reset(self) -> None:
-        self.held[:], self.late_s[:], self.reach_m[:], self._clock_was[:] = False, 0.0, 0.0, True
+        self.held[:], self.reach_m[:] = False, 0.0
 
     def correct(self, clock_stance: np.ndarray, was_stance: np.ndarray, progress: np.ndarray, feet: np.ndarray,
                 stance_pos: np.ndarray, step: np.ndarray) -> np.ndarray:
@@ -62,40 +59,36 @@ class ContactEvents:
                 stance[i] = self._stance_by_clock(i, was_stance[i], touched[i], feet, stance_pos)
             else:
                 stance[i] = self._swing_by_clock(i, was_stance[i], loaded[i], progress[i], feet, stance_pos, step)
-        self._clock_was[:] = clock_stance
         return stance
 
     def _stance_by_clock(self, i, was_stance, touched, feet, stance_pos) -> bool:
         self.held[i] = False
         if was_stance:  # a stance carried on (or an early touchdown the clock has caught up with)
-            self.late_s[i], self.reach_m[i] = 0.0, 0.0
+            self.reach_m[i] = 0.0
             return True
         if touched or self.reach_m[i] >= MAX_REACH_M:  # landed: stand where it is
-            self.counts["late"] += self.late_s[i] > 0.0
             stance_pos[i] = feet[i] - [0.0, 0.0, self.reach_m[i]]
             feet[i + 4] += stance_pos[i] - feet[i]
             feet[i] = stance_pos[i]
             stance_pos[i] = feet[i + 4]
-            self.late_s[i], self.reach_m[i] = 0.0, 0.0
+            self.reach_m[i] = 0.0
             return True
-        self.late_s[i] += self.dt  # late: reach further down, still a swing foot
+        # late: reach further down, still a swing foot
         feet[i, 2] -= self.reach_m[i]
         self.reach_m[i] = min(self.reach_m[i] + REACH_SPEED_MPS * self.dt, MAX_REACH_M)
         feet[i + 4, 2] -= self.reach_m[i]
         return False
 
     def _swing_by_clock(self, i, was_stance, loaded, progress, feet, stance_pos, step) -> bool:
-        self.late_s[i], self.reach_m[i] = 0.0, 0.0
+        self.reach_m[i] = 0.0
         if self.held[i] and progress >= EARLY_FROM_PROGRESS:  # landed early: down until the clock's stance
             return self._hold(i, feet, stance_pos, step)
         self.held[i] = False
         if was_stance and loaded and progress <= MAX_WAIT_FRACTION:  # lift-off waits for unloading
-            self.counts["waited"] += bool(self._clock_was[i])
             return self._hold(i, feet, stance_pos, step)
         if not was_stance and loaded and progress >= EARLY_FROM_PROGRESS:  # early touchdown
             stance_pos[i] = feet[i]
             self.held[i] = True
-            self.counts["early"] += 1
             return self._hold(i, feet, stance_pos, step)
         return False
 

@@ -123,7 +123,6 @@ class GroundPlane:
         self.attitude, self.body_height = attitude, float(body_height)
         self.track = PlaneTrack(np.zeros((4, 3)), np.zeros(2), np.zeros(2), np.zeros(1, dtype=np.bool_),
                                 min(1.0, dt / filter_s) if filter_s > 0 else 1.0, GRADIENT_RATE * dt)
-        self.feet_w = self.track.feet_w  # each foot's last stance position, estimate's world frame [m]
         self.estimate = self.track.estimate  # filtered gradient (a, b), heading frame [-]
         self.used = self.track.used  # the gradient the planning frame uses [-]
         self.max_change = self.track.max_change
@@ -135,14 +134,12 @@ class GroundPlane:
         they are, bit for bit)."""
         return bool(self.used[0] != 0.0 or self.used[1] != 0.0)
 
-    def start(self, gradient_h: np.ndarray, feet_w: np.ndarray | None = None) -> None:
-        """Begin on a known plane (the start pose on the terrain): gradient (2,) heading frame,
-        and optionally the feet (4, 3) where they stand, world [m]."""
+    def start(self, gradient_h: np.ndarray) -> None:
+        """Begin on a known plane (the start pose on the terrain): gradient (2,) heading frame [-]
+        (the feet are remembered from the first update on, when all four stand)."""
         self.estimate[:] = gradient_h
         self.track.sloped[0] = slope_of(self.estimate) >= LEVEL_BELOW_RAD
         self.used[:] = self.estimate if self.track.sloped[0] else 0.0
-        if feet_w is not None:
-            self.feet_w[:] = feet_w
         self._refresh()
 
     def observe(self, feet_b: np.ndarray, stance: np.ndarray, base_pos_w: np.ndarray, base_quat: np.ndarray,
@@ -157,13 +154,6 @@ class GroundPlane:
         """Foot targets (k, 3) in P [m] -> (k, 3) in the trunk frame [m] (module doc)."""
         shifted = feet_p + self._offset
         return shifted @ self._axes.T if self.attitude == "level" else shifted
-
-    def from_trunk(self, feet_b: np.ndarray) -> np.ndarray:
-        """The inverse of :meth:`to_trunk`: trunk-frame points (k, 3) [m] -> P (k, 3) [m]."""
-        if not self.active:
-            return feet_b.copy()
-        unshifted = feet_b @ self._axes if self.attitude == "level" else feet_b
-        return unshifted - self._offset
 
     def normal_w(self, yaw: float) -> np.ndarray:
         """(3,) the upward unit normal of the plane used, world, for a trunk heading yaw [rad]."""

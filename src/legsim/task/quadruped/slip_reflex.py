@@ -78,7 +78,7 @@ class SlipReflex:
         self.respond = respond
         self.state = SlipState(np.zeros(4, dtype=np.int64), np.zeros(4), np.zeros(4), np.zeros(4, dtype=np.bool_),
                                MIN_LOAD_FRACTION * body_weight_n)
-        self.flags, self.speed_mps, self.utilisation = self.state.flags, self.state.speed, self.state.utilisation
+        self.flags = self.state.flags  # (4,) bool, the feet flagged at the last tick
         self.level = 0.0
         self._last_flag_s = -np.inf
 
