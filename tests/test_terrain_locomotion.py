@@ -62,12 +62,12 @@ def test_footprint_lies_straight_below_the_trunk_along_gravity(attitude):
 
 
 def test_small_slopes_are_level_and_the_change_to_a_slope_is_a_ramp():
-    """Feet on a 2° plane leave the plane inactive (bit for bit the level planner); on 10° the
+    """Feet on a 4° plane leave the plane inactive (bit for bit the level planner); on 10° the
     estimate follows with the filter and the gradient used moves at most GRADIENT_RATE·dt a tick."""
     ground = GroundPlane("terrain", 0.27, 0.3, 0.01)
     feet_b = np.array([[0.19, 0.13, 0.0], [0.19, -0.13, 0.0], [-0.19, 0.13, 0.0], [-0.19, -0.13, 0.0]])
     stance, quat = np.ones(4, dtype=bool), np.array([1.0, 0.0, 0.0, 0.0])
-    for slope_deg, active in ((2.0, False), (10.0, True)):
+    for slope_deg, active in ((4.0, False), (10.0, True)):
         feet_b[:, 2] = -0.27 + np.tan(np.deg2rad(slope_deg)) * feet_b[:, 0]
         steps = []
         for _ in range(300):

@@ -10,7 +10,8 @@ gradient, turned into the heading frame (x along the trunk's heading, z up), is 
 time constant ``filter_s``. A constant offset (the foot radius) does not change a, b.
 
 Hysteresis. Below ``LEVEL_BELOW_RAD`` the ground is taken as level (the estimate's spread while
-trotting on flat ground is a fraction of a degree), and it stays taken as sloped down to
+trotting on flat ground is a fraction of a degree; an IMU failure tilts it by up to 4°), and it
+stays taken as sloped down to
 ``RELEASE_BELOW_RAD``; the gradient used moves towards its target at no more than
 ``GRADIENT_RATE`` per second. So flat ground plans exactly as before and the change to a slope is
 a ramp, not a step.
@@ -37,8 +38,8 @@ from numba import njit
 from legsim.core.linalg3 import inverse3
 from legsim.core.rotations import quat_matrix
 
-LEVEL_BELOW_RAD = np.deg2rad(3.0)  # [rad] estimated slopes below this are taken as level
-RELEASE_BELOW_RAD = np.deg2rad(1.5)  # [rad] a slope taken as sloped stays so down to this
+LEVEL_BELOW_RAD = np.deg2rad(5.0)  # [rad] estimated slopes below this are taken as level
+RELEASE_BELOW_RAD = np.deg2rad(2.5)  # [rad] a slope taken as sloped stays so down to this
 GRADIENT_RATE = np.tan(np.deg2rad(20.0))  # [1/s] fastest change of the gradient used (≈ 20°/s)
 
 Attitude = Literal["level", "terrain"]
@@ -85,7 +86,7 @@ def _observe(track, feet_b, stance, base_pos_w, quat, yaw):
     feet_w = track.feet_w
     normal, rhs = np.zeros((3, 3)), np.zeros(3)
     for i in range(4):
-        if stance[i]:
+        if stance[i] or np.isnan(feet_w[i, 0]):  # a foot not seen in stance yet: where it is (the start pose stands)
             for a in range(3):
                 feet_w[i, a] = base_pos_w[a] + rot[a, 0] * feet_b[i, 0] + rot[a, 1] * feet_b[i, 1] + rot[a, 2] * feet_b[i, 2]
         row = (1.0, feet_w[i, 0], feet_w[i, 1])
@@ -121,7 +122,7 @@ class GroundPlane:
 
     def __init__(self, attitude: Attitude, body_height: float, filter_s: float, dt: float):
         self.attitude, self.body_height = attitude, float(body_height)
-        self.track = PlaneTrack(np.zeros((4, 3)), np.zeros(2), np.zeros(2), np.zeros(1, dtype=np.bool_),
+        self.track = PlaneTrack(np.full((4, 3), np.nan), np.zeros(2), np.zeros(2), np.zeros(1, dtype=np.bool_),
                                 min(1.0, dt / filter_s) if filter_s > 0 else 1.0, GRADIENT_RATE * dt)
         self.estimate = self.track.estimate  # filtered gradient (a, b), heading frame [-]
         self.used = self.track.used  # the gradient the planning frame uses [-]

@@ -61,7 +61,7 @@ class QuadrupedPlanner:
         t = view.time_s
         if self.plan is not None and t >= self.calibration_s:
             feet_b = leg_fk(view.state.q.reshape(4, 3), self.geo) + self.geo.hip_pos_b
-            if self.trot.ground is not None:
+            if self.trot.ground is not None and not self.lying:  # a failed leg's foot is no ground
                 self._observe_ground(view, feet_b)
             if self.slip is not None:
                 self._observe_slip(view, feet_b, t >= self.walk_from_s)
