@@ -60,6 +60,7 @@ def column_groups(layout: RobotLayout) -> dict[str, list[str]]:
         + [f"{joint}_q_meas_rad" for joint in joints]
         + [f"{joint}_tau_motor_cmd_Nm" for joint in joints],
         "monitor": [f"{leg}_cond_M" for leg in legs],
+        "slip": [f"{leg}_slip_flag" for leg in legs],
     }
 
 
@@ -77,7 +78,8 @@ class RowSources(NamedTuple):
     modes (n_points,) and the points on the ground (n_points, 3) [m]; the whole robot's COM (3,)
     [m]; the robot side: estimated roll, pitch, yaw (3,), velocity (3,), delivered gyro and
     specific force (3,), encoder angles and the drivers' received torque commands (n_joints,);
-    cond(M) per leg (n_feet,); dynamic_balance (1,) 1.0 where the plan's gait is dynamic."""
+    cond(M) per leg (n_feet,); dynamic_balance (1,) 1.0 where the plan's gait is dynamic; slip_flag
+    (n_feet,) 1.0 where the planner flags a foot as slipping."""
 
     base_pos_w: np.ndarray
     base_quat: np.ndarray
@@ -109,6 +111,7 @@ class RowSources(NamedTuple):
     motor_cmd: np.ndarray
     cond_m: np.ndarray
     dynamic_balance: np.ndarray
+    slip_flag: np.ndarray
 
 
 class Recorder:
@@ -159,6 +162,8 @@ def write_row(rows, index, stamp, points_per_foot, s):
     row[at + 12 + n:at + 12 + 2 * n] = s.motor_cmd
     at += 12 + 2 * n
     row[at:at + s.cond_m.shape[0]] = s.cond_m
+    at += s.cond_m.shape[0]
+    row[at:at + s.slip_flag.shape[0]] = s.slip_flag
 
 
 @njit(cache=True)

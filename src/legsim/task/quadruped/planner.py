@@ -31,7 +31,9 @@ from numba import njit
 from legsim.core.kernel_args import bind
 from legsim.core.leg_geometry import LegGeometry
 from legsim.task.plan import Plan
+from legsim.task.quadruped.events import ContactEvents
 from legsim.task.quadruped.foothold import FootholdSelector
+from legsim.task.quadruped.ground_plane import GroundPlane
 from legsim.task.quadruped.gait import GaitParams, is_stance, leg_phase, swing_progress_of
 from legsim.task.quadruped.gaits import FixedClock
 from legsim.task.quadruped.damped_ik import DampedLegIk
@@ -77,6 +79,8 @@ class TrotPlanner:
         self.damped_ik: DampedLegIk | None = None  # legs it has switched plan with it (analytic legs only)
         self.phase_clock = FixedClock(params.gait, dt)  # the phase source (task/quadruped/gaits.py, cpg.py)
         self.body_sway = None  # a com_plan.CrawlComPlanner: the trunk's planned sway (crawl), or None
+        self.ground: GroundPlane | None = None  # the planning frame on the estimated ground plane (None: level)
+        self.events: ContactEvents | None = None  # contact events move the stance/swing switches (None: the clock)
         self.reset()
 
     def reset(self, foot_h: np.ndarray | None = None) -> None:
@@ -92,6 +96,8 @@ class TrotPlanner:
         self.touchdown_shift = np.zeros(4)  # foothold shift along the heading off terrain edges [m]
         if self.body_sway is not None:
             self.body_sway.reset()
+        if self.events is not None:
+            self.events.reset()
         self._bind_tick()
 
     def _bind_tick(self) -> None:
@@ -128,6 +134,9 @@ class TrotPlanner:
         motion.v_measured[:], motion.yaw_measured[0] = v_heading, yaw_rate
         self._tick()
         feet, stance = self._feet.copy(), self._new_stance.copy()
+        if self.events is not None:  # task/quadruped/events.py
+            stance = self.events.correct(stance, self.stance, self._swing_progress(phase), feet, self.stance_pos_h,
+                                         self._stance_step(command))
         self.stance[:], self.tick = stance, self.tick + 1
         sway = self._sway(time_s, stance, command)
         feet[:, :2] -= sway
@@ -168,6 +177,18 @@ class TrotPlanner:
         clock.stance_s[0] = source.duty / source.frequency
         clock.swing_s[0] = (1.0 - source.duty) / source.frequency
 
+    def _swing_progress(self, phase: float) -> np.ndarray:
+        """(4,) each leg's swing progress by the phase clock's current gait (0 in stance) [-]."""
+        duty = self.phase_clock.duty
+        return np.array([0.0 if is_stance(leg, duty) else swing_progress_of(leg, duty)
+                         for leg in (leg_phase(phase, offset) for offset in self.phase_clock.offsets)])
+
+    def _stance_step(self, command: np.ndarray) -> np.ndarray:
+        """(4, 3) a stance foot's move over one tick at the command (vx, vy, yaw rate) [m]."""
+        p = self.stance_pos_h
+        return -self.dt * np.column_stack([command[0] - command[2] * p[:, 1], command[1] + command[2] * p[:, 0],
+                                           np.zeros(4)])
+
     def _time_to_touchdown(self, phase: float) -> np.ndarray:
         """(4,) time left until each swing leg touches down (0 in stance) [s]."""
         clock = self._clock
@@ -187,6 +208,8 @@ class TrotPlanner:
         _perception_points(base_pos_w, yaw, self.nominal_h, raw_touchdown_h, self._probe_xy)
         lines_xy = self._footholds.probe_points(self._probe_xy[4:], yaw)
         probed = self.ground_height(np.concatenate([self._probe_xy[:4], lines_xy]))
+        if self.ground is not None and self.ground.active:  # heights relative to the estimated plane
+            probed = probed - self.ground.world_height(np.concatenate([self._probe_xy[:4], lines_xy]), yaw)
         shift, foothold_heights = self._footholds.choose(probed[4:])
         self.touchdown_shift[:] = shift
         heights = np.concatenate([probed[:4], foothold_heights])
@@ -199,7 +222,10 @@ class TrotPlanner:
 
     def joint_targets(self, foot_h: np.ndarray) -> np.ndarray:
         """(8, 3) foot targets (the four legs now and one tick later), used as trunk-frame targets
-        -> (8, 3) joint angles within the joint limits [rad]."""
+        (through the ground plane's frame while it is sloped) -> (8, 3) joint angles within the
+        joint limits [rad]."""
+        if self.ground is not None and self.ground.active:
+            foot_h = self.ground.to_trunk(foot_h)
         if self.geo.analytic:
             q, _ = leg_ik_rows(foot_h - self._hip8, *self._ik8)
             if self.damped_ik is not None:  # the legs the cond(M) monitor switched
