@@ -40,3 +40,16 @@ def gravity_feedforward_into(bias, foot_jac_w, stance, weight, joint_dofs, torqu
         for i in range(stance.shape[0]):
             if stance[i]:
                 torque[j] -= support * foot_jac_w[i, 2, dof]
+
+
+@njit(cache=True)
+def force_feedforward_into(bias, foot_jac_w, forces_w, joint_dofs, torque):
+    """τ_ff = b_j − Σ_i J_(i,j)ᵀ F_i for given contact forces forces_w (n, 3) [N] on the robot,
+    world (zero rows: swing feet), e.g. a balance QP's (task/quadruped/balance_qp.py); foot_jac_w
+    (n, 3, nv); torque (12,) written [N·m]."""
+    for j in range(joint_dofs.shape[0]):
+        dof = joint_dofs[j]
+        torque[j] = bias[dof]
+        for i in range(forces_w.shape[0]):
+            for a in range(3):
+                torque[j] -= foot_jac_w[i, a, dof] * forces_w[i, a]

@@ -31,7 +31,7 @@ import numpy as np
 
 from legsim.control.backlash import backlash_offset
 from legsim.control.base import JointFeedback, JointReference
-from legsim.control.feedforward import gravity_feedforward
+from legsim.control.feedforward import force_feedforward_into, gravity_feedforward
 from legsim.control.pid import JointPid
 from legsim.control.supervisor import HybridController, SafetyMonitor
 from legsim.core.config import Config
@@ -420,12 +420,15 @@ class Loop:
             fb.foot_jac_b = leg_jacobian(fb.q.reshape(-1, 3), geo)
 
     def _update_feedforward(self) -> None:
-        """control.feedforward: gravity = bias and the planned support points' share of the weight;
+        """control.feedforward: gravity = bias and the planned support points' share of the weight
+        (or, where the plan carries stance forces, those forces through the feet's Jacobians);
         computed_torque adds M_jj·q̈_ref; motor_feedforward adds the reflected rotor inertia
         I_r·N²·q̈_ref."""
         kind, state, ff = self.feedforward_kind, self.state, self.feedforward
         if kind == "none":
             ff[:] = 0.0
+        elif self.plan is not None and self.plan.foot_force_w is not None:  # gait.stance_control = "qp_balance"
+            force_feedforward_into(state.bias, state.foot_jac_w, self.plan.foot_force_w, self.dofs, ff)
         else:
             gravity_feedforward(state.bias, state.foot_jac_w, self.stance_points, self.mass, self.dofs, out=ff)
         if kind == "computed_torque":

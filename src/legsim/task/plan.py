@@ -42,7 +42,9 @@ class Plan:
     (n_feet,) bool, the planned support feet; foot_h (n_feet, 3): foot targets in the heading
     frame [m] (quadruped planners); com_ref_w (3,), zmp_ref_w (2,): COM and ZMP references, world
     [m] (planners that plan them; else None); dynamic_balance: whether the gait is dynamic (its
-    stability is judged by the capture point, not the COM projection)."""
+    stability is judged by the capture point, not the COM projection); foot_force_w (n_feet, 3):
+the stance forces a force controller planned [N, world] (the feed-forward maps them to joint
+torques in place of the gravity share; None: the gravity share)."""
 
     time_s: float
     q_ref: np.ndarray
@@ -52,6 +54,7 @@ class Plan:
     com_ref_w: np.ndarray | None = None
     zmp_ref_w: np.ndarray | None = None
     dynamic_balance: bool = False
+    foot_force_w: np.ndarray | None = None
 
 
 class Planner(Protocol):

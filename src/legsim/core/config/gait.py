@@ -60,6 +60,10 @@ class GaitConfig(PatternOverrides):
                                              "[{at_s = 4.0, kind = \"bound\"}]; times increasing")
     clock: Literal["fixed", "cpg"] = field("fixed", "-", "phase source: a fixed clock or a CPG (gait.cpg)")
     cpg: CpgConfig = CpgConfig()
+    stance_control: Literal["joint_pd", "qp_balance"] = field(
+        "joint_pd", "-", "stance legs: joint PD on the planned feet with the gravity share as feed-forward, or "
+        "qp_balance: a single-rigid-body balance QP's foot forces (height, attitude, velocity) through the "
+        "Jacobians as the feed-forward (task/quadruped/balance_qp.py)")
     swing_profile: Literal[SWING_PROFILES] = field("cycloid", "-", "swing foot path: " + ", ".join(SWING_PROFILES))
     stability_margin_m: Num = field(0.02, "m", "crawl: how far inside the support triangle the planned ZMP stays",
                                     ge=0, le=0.2)

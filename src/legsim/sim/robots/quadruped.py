@@ -14,6 +14,7 @@ from legsim.core.layout import LEGS, QUADRUPED
 from legsim.physics.actuation.motor import MotorParams
 from legsim.physics.plant import Plant
 from legsim.sim.robots.robot import Robot, Start
+from legsim.task.quadruped.balance_qp import BalanceController
 from legsim.task.quadruped.com_plan import CrawlComPlanner
 from legsim.task.quadruped.cpg import CpgClock
 from legsim.task.quadruped.gaits import gait_params
@@ -56,7 +57,20 @@ class QuadrupedRobot(Robot):
                                    cfg.gait.patterns(),
                                    tuple((c.at_s, c.kind, c.pattern(cfg.gait.frequency_scale))
                                          for c in cfg.gait.schedule))
+        if cfg.gait.stance_control == "qp_balance":
+            planner.balance = self._balance_controller(cfg, plant)
         return Start(planner, qpos)
+
+    def _balance_controller(self, cfg: Config, plant: Plant) -> BalanceController:
+        """The balance QP on one rigid body: the whole robot's mass; the trunk's inertia plus the
+        legs' mass at the hips (trunk frame, about the trunk centre)."""
+        model, trunk = plant.model, plant.trunk_body
+        leg_mass = (self.total_mass - float(model.body_mass[trunk])) / len(LEGS)
+        hips = self.description.legs.hip_pos_b
+        inertia = np.diag(model.body_inertia[trunk]) + leg_mass * sum(
+            float(h @ h) * np.eye(3) - np.outer(h, h) for h in hips)
+        height = cfg.gait.body_height - self.description.legs.foot_radius
+        return BalanceController(self.total_mass, inertia, cfg.contact.mu_static, height)
 
     def feet_in_trunk(self, q_rad: np.ndarray, qd_rad_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         geo, q_legs = self.description.legs, q_rad.reshape(-1, 3)

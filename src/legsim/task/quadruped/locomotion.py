@@ -25,6 +25,7 @@ from legsim.core.gaits import GAIT_KINDS, GaitPattern
 from legsim.core.leg_geometry import LegGeometry
 from legsim.core.rotations import quat_to_rot, rot_z, world_yaw_rate
 from legsim.task.plan import Plan, PlannerView
+from legsim.task.quadruped.balance_qp import BalanceController
 from legsim.task.quadruped.cpg import CpgClock
 from legsim.task.quadruped.damped_ik import DampedLegIk
 from legsim.task.quadruped.gaits import gait_params
@@ -61,6 +62,7 @@ class QuadrupedPlanner:
         self.trot_t0: float | None = None  # when the trot planner started [s]
         self.plan: Plan | None = None
         self.lying = False
+        self.balance: BalanceController | None = None  # gait.stance_control = "qp_balance": the stance forces
 
     def update(self, view: PlannerView) -> Plan:
         t = view.time_s
@@ -85,6 +87,8 @@ class QuadrupedPlanner:
                                 view.perceived_yaw)
         plan.time_s += self.trot_t0
         plan.dynamic_balance = self.gait not in STATIC_GAITS
+        if self.balance is not None:
+            plan.foot_force_w = self._stance_forces(view, plan.stance)
         self.plan = plan
         return plan
 
@@ -149,6 +153,19 @@ class QuadrupedPlanner:
         feet_w = feet_b[stance] @ tilt.T
         factor = self.trot.phase_clock.sense_terrain(feet_w)
         self.trot.step_height[0] = self.trot.gait_step_height() * factor
+
+    def _stance_forces(self, view: PlannerView, stance: np.ndarray) -> np.ndarray:
+        """(4, 3) the balance QP's foot forces [N, world] for the planned stance feet, all from the
+        robot side: the feet by the leg kinematics of the encoder angles, turned by the estimated
+        orientation, relative to the trunk centre like the COM estimate."""
+        if not stance.any():
+            return np.zeros((4, 3))
+        state, balance, geo = view.state, self.balance, self.geo
+        rot_wb = quat_to_rot(state.base_quat)
+        feet_w = (leg_fk(state.q.reshape(-1, 3), geo) + geo.hip_pos_b) @ rot_wb.T  # from the trunk centre [m]
+        wrench = balance.desired_wrench(rot_wb, state.base_rpy, state.base_angvel_b, 0.0, state.base_linvel_w,
+                                        float(np.mean(feet_w[stance, 2])), view.command)
+        return balance.forces(stance, feet_w, view.com_w - state.base_pos_w, wrench)
 
     def _new_posture(self) -> PosturePlanner:
         return PosturePlanner(self.feet_h, self.geo, self.dt, self.trot.damped_ik)
