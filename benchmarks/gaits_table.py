@@ -6,7 +6,7 @@ footfall phase offsets from the contact columns against the gait's, feet down, t
 margin, peak |τ| against the limit and the real-time factor.
 
     .venv/bin/python benchmarks/gaits_table.py [--duration 10] [--robot builtin:quadruped ...]
-        [--gaits trot pace ...] [--set KEY=VALUE ...]
+        [--gaits trot pace ...] [--stance-control joint_pd|qp_balance] [--set KEY=VALUE ...]
 
 Prints a markdown table (about 10 s of wall time per 10 s run on one core). ROBOT: builtin:NAME or
 a robot file's path (the Unitree A1: pybullet_data's a1/a1.urdf, `--robot a1`).
@@ -68,9 +68,12 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=10.0)
     parser.add_argument("--robot", nargs="*", default=["builtin:quadruped"])
     parser.add_argument("--gaits", nargs="*", default=list(WALKING_GAITS))
+    parser.add_argument("--stance-control", choices=["joint_pd", "qp_balance"], default="joint_pd",
+                        help="gait.stance_control of every run")
     parser.add_argument("--set", nargs="*", default=[], dest="sets")
     args = parser.parse_args()
-    print(f"{args.duration:g} s runs, flat ground, seed 0")
+    args.sets = [f'gait.stance_control="{args.stance_control}"', *args.sets]
+    print(f"{args.duration:g} s runs, flat ground, seed 0, gait.stance_control = {args.stance_control}")
     print("| robot | gait | status | speed / command [m/s] | footfall offsets FL FR RL RR [cycles] | max offset "
           "error | ≥3 feet down | margin 5th pct [m] | margin ≥ target | peak τ [N·m] | RTF |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from legsim.core.constants import GRAVITY
-from legsim.task.quadruped.balance_qp import ALPHA, S_DIAG, BalanceController, solve_forces
+from legsim.task.quadruped.balance_qp import ALPHA, S_DIAG, BalanceController, solve_forces, sway_velocity
 
 MASS = 12.0  # [kg]
 FEET = np.array([[0.2, 0.15, -0.25], [0.2, -0.15, -0.25], [-0.2, 0.15, -0.25], [-0.2, -0.15, -0.25]])  # from the COM [m]
@@ -59,3 +59,18 @@ def test_the_controller_asks_for_the_weight_at_rest_and_pushes_toward_the_comman
     assert (rear - front) * 0.2 == pytest.approx(forces[:, 0].sum() * 0.25, rel=1e-2)
     swing = ctrl.forces(np.array([True, False, False, True]), FEET, zero, wrench)
     np.testing.assert_allclose(swing[[1, 2]], 0.0)  # swing feet carry nothing
+
+
+def test_the_pace_sway_is_over_each_support_pair_at_its_mid_stance():
+    """y = A cos(2π(φ − φ_L)), φ_L = duty/2 − offset_L: v_y = 0 at φ_L (the trunk at its left
+    extreme) and half a cycle later (right); integrating v_y over a cycle at f gives back 2A
+    peak to peak and no drift."""
+    duty, offset, f, amp = 0.55, 0.0, 4.5, 0.01
+    assert sway_velocity(duty / 2, offset, duty, f, amp) == pytest.approx(0.0, abs=1e-12)
+    assert sway_velocity(duty / 2 + 0.5, offset, duty, f, amp) == pytest.approx(0.0, abs=1e-12)
+    phases = np.linspace(duty / 2, duty / 2 + 1.0, 2001)
+    v = np.array([sway_velocity(p, offset, duty, f, amp) for p in phases])
+    y = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(phases) / f)])
+    assert y.max() - y.min() == pytest.approx(2 * amp, rel=1e-4)
+    assert y[-1] == pytest.approx(0.0, abs=1e-9)
+    assert y.argmin() == pytest.approx(1000, abs=1)  # the right extreme half a cycle on

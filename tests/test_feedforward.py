@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from legsim.control.feedforward import GRAVITY, gravity_feedforward
+from legsim.control.feedforward import GRAVITY, force_feedforward_into, gravity_feedforward
 from legsim.core.config import Config
 from legsim.sim.rig import assemble
 
@@ -49,6 +49,25 @@ def test_hand_built_case_matches_formula(stance):
     got = gravity_feedforward(bias, jac, stance_arr, mass, dofs)
     np.testing.assert_allclose(got, expected_feedforward(bias, jac, stance, mass, dofs), rtol=1e-12, atol=1e-12)
     assert got.shape == (12,)
+
+
+@pytest.mark.parametrize("stance", STANCE_SETS)
+def test_force_feedforward_is_the_jacobian_transpose_of_any_forces(stance):
+    """force_feedforward_into (the balance QP's path): τ = b_j − Σ_i J_(i,j)ᵀ F_i for arbitrary
+    forces (all three rows enter), and with F_i = m g / n_stance ẑ on the stance feet it is the
+    gravity share's τ."""
+    rng = np.random.default_rng(11)
+    nv, mass = 18, 12.1
+    jac, bias = rng.normal(size=(4, 3, nv)), rng.normal(scale=10.0, size=nv)
+    dofs = rng.permutation(np.arange(6, nv)).astype(np.int64)
+    forces = rng.normal(scale=30.0, size=(4, 3))
+    got = np.empty(12)
+    force_feedforward_into(bias, jac, forces, dofs, got)
+    np.testing.assert_allclose(got, bias[dofs] - np.einsum("iaj,ia->j", jac[:, :, dofs], forces), rtol=1e-12, atol=1e-9)
+    share = np.zeros((4, 3))
+    share[np.array(stance), 2] = mass * GRAVITY / sum(stance)
+    force_feedforward_into(bias, jac, share, dofs, got)
+    np.testing.assert_allclose(got, gravity_feedforward(bias, jac, np.array(stance), mass, dofs), rtol=1e-12, atol=1e-9)
 
 
 def test_no_stance_leg_gives_the_bias():

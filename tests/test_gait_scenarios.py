@@ -79,14 +79,31 @@ def test_footfalls_follow_the_gaits_offsets(gait):
     assert phase_offset_error(offsets, footfall_offsets(cfg.gait.pattern().offsets())).max() < 0.05
 
 
-def test_a_schedule_changes_gaits_while_walking():
+@pytest.mark.parametrize("gait", ["bound", "gallop", "pronk"])
+def test_the_balance_qp_holds_the_dynamic_gaits(gait):
+    """gait.stance_control = "qp_balance", 4 s: no fall, the trunk's pitch within 10° after the
+    ramp (joint PD alone pitches the bound to 12°: the QP's attitude PD halves it, docs/gaits.md),
+    the speed within 30 % of the command (the 10 s table has the figures)."""
+    cfg, outcome = walk(gait, 4.0, 'gait.stance_control="qp_balance"')
+    assert outcome.status == "ok", outcome.message
+    c = outcome.columns
+    t, x = np.asarray(c["time_s"]), np.asarray(c["base_pos_w_x_m"])
+    late = t >= 2.5
+    assert np.degrees(np.abs(np.asarray(c["base_pitch_rad"])[late])).max() < 10.0
+    speed = (x[late][-1] - x[late][0]) / (t[late][-1] - t[late][0])
+    assert abs(speed / cfg.command.vx - 1.0) < 0.3
+
+
+@pytest.mark.parametrize("stance_control", ["joint_pd", "qp_balance"])
+def test_a_schedule_changes_gaits_while_walking(stance_control):
     """stand -> crawl -> trot -> bound -> gallop -> trot -> stand in one run at 0.15 m/s: no fall,
     the torque commands within the motors' limit and saturated in under 1 % of the samples, the
     planned stance pattern of each gait present (the crawl three feet, the bound its pairs), the
     robot standing still at the end."""
     schedule = ('[{at_s=1.0, kind="crawl"}, {at_s=4.0, kind="trot"}, {at_s=5.5, kind="bound"}, '
                 '{at_s=7.0, kind="gallop"}, {at_s=8.5, kind="trot"}, {at_s=10.0, kind="stand"}]')
-    _, cfg = load_config("default", ['gait.kind="stand"', f"gait.schedule={schedule}", "command.vx=0.15"], 0, 11.5)
+    _, cfg = load_config("default", ['gait.kind="stand"', f"gait.schedule={schedule}", "command.vx=0.15",
+                                     f'gait.stance_control="{stance_control}"'], 0, 11.5)
     outcome = run(cfg, np.random.default_rng(0))
     assert outcome.status == "ok", outcome.message
     c, s = outcome.columns, outcome.summary

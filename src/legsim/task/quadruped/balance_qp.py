@@ -36,6 +36,7 @@ from legsim.core.constants import GRAVITY
 FRICTION_SAFETY = 0.6  # μ' = μ_s · this
 FZ_MIN, FZ_MAX = 5.0, 250.0  # [N] normal-force bounds of a stance foot
 ALPHA = 1e-3  # force regularisation α [1/N² relative to S]
+PACE_SWAY_M = 0.01  # [m] amplitude of the pace's lateral sway toward its support pair
 S_DIAG = np.array([1.0, 1.0, 1.0, 20.0, 20.0, 10.0])  # wrench weights: forces [1/N²], moments [1/(N·m)²]
 
 
@@ -92,6 +93,15 @@ def solve_forces(feet_from_com_w: np.ndarray, wrench_w: np.ndarray, mu: float,
     if x is None:  # infeasible bounds cannot happen (f = (0, 0, FZ_MIN) is feasible); numerical failure
         x = np.tile([0.0, 0.0, max(fz_bounds[0], wrench_w[2] / n)], n)
     return x.reshape(n, 3)
+
+
+def sway_velocity(phase: float, left_offset: float, duty: float, frequency_hz: float,
+                  amplitude_m: float = PACE_SWAY_M) -> float:
+    """The pace's lateral sway as a velocity [m/s] (heading frame, +y left): the trunk at
+    y = A cos(2π(φ − φ_L)), over the left pair at the middle of its stance φ_L = duty/2 − offset_L
+    [cycles] and over the right pair half a cycle later, so v_y = −2π f A sin(2π(φ − φ_L))."""
+    mid_left = duty / 2.0 - left_offset
+    return float(-2.0 * np.pi * frequency_hz * amplitude_m * np.sin(2.0 * np.pi * (phase - mid_left)))
 
 
 class BalanceController:

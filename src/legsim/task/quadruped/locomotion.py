@@ -25,7 +25,7 @@ from legsim.core.gaits import GAIT_KINDS, GaitPattern
 from legsim.core.leg_geometry import LegGeometry
 from legsim.core.rotations import quat_to_rot, rot_z, world_yaw_rate
 from legsim.task.plan import Plan, PlannerView
-from legsim.task.quadruped.balance_qp import BalanceController
+from legsim.task.quadruped.balance_qp import BalanceController, sway_velocity
 from legsim.task.quadruped.cpg import CpgClock
 from legsim.task.quadruped.damped_ik import DampedLegIk
 from legsim.task.quadruped.gaits import gait_params
@@ -88,6 +88,9 @@ class QuadrupedPlanner:
         plan.time_s += self.trot_t0
         plan.dynamic_balance = self.gait not in STATIC_GAITS
         if self.balance is not None:
+            clock = self.trot.phase_clock
+            self.balance.lateral_velocity_offset = sway_velocity(
+                clock.phase, clock.offsets[0], clock.duty, clock.frequency) if self.gait == "pace" else 0.0
             plan.foot_force_w = self._stance_forces(view, plan.stance)
         self.plan = plan
         return plan
