@@ -43,7 +43,9 @@ class Plan:
     frame [m] (quadruped planners); com_ref_w (3,), zmp_ref_w (2,): COM and ZMP references, world
     [m] (planners that plan them; else None); dynamic_balance: whether the gait is dynamic (its
     stability is judged by the capture point, not the COM projection); slip (n_feet,) bool: the
-    feet the planner's slip detection flags (planners that detect slip; else None)."""
+    feet the planner's slip detection flags (planners that detect slip; else None); foot_force_w
+    (n_feet, 3): the stance forces a force controller planned [N, world] (the feed-forward maps them
+    to joint torques in place of the gravity share; None: the gravity share)."""
 
     time_s: float
     q_ref: np.ndarray
@@ -54,6 +56,7 @@ class Plan:
     zmp_ref_w: np.ndarray | None = None
     dynamic_balance: bool = False
     slip: np.ndarray | None = None
+    foot_force_w: np.ndarray | None = None
 
 
 class Planner(Protocol):

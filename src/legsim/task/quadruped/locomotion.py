@@ -30,6 +30,7 @@ from legsim.core.gaits import GAIT_KINDS, GaitPattern
 from legsim.core.leg_geometry import LegGeometry
 from legsim.core.rotations import quat_to_rot, rot_z, world_yaw_rate
 from legsim.task.plan import Plan, PlannerView
+from legsim.task.quadruped.balance_qp import BalanceController, sway_velocity
 from legsim.task.quadruped.cpg import CpgClock
 from legsim.task.quadruped.damped_ik import DampedLegIk
 from legsim.task.quadruped.gaits import gait_params
@@ -70,6 +71,7 @@ class QuadrupedPlanner:
         self.slip: SlipReflex | None = None  # slip flags and reflex (set by the robot; None: not detected)
         self._nominal_lateral = trot.nominal_h[:, 1].copy()  # [m] the footholds' y before any widening
         self._q_prev: np.ndarray | None = None  # encoder angles at the last planner tick (4, 3) [rad]
+        self.balance: BalanceController | None = None  # gait.stance_control = "qp_balance": the stance forces
 
     def update(self, view: PlannerView) -> Plan:
         t = view.time_s
@@ -102,6 +104,11 @@ class QuadrupedPlanner:
                                 view.perceived_yaw)
         plan.time_s += self.trot_t0
         plan.dynamic_balance = self.gait not in STATIC_GAITS
+        if self.balance is not None:
+            clock = self.trot.phase_clock
+            self.balance.lateral_velocity_offset = sway_velocity(
+                clock.phase, clock.offsets[0], clock.duty, clock.frequency) if self.gait == "pace" else 0.0
+            plan.foot_force_w = self._stance_forces(view, plan.stance)
         return self._planned(plan)
 
     def _planned(self, plan: Plan) -> Plan:
@@ -195,6 +202,18 @@ class QuadrupedPlanner:
     def _observe_ground(self, view: PlannerView, feet_b: np.ndarray) -> None:
         state = view.state
         self.trot.ground.observe(feet_b, self.plan.stance, state.base_pos_w, state.base_quat, float(state.base_rpy[2]))
+    def _stance_forces(self, view: PlannerView, stance: np.ndarray) -> np.ndarray:
+        """(4, 3) the balance QP's foot forces [N, world] for the planned stance feet, all from the
+        robot side: the feet by the leg kinematics of the encoder angles, turned by the estimated
+        orientation, relative to the trunk centre like the COM estimate."""
+        if not stance.any():
+            return np.zeros((4, 3))
+        state, balance, geo = view.state, self.balance, self.geo
+        rot_wb = quat_to_rot(state.base_quat)
+        feet_w = (leg_fk(state.q.reshape(-1, 3), geo) + geo.hip_pos_b) @ rot_wb.T  # from the trunk centre [m]
+        wrench = balance.desired_wrench(rot_wb, state.base_rpy, state.base_angvel_b, 0.0, state.base_linvel_w,
+                                        float(np.mean(feet_w[stance, 2])), view.command)
+        return balance.forces(stance, feet_w, view.com_w - state.base_pos_w, wrench)
 
     def _new_posture(self) -> PosturePlanner:
         return PosturePlanner(self.feet_h, self.geo, self.dt, self.trot.damped_ik, self.trot.ground)
