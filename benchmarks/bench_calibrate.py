@@ -1,6 +1,7 @@
 """Issue 18's acceptance cases for ``legsim calibrate`` on synthetic robots, with their figures:
 
     python benchmarks/bench_calibrate.py hanging   # 20 s chirp on FL, five drive-train values 20-50 % off
+                                                   # (driven by the logged torques in 0.5 s windows)
     python benchmarks/bench_calibrate.py trot      # 10 s trot: trunk mass, contact k and c, command delay;
                                                    # held-out log at another speed on a 5° slope
     python benchmarks/bench_calibrate.py all [MAX_ITERATIONS]   # the solver's evaluations (default 25)
@@ -29,6 +30,7 @@ TROT_TRUTH = {"robot.body_mass": 7.6, "contact.stiffness": 1.5e5, "contact.dampi
 TROT_BOUNDS = {"robot.body_mass": "4:10", "contact.stiffness": "6e4:3e5", "contact.damping": "500:3000",
                "buses.command.delay_s": "0.0002:0.004"}
 BENCH = ["robot.fixed_base=true"]
+HANGING_OPTIONS = ("--drive", "torque", "--segment", "0.5")  # the logged torques, open loop, in 0.5 s windows
 
 
 def legsim(*args: str) -> str:
@@ -50,10 +52,10 @@ MAX_ITERATIONS = int(sys.argv[2]) if len(sys.argv) > 2 else 25
 
 
 def calibrate(logs: list[str], truth: dict, bounds: dict, scenario_sets: list[str], out: Path,
-              validate: str | None = None) -> dict:
+              validate: str | None = None, options: tuple[str, ...] = ()) -> dict:
     params = ",".join(f"{k}={bounds[k]}" for k in truth)
     started = time.perf_counter()
-    legsim("calibrate", *logs, "--params", params, "--workers", "2", "--max-iterations", str(MAX_ITERATIONS), "--out", str(out),
+    legsim("calibrate", *logs, "--params", params, "--workers", "2", "--max-iterations", str(MAX_ITERATIONS), "--out", str(out), *options,
            *sets(scenario_sets), *(["--validate", validate] if validate else []))
     wall = time.perf_counter() - started
     fit = json.loads((out / "calibration.json").read_text())
@@ -78,7 +80,8 @@ def hanging(folder: Path) -> None:
     robot = legsim("replay-log", str(csv), "--out", str(folder / "robot"),
                    *sets(BENCH + ["sim.log_dt=0.001", "sim.seed=11"] + truth_sets(HANGING_TRUTH)))
     print("hanging leg, chirp 20 s:")
-    calibrate([f"{robot}/timeseries.parquet"], HANGING_TRUTH, HANGING_BOUNDS, BENCH, folder / "cal_hanging")
+    calibrate([f"{robot}/timeseries.parquet"], HANGING_TRUTH, HANGING_BOUNDS, BENCH, folder / "cal_hanging",
+              options=HANGING_OPTIONS)
 
 
 def trot(folder: Path) -> None:

@@ -6,6 +6,10 @@ to the calibration.
 - a chirp on one leg identifies motor resistance (from the drivers' voltage, V = R i + Ke N ω) and
   rotor inertia 33 % off the defaults within 5 %, and calibrated.toml runs as a scenario (the
   95 % intervals of the Jacobian are narrower than the error here: docs/sim-to-real.md says why);
+- with every realism model on (sensor noise, bus delays, hysteresis, heating), driving the twin by
+  the logged torques in short windows (--drive torque --segment) recovers the friction and the
+  rotor inertia; a log at one joint speed cannot tell Coulomb from viscous friction (F_c + b ω is
+  one number there) and the report says so;
 - the angles and the drivers' voltage cannot tell motor resistance from the torque constant
   (only R / Kt shows): the report says so instead of a confident answer.
 """
@@ -34,9 +38,10 @@ def _set_args(sets: list[str]) -> list[str]:
     return [arg for s in sets for arg in ("--set", s)]
 
 
-def robot_log(folder, references: dict[str, np.ndarray], truth: dict[str, float], seed: int = 5):
+def robot_log(folder, references: dict[str, np.ndarray], truth: dict[str, float], seed: int = 5,
+              bench: list[str] = BENCH):
     """The synthetic robot's log of ``references`` (legsim columns at the control rate) as Parquet."""
-    sets = BENCH + LOG_DT + [f"{k}={v!r}" for k, v in truth.items()] + [f"sim.seed={seed}"]
+    sets = bench + LOG_DT + [f"{k}={v!r}" for k, v in truth.items()] + [f"sim.seed={seed}"]
     time_s = references["time_s"]
     _, cfg = load_config("default", sets, None, float(time_s[-1]))
     log = RobotLog(time_s, {k: v for k, v in references.items() if k != "time_s"}, "references", 1.0 / cfg.sim.control_dt)
@@ -117,3 +122,47 @@ def test_bag_and_csv_logs_give_the_parquet_residual(tmp_path):
         residuals[name] = residual_task(base, {"index": 0, "values": {"motor.resistance": 0.7}})["residual"]
     np.testing.assert_allclose(residuals["bag"], residuals["parquet"], atol=1e-9)
     np.testing.assert_allclose(residuals["csv"], residuals["parquet"], atol=1e-6)  # CSV text keeps ~15 digits
+
+
+REALISTIC = ["robot.fixed_base=true"]  # every realism model of the default scenario on
+FRICTION_TRUE = {"actuator.friction.coulomb_torque": 0.16, "actuator.friction.viscous": 0.011,
+                 "robot.rotor_inertia": 8.4e-5}  # defaults 0.12, 0.008, 6e-5
+FRICTION_BOUNDS = "actuator.friction.coulomb_torque=0.05:0.3,actuator.friction.viscous=0.002:0.03"
+
+
+def _calibrate(log, params: str, out, capsys, *options: str):
+    code, stdout, stderr = legsim_inline(["calibrate", str(log), "--drive", "torque", "--params", params,
+                                          "--workers", "1", "--out", str(out), *options, *_set_args(REALISTIC)],
+                                         capsys)  # fmt: skip
+    assert code in (0, None), stderr
+    return json.loads((out / "calibration.json").read_text()), stdout
+
+
+def test_torque_windows_identify_coulomb_friction_and_rotor_inertia(tmp_path, capsys):
+    """A 1.5 s hanging-leg chirp with noise on: Coulomb friction 33 % off recovered within 5 %, rotor
+    inertia 40 % off within 10 % (measured +7.8 %: each window restarts the hysteresis operator the
+    log does not hold; the 20 s, five-parameter case is benchmarks/bench_calibrate.py hanging;
+    1.5 s at these speeds is too short for the viscous term)."""
+    truth = {k: FRICTION_TRUE[k] for k in ("actuator.friction.coulomb_torque", "robot.rotor_inertia")}
+    _, cfg = load_config("default", REALISTIC, None, None)
+    references, _ = excitation(cfg, ["FL_abad", "FL_hip", "FL_knee"], "chirp", 1.5, 0.3, 0.5, 3.0)
+    log = robot_log(tmp_path, references, truth, seed=11, bench=REALISTIC)
+    fit, _ = _calibrate(log, "actuator.friction.coulomb_torque=0.05:0.3,robot.rotor_inertia=2e-5:2e-4",
+                        tmp_path / "cal", capsys, "--segment", "0.5", "--max-iterations", "8")
+    for (key, true), tolerance in zip(truth.items(), (0.05, 0.10)):
+        assert fit["parameters"][key]["value"] == pytest.approx(true, rel=tolerance), (key, fit["parameters"][key])
+
+
+def test_one_speed_cannot_separate_coulomb_from_viscous_friction(tmp_path, capsys):
+    """The hip driven at one speed ω = 1 rad/s: the friction is F_c + b ω whatever the split, so the
+    Jacobian's two columns are parallel (correlation near -1) and the report says so."""
+    _, cfg = load_config("default", REALISTIC, None, None)
+    references, _ = excitation(cfg, ["FL_hip"], "chirp", 0.6, 0.3, 0.3, 3.0)
+    time_s = references["time_s"]
+    ramp = references["FL_hip_qref_rad"][0] - 0.3 + 1.0 * time_s  # 1 rad/s from the first sample on
+    references["FL_hip_qref_rad"] = references["FL_hip_q_rad"] = ramp
+    log = robot_log(tmp_path, references, FRICTION_TRUE, seed=11, bench=REALISTIC)
+    fit, stdout = _calibrate(log, FRICTION_BOUNDS, tmp_path / "cal", capsys, "--segment", "0.2",
+                             "--max-iterations", "4")
+    assert fit["correlation"][0][1] < -0.95
+    assert "coulomb_torque and actuator.friction.viscous are correlated" in stdout

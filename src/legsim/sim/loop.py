@@ -134,7 +134,7 @@ class Loop:
         self.command = np.zeros(3)
         self.plan: Plan | None = None
         plant = rig.plant
-        plant.set_state(rig.qpos0)
+        plant.set_state(rig.qpos0, rig.qvel0)
         q0 = rig.qpos0[plant.qpos_idx]
         self.truth: RobotState = plant.state
         self.robot = RobotSide(cfg, self.truth, rig.robot.feet_in_trunk, float(np.mean(rig.robot.contact_radius))

@@ -21,7 +21,8 @@ from legsim.task.plan import Planner
 
 @dataclass
 class Rig:
-    """Everything one run needs, built from its config; qpos0 (nq,): the standing pose it starts in."""
+    """Everything one run needs, built from its config; qpos0 (nq,): the standing pose it starts in;
+    qvel0 (nv,): its velocity there (None: at rest)."""
 
     cfg: Config
     robot: Robot
@@ -30,6 +31,7 @@ class Rig:
     qpos0: np.ndarray
     joint_model: JointModel
     controller: JointController
+    qvel0: np.ndarray | None = None
 
 
 def assemble(cfg: Config, models: ModelCache | None = None) -> Rig:

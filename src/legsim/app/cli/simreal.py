@@ -138,12 +138,15 @@ def calibrate_command(
                                                 "generations (cma) at most.")] = 20,
     solver: Annotated[str, typer.Option("--solver", help="least_squares (trust-region reflective) or cma (CMA-ES, "
                                         "for residuals that jump).")] = "least_squares",
+    segment: Annotated[Optional[float], typer.Option("--segment", metavar="S", help="Replay each log in windows of S "
+                                                     "seconds, each from the log's state at its start (multiple "
+                                                     "shooting: for --drive torque, which drifts).")] = None,
 ) -> None:
     """Identify config keys from robot logs by least squares on the replay; write calibrated.toml
     (loadable by `legsim run`), report.md and calibration.json into OUT (its path is the last line)."""
     from legsim.app.simreal.calibration_run import prepare_calibration, run_calibration
 
     job = prepare_calibration(logs, params, out, scenario, drive, columns, sets or [], fit, validate, workers, ray,
-                              max_iterations, solver)  # fmt: skip
+                              max_iterations, solver, segment)  # fmt: skip
     for line in run_calibration(job):
         typer.echo(line)

@@ -31,12 +31,13 @@ class CalibrationJob:
     backend: Backend
     max_iterations: int
     solver: str
+    segment_s: float | None = None
 
 
 def prepare_calibration(log_paths: list[Path], param_specs: list[str], out: Path, scenario: str, drive: str,
                         columns: Path | None, sets: list[str], fit: str | None, validate: Path | None,
                         workers: int | None, ray: str | None, max_iterations: int,
-                        solver: str = "least_squares") -> CalibrationJob:
+                        solver: str = "least_squares", segment_s: float | None = None) -> CalibrationJob:
     """Check every input (LegsimInputError on the first bad one); nothing is run or written."""
     from legsim.app.cli.options import check_out_dir
     from legsim.app.scenarios import build_robot_config, read_scenario
@@ -76,8 +77,13 @@ def prepare_calibration(log_paths: list[Path], param_specs: list[str], out: Path
         raise LegsimInputError(f"--solver {solver!r}; allowed: {', '.join(SOLVERS)}")
     if solver == "cma" and importlib.util.find_spec("cma") is None:
         raise LegsimInputError("--solver cma needs the cma package (pip install 'legsim[simreal]')")
+    shortest = min(log.duration_s for log in logs)
+    if segment_s is not None and not 20 * cfg.sim.control_dt <= segment_s <= shortest:
+        raise LegsimInputError(f"--segment {segment_s:g}: allowed {20 * cfg.sim.control_dt:g} s (20 control periods) "
+                               f"to the shortest log's {shortest:g} s")  # fmt: skip
     backend = Backend(workers or default_workers(), ray)
-    return CalibrationJob(raw, layout, logs, validation, params, signals, drive, out, backend, max_iterations, solver)
+    return CalibrationJob(raw, layout, logs, validation, params, signals, drive, out, backend, max_iterations, solver,
+                          segment_s)  # fmt: skip
 
 
 def run_calibration(job: CalibrationJob) -> list[str]:
@@ -86,7 +92,7 @@ def run_calibration(job: CalibrationJob) -> list[str]:
     from legsim.app.simreal.calibration_report import calibration_json, report_markdown
 
     base = {"raw": job.raw, "logs": job.logs, "drive": job.drive, "fit": job.signals,
-            "scales": signal_scales(job.logs, job.layout, job.signals)}  # fmt: skip
+            "scales": signal_scales(job.logs, job.layout, job.signals), "segment_s": job.segment_s}  # fmt: skip
     fit = calibrate(base, job.params, job.backend, job.max_iterations, job.solver)
     calibrated_raw = candidate_raw(job.raw, fit.values)
     checks = [_check("fit", log, job, calibrated_raw) for log in job.logs]

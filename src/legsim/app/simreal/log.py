@@ -50,6 +50,12 @@ class RobotLog:
         """(n, n_joints) of ``<joint>_<signal>`` (e.g. q_rad), in the layout's joint order."""
         return np.column_stack([self.columns[f"{j}_{signal}"] for j in layout.joint_names])
 
+    def window(self, start: int, stop: int) -> "RobotLog":
+        """Samples start..stop (inclusive), their time from 0."""
+        t = self.time_s[start:stop + 1]
+        return RobotLog(t - t[0], {n: v[start:stop + 1] for n, v in self.columns.items()}, self.source,
+                        self.file_rate_hz)  # fmt: skip
+
     def shifted(self, offset_s: float) -> "RobotLog":
         """The same log with its signals delayed by ``offset_s`` [s] (x(t - offset)), held at the ends."""
         t = self.time_s

@@ -52,14 +52,23 @@ def check_drive(log: RobotLog, layout: RobotLayout, drive: str) -> None:
                                f"(e.g. {layout.joint_names[0]}_qref_rad); map them with --columns")  # fmt: skip
 
 
-def replay_log(cfg: Config, log: RobotLog, drive: str, models: ModelCache | None = None) -> RunOutcome:
+def replay_log(cfg: Config, log: RobotLog, drive: str, models: ModelCache | None = None,
+               moving_start: bool = False) -> RunOutcome:
     """Run the twin of ``cfg`` (its duration the log's) driven by ``log``; the RunOutcome as
-    sim/loop.run gives it (status error with the data so far when something raised)."""
+    sim/loop.run gives it (status error with the data so far when something raised). With
+    ``moving_start`` (a window cut from a longer log) the joints start at the log's first
+    ``<joint>_qd_radps`` where logged, else at rest, and the motors at the log's first
+    ``<joint>_current_A`` where logged."""
     rig = assemble(cfg, models)
     layout = rig.robot.layout
     rig.qpos0 = start_qpos(rig, log)
+    if moving_start and all(log.has(f"{j}_qd_radps") for j in layout.joint_names):
+        rig.qvel0 = np.zeros(rig.plant.model.nv)
+        rig.qvel0[rig.plant.dof_idx] = log.joint_matrix(layout, "qd_radps")[0]
     drive_tick = _torque_drive(rig, log, layout) if drive == "torque" else _reference_drive(rig, log, layout)
     loop = Loop(rig, np.random.default_rng(cfg.sim.seed))
+    if moving_start and rig.plant.motors is not None and all(log.has(f"{j}_current_A") for j in layout.joint_names):
+        rig.plant.motors.current[:] = rig.plant.motors.lagged_current[:] = log.joint_matrix(layout, "current_A")[0]
     control_dt, last = cfg.sim.control_dt, len(log.time_s) - 1
     wall_start, trace = time.perf_counter(), None
     with watch_compiles() as compiling:

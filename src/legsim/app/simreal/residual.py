@@ -3,9 +3,16 @@
 
 It is also the task function the campaign backends run (app/campaign/backend.py ``work``):
 ``residual_task(base, task, time_limit_s)`` with base = {"raw": the scenario's raw table, "logs":
-[RobotLog], "drive", "fit": [signal], "scales": {signal: scale}} and task = {"index", "values":
+[RobotLog], "drive", "fit": [signal], "scales": {signal: scale}, "segment_s": window length or
+None} and task = {"index", "values":
 {key: value}} gives {"index", "residual" (m,), "status": [per log]}. A run that ends early (a
 fall, a divergence) leaves its missing samples at MISSING_RESIDUAL each.
+
+With ``segment_s`` every log is cut into windows of that length, each replayed from the log's
+state at its start (angles and, where logged, joint speeds): multiple shooting. An open-loop
+(torque-driven) replay drifts away from the log within a second or so once a parameter is off,
+and the residual of a long drift is far from linear in the parameters; short windows keep it
+near its linearisation.
 """
 
 import copy
@@ -84,6 +91,20 @@ def smooth(values: np.ndarray, dt_s: float) -> np.ndarray:
     return sosfiltfilt(sos, values)
 
 
+def windows(log: RobotLog, segment_s: float | None) -> list[RobotLog]:
+    """``log`` cut into consecutive windows of segment_s [s] (neighbours share their boundary
+    sample; a remainder shorter than half a window joins the last one); [log] without segment_s."""
+    n = len(log.time_s)
+    if not segment_s:
+        return [log]
+    step = max(2, int(round(segment_s / float(log.time_s[1] - log.time_s[0]))))
+    starts = list(range(0, n - 1, step))
+    if len(starts) > 1 and n - 1 - starts[-1] < step / 2:
+        starts.pop()
+    stops = starts[1:] + [n - 1]
+    return [log.window(a, b) for a, b in zip(starts, stops)]
+
+
 def candidate_raw(raw: dict, values: dict[str, float]) -> dict:
     """The scenario's raw table with the candidate values set."""
     out = copy.deepcopy(raw)
@@ -99,12 +120,16 @@ def residual_task(base: dict, task: dict, time_limit_s: float | None = None) -> 
     from legsim.core.layout import layout_of
 
     raw = candidate_raw(base["raw"], task["values"])
-    blocks, statuses = [], []
-    for log in base["logs"]:
-        apply_override(raw, "sim.duration_s", log.duration_s)
-        cfg = build_robot_config(raw)
-        layout = layout_of(cfg.robot.source)
-        outcome = replay_log(cfg, log, base["drive"], MODELS)
-        statuses.append(outcome.status)
-        blocks.append(replay_residual(outcome.columns, log, layout, base["fit"], base["scales"], cfg.sim.log_dt))
+    blocks, statuses, configs = [], [], {}
+    for whole in base["logs"]:
+        parts = windows(whole, base.get("segment_s"))
+        for log in parts:
+            if log.duration_s not in configs:
+                apply_override(raw, "sim.duration_s", log.duration_s)
+                configs[log.duration_s] = build_robot_config(raw)
+            cfg = configs[log.duration_s]
+            layout = layout_of(cfg.robot.source)
+            outcome = replay_log(cfg, log, base["drive"], MODELS, moving_start=len(parts) > 1)
+            statuses.append(outcome.status)
+            blocks.append(replay_residual(outcome.columns, log, layout, base["fit"], base["scales"], cfg.sim.log_dt))
     return {"index": task["index"], "residual": np.concatenate(blocks), "status": statuses}
