@@ -166,3 +166,4 @@ def test_one_speed_cannot_separate_coulomb_from_viscous_friction(tmp_path, capsy
                              "--max-iterations", "4")
     assert fit["correlation"][0][1] < -0.95
     assert "coulomb_torque and actuator.friction.viscous are correlated" in stdout
+    assert "moving joints run at one speed" in stdout  # and the data say why

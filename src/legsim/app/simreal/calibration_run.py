@@ -7,6 +7,8 @@ import importlib.util
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from legsim.app.campaign.backend import Backend, default_workers
 from legsim.app.simreal.calibrate import SOLVERS, Parameter, calibrate
 from legsim.app.simreal.log import RobotLog, load_log
@@ -94,6 +96,7 @@ def run_calibration(job: CalibrationJob) -> list[str]:
     base = {"raw": job.raw, "logs": job.logs, "drive": job.drive, "fit": job.signals,
             "scales": signal_scales(job.logs, job.layout, job.signals), "segment_s": job.segment_s}  # fmt: skip
     fit = calibrate(base, job.params, job.backend, job.max_iterations, job.solver)
+    fit.warnings += speed_warnings(job.logs, job.layout, [p.key for p in job.params])
     calibrated_raw = candidate_raw(job.raw, fit.values)
     checks = [_check("fit", log, job, calibrated_raw) for log in job.logs]
     if job.validation is not None:
@@ -123,6 +126,29 @@ def run_calibration(job: CalibrationJob) -> list[str]:
             lines.append(f"{check.role} {Path(check.log.source).name}: joint RMSE {check.gap_before.joint_rmse_rad:.4g} "
                          f"-> {check.gap_after.joint_rmse_rad:.4g} rad")  # fmt: skip
     return lines + [str(folder)]
+
+
+ONE_SPEED_SPREAD = 0.2  # (p90 − p10) / median of |q̇| below this: one speed
+MOVING_RADPS = 0.05  # [rad/s] a joint moves above this; it counts when it moves most of the log
+DRY_AND_VISCOUS = ("actuator.friction.coulomb_torque", "actuator.friction.viscous")
+
+
+def speed_warnings(logs: list[RobotLog], layout: RobotLayout, keys: list[str]) -> list[str]:
+    """A line when Coulomb and viscous friction are both fitted from logs whose moving joints (those
+    moving most of the time) run at one speed (the friction is F_c + b·|ω| there, one number
+    whatever the split): what the data say, next to what the Jacobian says."""
+    if not all(k in keys for k in DRY_AND_VISCOUS) or not all(log.has(f"{j}_qd_radps") for log in logs
+                                                               for j in layout.joint_names):  # fmt: skip
+        return []
+    speeds = np.abs(np.vstack([log.joint_matrix(layout, "qd_radps") for log in logs]))
+    moving = speeds[:, np.mean(speeds > MOVING_RADPS, axis=0) > 0.5].ravel()
+    if len(moving) == 0:
+        return []
+    low, median, high = np.percentile(moving, [10, 50, 90])
+    if high - low >= ONE_SPEED_SPREAD * median:
+        return []
+    return [f"the logs' moving joints run at one speed ({low:.3g} to {high:.3g} rad/s): Coulomb and viscous "
+            "friction act as one torque F_c + b·ω there; log several speeds"]
 
 
 def _check(role: str, log: RobotLog, job: CalibrationJob, calibrated_raw: dict):
